@@ -12,25 +12,42 @@
 //! mode and length: `ns3::NistErrorRateModel`, `ns3::YansErrorRateModel` and the DSSS model).
 
 pub mod channel;
+pub mod device;
 pub mod error_rate;
+pub mod frame;
 pub mod interference;
+pub mod mac;
+pub mod manager;
 pub mod mode;
+pub mod phy;
 pub mod standard;
+pub mod timing;
 
 #[cfg(test)]
 mod medium_tests;
+#[cfg(test)]
+mod wifi_tests;
 
 pub use channel::{
     attach, transmit, RxArrival, RxParams, TxSignal, WifiChannelError, WifiEndpoint, WifiPayload,
     YansWifiChannel,
 };
+pub use device::{install_wifi, WifiConfig, WifiInstallError, WifiNetDevice};
 pub use error_rate::{
     nist_success_rate, snr_for_success, yans_success_rate, ErrorRateModel, NistErrorRateModel, TxParams,
     YansErrorRateModel,
 };
+pub use frame::{fcs_of, radiotap_header, FrameKind, MgmtBody, RadiotapInfo, WifiMacHeader, WifiMacTrailer};
 pub use interference::{
     db_to_ratio, dbm_to_w, noise_floor_w, ratio_to_db, w_to_dbm, InterferenceError, InterferenceHelper,
     Signal, SignalId, SinrChunk, BOLTZMANN, DEFAULT_NOISE_FIGURE_DB, NOISE_TEMPERATURE_K,
 };
+pub use mac::{AdhocWifiMac, ApWifiMac, MacCore, Role, StaLink, StaWifiMac, WifiMac};
+pub use manager::{ConstantRateWifiManager, IdealWifiManager, OptionalWifiMode, WifiRemoteStationManager};
 pub use mode::{check_mode, mode_allowed, modes_of, CodeRate, ModulationClass, WifiMode, WIFI_MODE};
+pub use phy::{
+    ChannelSettings, MonitorInfo, PhyDropReason, SimpleFrameCaptureModel, ThresholdPreambleDetectionModel,
+    WifiPpdu, YansWifiPhy,
+};
 pub use standard::{OperatingChannel, StandardError, WifiPhyBand, WifiPhyStandard, WifiStandard};
+pub use timing::{control_answer_mode, ppdu_duration, MacTiming, TxVector};

@@ -1,0 +1,1425 @@
+//! The 802.11 MAC: DCF/EDCA channel access, acknowledged frame exchanges with retries and
+//! RTS/CTS, virtual carrier sense (NAV), duplicate detection, and the three roles of ns-3:
+//! `ns3::ApWifiMac` (beacons, probe responses, association), `ns3::StaWifiMac` (passive or
+//! active scanning, association by `Ssid`, reassociation after `MaxMissedBeacons` lost beacons)
+//! and `ns3::AdhocWifiMac`.
+//!
+//! **Channel access** (IEEE 802.11-2020 10.3.2, 10.23.2). One access function per MAC with the
+//! parameters of the non-QoS DCF (AIFSN 2, i.e. DIFS) or, when `QosSupported` (802.11n/ac/ax),
+//! of the EDCA best-effort category (AIFSN 3); CW from the standard's CWmin to CWmax. The
+//! backoff counter is drawn uniformly in [0, CW] from the MAC's own stream after every frame
+//! exchange (post-backoff) and whenever a frame finds the medium busy; it counts down in slots
+//! only while the medium has been idle for AIFS (EIFS after a frame received in error), and
+//! freezes while the PHY reports the medium busy or the NAV is set. Instead of an event per
+//! slot, the MAC computes the instant its counter reaches zero and reschedules that single event
+//! when the medium turns busy (the slots that elapsed are kept off the counter).
+//! Beacons use the beacon access function of ns-3: PIFS and no backoff.
+//!
+//! **Frame exchange.** Unicast frames are acknowledged after SIFS; a missing ACK (none started
+//! SIFS + slot + preamble after the frame) doubles CW and retries, up to `MaxSsrc` transmissions
+//! (`MaxSlrc` for frames longer than `RtsCtsThreshold`, which are preceded by RTS/CTS); then the
+//! frame is dropped (`MacTxDrop`). Duration fields set the NAV of the other stations.
+//! Group-addressed frames are sent once, with `NonUnicastMode` (data) or the default mode
+//! (management). The transmit queue holds at most `MaxQueueSize` frames for at most
+//! `MaxQueueDelay` (ns-3 `WifiMacQueue`: 500 packets, 500 ms).
+//!
+//! Not modelled (said in docs/differences.md): fragmentation, A-MPDU/A-MSDU aggregation and
+//! block ACK, the other three EDCA categories, power save.
+
+use super::frame::{capability, rate_octet, FrameKind, MgmtBody, WifiMacHeader, WifiMacTrailer};
+use super::manager::WifiRemoteStationManager;
+use super::mode::{modes_of, ModulationClass};
+use super::phy::{self, PhyEvent, PhyListener, RxOk, YansWifiPhy};
+use super::standard::WifiPhyStandard;
+use super::timing::{control_answer_mode, preamble_and_header, MacTiming, TxVector};
+use crate::network::headers::Header;
+use crate::network::{Mac48Address, Packet};
+use iodsim_core::attribute::Unit;
+use iodsim_core::random::RandomVariable;
+use iodsim_core::registry::TypeBuilder;
+use iodsim_core::{
+    register_interface, register_type, AttrKind, EventId, InitError, Object, ObjectId, ObjectType,
+    Simulation, Time, TracedCallback,
+};
+use std::collections::VecDeque;
+
+/// The SNR at which a peer received our frame, carried back on its ACK or CTS (ns-3 `SnrTag`):
+/// the idealised feedback of `IdealWifiManager`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SnrTag(pub f64);
+
+/// A frame waiting for the medium.
+#[derive(Clone, Debug)]
+struct Mpdu {
+    header: WifiMacHeader,
+    /// The body (LLC/SNAP and payload, or a management body).
+    body: Packet,
+    enqueued: Time,
+}
+
+impl Mpdu {
+    /// Size on the air: header, body, FCS.
+    fn size(&self) -> usize {
+        self.header.serialized_size() + self.body.len() + WifiMacHeader::FCS_SIZE
+    }
+    fn is_group(&self) -> bool {
+        self.header.addr1.is_group()
+    }
+    fn psdu(&self) -> Packet {
+        let mut p = self.body.clone();
+        p.push_header(&self.header);
+        p.push_trailer(&WifiMacTrailer::default());
+        p
+    }
+}
+
+/// What the exchange in progress is waiting for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Waiting {
+    /// Nothing yet (access pending).
+    Access,
+    /// The CTS answering our RTS.
+    Cts,
+    /// The ACK of our frame.
+    Ack,
+    /// The end of our group-addressed frame.
+    TxEnd,
+}
+
+#[derive(Clone, Debug)]
+struct Exchange {
+    mpdu: Mpdu,
+    attempts: u32,
+    waiting: Waiting,
+    tx: TxVector,
+    rts: bool,
+}
+
+/// A data frame for the node: the payload with its LLC/SNAP header.
+#[derive(Clone, Debug)]
+pub struct Delivery {
+    /// The payload, LLC/SNAP header first.
+    pub packet: Packet,
+    /// Source address.
+    pub from: Mac48Address,
+    /// Destination address.
+    pub to: Mac48Address,
+}
+
+/// The AP's state.
+#[derive(Debug)]
+pub struct ApState {
+    beacon_interval: Time,
+    beacon_generation: bool,
+    beacon_jitter: bool,
+    jitter: Option<RandomVariable>,
+    /// Associated stations and their AIDs, in association order.
+    stations: Vec<(Mac48Address, u16)>,
+    next_aid: u16,
+}
+
+impl Default for ApState {
+    fn default() -> Self {
+        ApState {
+            beacon_interval: Time::from_micros(102_400),
+            beacon_generation: true,
+            beacon_jitter: true,
+            jitter: None,
+            stations: Vec::new(),
+            next_aid: 1,
+        }
+    }
+}
+
+/// Where a station is in joining a BSS.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StaLink {
+    /// Listening for beacons (or probe responses); the best candidate so far.
+    Scanning(Option<(Mac48Address, f64)>),
+    /// Association request sent to the AP.
+    WaitAssocResp(Mac48Address),
+    /// Associated with the AP, with this AID.
+    Associated(Mac48Address, u16),
+}
+
+/// The station's state.
+#[derive(Debug)]
+pub struct StaState {
+    active_probing: bool,
+    probe_request_timeout: Time,
+    wait_beacon_timeout: Time,
+    assoc_request_timeout: Time,
+    max_missed_beacons: u32,
+    link: StaLink,
+    last_beacon: Time,
+    beacon_interval: Time,
+    timer: Option<EventId>,
+}
+
+impl Default for StaState {
+    fn default() -> Self {
+        StaState {
+            active_probing: false,
+            probe_request_timeout: Time::from_millis(50),
+            wait_beacon_timeout: Time::from_millis(120),
+            assoc_request_timeout: Time::from_millis(500),
+            max_missed_beacons: 10,
+            link: StaLink::Scanning(None),
+            last_beacon: Time::ZERO,
+            beacon_interval: Time::from_micros(102_400),
+            timer: None,
+        }
+    }
+}
+
+/// The role of a MAC.
+#[derive(Debug)]
+pub enum Role {
+    /// An access point.
+    Ap(ApState),
+    /// A station of an infrastructure BSS.
+    Sta(StaState),
+    /// A station of an independent BSS.
+    Adhoc,
+}
+
+/// Everything a Wi-Fi MAC has, whatever its role.
+#[derive(Debug)]
+pub struct MacCore {
+    ssid: String,
+    qos_supported: bool,
+    max_queue_size: u32,
+    max_queue_delay: Time,
+    backoff: Option<RandomVariable>,
+    /// The role-specific part.
+    pub role: Role,
+    // Wiring.
+    phy: Option<ObjectId>,
+    manager: Option<ObjectId>,
+    device: Option<ObjectId>,
+    deliver: Option<fn(&mut Simulation, ObjectId, Delivery)>,
+    address: Mac48Address,
+    timing: MacTiming,
+    standard: Option<WifiPhyStandard>,
+    started: bool,
+    // Queues.
+    mgmt: VecDeque<Mpdu>,
+    queue: VecDeque<Mpdu>,
+    current: Option<Exchange>,
+    sequence: u16,
+    last_seen: Vec<(Mac48Address, u16)>,
+    // Channel access.
+    cw: u32,
+    slots: u32,
+    backoff_pending: bool,
+    /// The counter runs from this instant while the medium is idle.
+    anchor: Time,
+    medium_busy_until: Time,
+    nav_until: Time,
+    use_eifs: bool,
+    access_event: Option<EventId>,
+    timeout_event: Option<EventId>,
+    // Traces.
+    mac_tx: TracedCallback<Packet>,
+    mac_tx_drop: TracedCallback<Packet>,
+    mac_rx: TracedCallback<Packet>,
+    mac_rx_drop: TracedCallback<Packet>,
+    assoc: TracedCallback<Mac48Address>,
+    deassoc: TracedCallback<Mac48Address>,
+}
+
+impl MacCore {
+    fn new(role: Role) -> MacCore {
+        MacCore {
+            ssid: "default".into(),
+            qos_supported: false,
+            max_queue_size: 500,
+            max_queue_delay: Time::from_millis(500),
+            backoff: None,
+            role,
+            phy: None,
+            manager: None,
+            device: None,
+            deliver: None,
+            address: Mac48Address::default(),
+            timing: MacTiming {
+                slot: Time::from_micros(9),
+                sifs: Time::from_micros(16),
+                cw_min: 15,
+                cw_max: 1023,
+            },
+            standard: None,
+            started: false,
+            mgmt: VecDeque::new(),
+            queue: VecDeque::new(),
+            current: None,
+            sequence: 0,
+            last_seen: Vec::new(),
+            cw: 15,
+            slots: 0,
+            backoff_pending: false,
+            anchor: Time::MAX,
+            medium_busy_until: Time::ZERO,
+            nav_until: Time::ZERO,
+            use_eifs: false,
+            access_event: None,
+            timeout_event: None,
+            mac_tx: TracedCallback::default(),
+            mac_tx_drop: TracedCallback::default(),
+            mac_rx: TracedCallback::default(),
+            mac_rx_drop: TracedCallback::default(),
+            assoc: TracedCallback::default(),
+            deassoc: TracedCallback::default(),
+        }
+    }
+
+    /// The MAC address.
+    pub fn address(&self) -> Mac48Address {
+        self.address
+    }
+    /// The SSID.
+    pub fn ssid(&self) -> &str {
+        &self.ssid
+    }
+    /// Whether QoS (EDCA) is used.
+    pub fn qos_supported(&self) -> bool {
+        self.qos_supported
+    }
+    /// The PHY.
+    pub fn phy(&self) -> Option<ObjectId> {
+        self.phy
+    }
+    /// The station manager.
+    pub fn manager(&self) -> Option<ObjectId> {
+        self.manager
+    }
+    /// The BSSID: the AP's address for an AP or an associated station.
+    pub fn bssid(&self) -> Option<Mac48Address> {
+        match &self.role {
+            Role::Ap(_) => Some(self.address),
+            Role::Sta(s) => match s.link {
+                StaLink::Associated(b, _) => Some(b),
+                _ => None,
+            },
+            Role::Adhoc => Some(self.address),
+        }
+    }
+    /// Whether a station is associated (always true for AP and ad hoc).
+    pub fn is_associated(&self) -> bool {
+        match &self.role {
+            Role::Sta(s) => matches!(s.link, StaLink::Associated(..)),
+            _ => true,
+        }
+    }
+    /// The stations associated with an AP (empty for other roles).
+    pub fn associated_stations(&self) -> Vec<Mac48Address> {
+        match &self.role {
+            Role::Ap(ap) => ap.stations.iter().map(|(m, _)| *m).collect(),
+            _ => Vec::new(),
+        }
+    }
+    /// Frames waiting.
+    pub fn queue_len(&self) -> usize {
+        self.queue.len() + self.mgmt.len()
+    }
+
+    fn aifsn(&self) -> u32 {
+        if self.qos_supported {
+            3
+        } else {
+            2
+        }
+    }
+
+    /// The interframe space before the counter runs: AIFS, or EIFS after an error.
+    fn ifs(&self, sim: &Simulation) -> Time {
+        let aifs = self.timing.aifs(self.aifsn());
+        if !self.use_eifs {
+            return aifs;
+        }
+        let ack = self.manager_core(sim).map(|m| m.vector(m.default_mode()));
+        let ack_time =
+            ack.and_then(|tx| self.phy.and_then(|p| phy::tx_duration(sim, p, 14, &tx))).unwrap_or(Time::ZERO);
+        self.timing.sifs + ack_time + aifs
+    }
+
+    fn manager_core<'a>(&self, sim: &'a Simulation) -> Option<&'a super::manager::ManagerCore> {
+        self.manager.and_then(|m| sim.get_as::<dyn WifiRemoteStationManager>(m).ok()).map(|m| m.core())
+    }
+
+    fn idle_from(&self) -> Time {
+        self.medium_busy_until.max(self.nav_until)
+    }
+
+    /// Draws the backoff counter in [0, CW]; it runs once the medium has been idle for `ifs`.
+    fn draw_backoff(&mut self, ifs: Time) {
+        let u = self.backoff.as_mut().map_or(0.0, RandomVariable::value);
+        self.slots = ((u * f64::from(self.cw + 1)) as u32).min(self.cw);
+        self.backoff_pending = true;
+        self.anchor = self.idle_from() + ifs;
+    }
+
+    /// The medium turned busy at `now`: take the elapsed slots off the counter.
+    fn freeze(&mut self, now: Time) {
+        if now > self.anchor && self.slots > 0 {
+            let elapsed = ((now - self.anchor).as_nanos() / self.timing.slot.as_nanos().max(1)) as u32;
+            self.slots -= elapsed.min(self.slots);
+        }
+        self.anchor = Time::MAX;
+    }
+
+    fn next_sequence(&mut self) -> u16 {
+        let s = self.sequence;
+        self.sequence = (self.sequence + 1) & 0x0fff;
+        s
+    }
+
+    fn has_work(&self) -> bool {
+        self.current.is_some() || !self.mgmt.is_empty() || !self.queue.is_empty()
+    }
+}
+
+/// A Wi-Fi MAC (ns-3 `ns3::WifiMac`).
+pub trait WifiMac: Object {
+    /// The shared part.
+    fn mac(&self) -> &MacCore;
+    /// The shared part, mutably.
+    fn mac_mut(&mut self) -> &mut MacCore;
+}
+
+fn describe_mac(t: TypeBuilder<dyn WifiMac>) -> TypeBuilder<dyn WifiMac> {
+    t.help("An 802.11 MAC: channel access, frame exchanges, BSS membership.")
+        .group("Wifi")
+        .attr(
+            "Ssid",
+            "The SSID of the BSS.",
+            AttrKind::String,
+            "default".to_string(),
+            |m| m.mac().ssid.clone(),
+            |m, v| m.mac_mut().ssid = v,
+        )
+        .attr(
+            "QosSupported",
+            "Use QoS data frames and EDCA (set for 802.11n/ac/ax by the helper).",
+            AttrKind::Bool,
+            false,
+            |m| m.mac().qos_supported,
+            |m, v| m.mac_mut().qos_supported = v,
+        )
+        .attr(
+            "MaxQueueSize",
+            "Frames the transmit queue holds.",
+            AttrKind::uint32(Unit::Dimensionless).min(1.0),
+            500u32,
+            |m| m.mac().max_queue_size,
+            |m, v| m.mac_mut().max_queue_size = v,
+        )
+        .attr_text(
+            "MaxQueueDelay",
+            "Frames older than this are dropped from the queue.",
+            AttrKind::time().min(0.0),
+            "500ms",
+            |m| m.mac().max_queue_delay,
+            |m, v| m.mac_mut().max_queue_delay = v,
+        )
+        .attr_text(
+            "Backoff",
+            "Draws the backoff counter (uniform in [0, 1), scaled to the contention window).",
+            AttrKind::Random,
+            "ns3::UniformRandomVariable[Min=0.0|Max=1.0]",
+            |m| m.mac().backoff.clone().expect("set at construction"),
+            |m, v| m.mac_mut().backoff = Some(v),
+        )
+        .pointer(
+            "WifiRemoteStationManager",
+            "The station manager.",
+            "ns3::WifiRemoteStationManager",
+            |m| m.mac().manager,
+            |m, v| m.mac_mut().manager = v,
+        )
+        .trace("MacTx", "A packet was queued for transmission.", |m| &mut m.mac_mut().mac_tx)
+        .trace("MacTxDrop", "A packet was dropped before or after transmission attempts.", |m| {
+            &mut m.mac_mut().mac_tx_drop
+        })
+        .trace("MacRx", "A packet was received and handed up.", |m| &mut m.mac_mut().mac_rx)
+        .trace("MacRxDrop", "A received frame was dropped (duplicate, not for this BSS).", |m| {
+            &mut m.mac_mut().mac_rx_drop
+        })
+}
+register_interface!(dyn WifiMac, "ns3::WifiMac", describe_mac);
+
+macro_rules! wifi_mac_type {
+    ($t:ident, $role:expr) => {
+        impl Default for $t {
+            fn default() -> Self {
+                $t { mac: MacCore::new($role) }
+            }
+        }
+        impl WifiMac for $t {
+            fn mac(&self) -> &MacCore {
+                &self.mac
+            }
+            fn mac_mut(&mut self) -> &mut MacCore {
+                &mut self.mac
+            }
+        }
+        impl Object for $t {
+            fn initialize(&mut self, me: ObjectId, sim: &mut Simulation) -> Result<(), InitError> {
+                start(&mut self.mac, me, sim);
+                Ok(())
+            }
+        }
+    };
+}
+
+/// `ns3::ApWifiMac`.
+#[derive(Debug)]
+pub struct ApWifiMac {
+    mac: MacCore,
+}
+wifi_mac_type!(ApWifiMac, Role::Ap(ApState::default()));
+
+fn ap(m: &ApWifiMac) -> &ApState {
+    match &m.mac.role {
+        Role::Ap(a) => a,
+        _ => unreachable!("an ApWifiMac has the AP role"),
+    }
+}
+fn ap_mut(m: &mut ApWifiMac) -> &mut ApState {
+    match &mut m.mac.role {
+        Role::Ap(a) => a,
+        _ => unreachable!("an ApWifiMac has the AP role"),
+    }
+}
+
+impl ObjectType for ApWifiMac {
+    const NAME: &'static str = "ns3::ApWifiMac";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("The MAC of an access point: beacons, probe responses, association, relaying within the BSS.")
+            .group("Wifi")
+            .parent::<dyn WifiMac>()
+            .implements::<dyn WifiMac>(|m| m, |m| m)
+            .attr_text(
+                "BeaconInterval",
+                "Time between beacons.",
+                AttrKind::time().min(1e-6),
+                "102400us",
+                |m| ap(m).beacon_interval,
+                |m, v| ap_mut(m).beacon_interval = v,
+            )
+            .attr(
+                "BeaconGeneration",
+                "Whether the AP sends beacons.",
+                AttrKind::Bool,
+                true,
+                |m| ap(m).beacon_generation,
+                |m, v| ap_mut(m).beacon_generation = v,
+            )
+            .attr(
+                "EnableBeaconJitter",
+                "Start beaconing at a random instant within the first interval.",
+                AttrKind::Bool,
+                true,
+                |m| ap(m).beacon_jitter,
+                |m, v| ap_mut(m).beacon_jitter = v,
+            )
+            .attr_text(
+                "BeaconJitter",
+                "Draws the first beacon's instant (uniform in [0, 1) of an interval).",
+                AttrKind::Random,
+                "ns3::UniformRandomVariable[Min=0.0|Max=1.0]",
+                |m| ap(m).jitter.clone().expect("set at construction"),
+                |m, v| ap_mut(m).jitter = Some(v),
+            )
+    }
+}
+register_type!(ApWifiMac);
+
+/// `ns3::StaWifiMac`.
+#[derive(Debug)]
+pub struct StaWifiMac {
+    mac: MacCore,
+}
+wifi_mac_type!(StaWifiMac, Role::Sta(StaState::default()));
+
+fn sta(m: &StaWifiMac) -> &StaState {
+    match &m.mac.role {
+        Role::Sta(s) => s,
+        _ => unreachable!("a StaWifiMac has the station role"),
+    }
+}
+fn sta_mut(m: &mut StaWifiMac) -> &mut StaState {
+    match &mut m.mac.role {
+        Role::Sta(s) => s,
+        _ => unreachable!("a StaWifiMac has the station role"),
+    }
+}
+
+impl ObjectType for StaWifiMac {
+    const NAME: &'static str = "ns3::StaWifiMac";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("The MAC of a station: scanning, association with the AP of its Ssid, reassociation after beacon loss.")
+            .group("Wifi")
+            .parent::<dyn WifiMac>()
+            .implements::<dyn WifiMac>(|m| m, |m| m)
+            .attr("ActiveProbing", "Send probe requests instead of waiting for beacons.", AttrKind::Bool, false, |m| sta(m).active_probing, |m, v| sta_mut(m).active_probing = v)
+            .attr_text("ProbeRequestTimeout", "How long to wait for probe responses.", AttrKind::time().min(1e-6), "50ms", |m| sta(m).probe_request_timeout, |m, v| sta_mut(m).probe_request_timeout = v)
+            .attr_text("WaitBeaconTimeout", "How long to listen for beacons when scanning passively.", AttrKind::time().min(1e-6), "120ms", |m| sta(m).wait_beacon_timeout, |m, v| sta_mut(m).wait_beacon_timeout = v)
+            .attr_text("AssocRequestTimeout", "How long to wait for an association response before asking again.", AttrKind::time().min(1e-6), "500ms", |m| sta(m).assoc_request_timeout, |m, v| sta_mut(m).assoc_request_timeout = v)
+            .attr("MaxMissedBeacons", "Beacons missed in a row before the station reassociates.", AttrKind::uint32(Unit::Dimensionless).min(1.0), 10u32, |m| sta(m).max_missed_beacons, |m, v| sta_mut(m).max_missed_beacons = v)
+            .trace("Assoc", "The station associated (BSSID).", |m| &mut m.mac.assoc)
+            .trace("DeAssoc", "The station lost its association (BSSID).", |m| &mut m.mac.deassoc)
+    }
+}
+register_type!(StaWifiMac);
+
+/// `ns3::AdhocWifiMac`.
+#[derive(Debug)]
+pub struct AdhocWifiMac {
+    mac: MacCore,
+}
+wifi_mac_type!(AdhocWifiMac, Role::Adhoc);
+
+impl ObjectType for AdhocWifiMac {
+    const NAME: &'static str = "ns3::AdhocWifiMac";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("The MAC of an independent BSS: frames go straight to their destination.")
+            .group("Wifi")
+            .parent::<dyn WifiMac>()
+            .implements::<dyn WifiMac>(|m| m, |m| m)
+    }
+}
+register_type!(AdhocWifiMac);
+
+// ---------------------------------------------------------------------------------------------
+// Wiring
+
+/// How a MAC is connected (by the device helper).
+#[derive(Clone, Copy, Debug)]
+pub struct MacWiring {
+    /// The PHY.
+    pub phy: ObjectId,
+    /// The station manager.
+    pub manager: ObjectId,
+    /// The device (target of `deliver`).
+    pub device: ObjectId,
+    /// Called with each data frame for the node.
+    pub deliver: fn(&mut Simulation, ObjectId, Delivery),
+    /// The MAC address.
+    pub address: Mac48Address,
+    /// The PHY's standard and band.
+    pub standard: WifiPhyStandard,
+}
+
+/// Connects a MAC to its PHY, manager and device, and the PHY to the MAC.
+pub fn wire(sim: &mut Simulation, mac: ObjectId, w: MacWiring) -> Result<(), iodsim_core::ObjectError> {
+    let m = sim.get_as_mut::<dyn WifiMac>(mac)?.mac_mut();
+    m.phy = Some(w.phy);
+    m.manager = Some(w.manager);
+    m.device = Some(w.device);
+    m.deliver = Some(w.deliver);
+    m.address = w.address;
+    m.standard = Some(w.standard);
+    m.timing = MacTiming::of(w.standard.standard(), w.standard.band());
+    m.cw = m.timing.cw_min;
+    sim.get_mut::<YansWifiPhy>(w.phy)?.set_listener(PhyListener { target: mac, on_event });
+    Ok(())
+}
+
+/// Starts the role's procedures (beacons, scanning), once.
+fn start(m: &mut MacCore, me: ObjectId, sim: &mut Simulation) {
+    if m.started || m.phy.is_none() {
+        return;
+    }
+    m.started = true;
+    match &mut m.role {
+        Role::Ap(ap) if ap.beacon_generation => {
+            let u =
+                if ap.beacon_jitter { ap.jitter.as_mut().map_or(0.0, RandomVariable::value) } else { 0.0 };
+            let first = Time::from_secs_f64(ap.beacon_interval.as_secs_f64() * u);
+            sim.schedule_call(first, send_beacon, me, 0).expect("a delay >= 0");
+        }
+        Role::Sta(_) => {
+            sim.schedule_call(Time::ZERO, start_scanning, me, 0).expect("a delay >= 0");
+        }
+        _ => {}
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sending
+
+/// Why a packet was not queued.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EnqueueError {
+    /// A station that is not associated cannot send.
+    NotAssociated,
+    /// The queue is full.
+    QueueFull,
+    /// The MAC is not connected to a PHY.
+    NotInstalled,
+}
+
+/// Queues `packet` (LLC/SNAP header first) from `from` to `to` (ns-3 `WifiMac::Enqueue`).
+pub fn enqueue(
+    sim: &mut Simulation,
+    mac: ObjectId,
+    packet: Packet,
+    from: Mac48Address,
+    to: Mac48Address,
+) -> Result<(), EnqueueError> {
+    let now = sim.now();
+    let m = sim.get_as_mut::<dyn WifiMac>(mac).map_err(|_| EnqueueError::NotInstalled)?.mac_mut();
+    if m.phy.is_none() {
+        return Err(EnqueueError::NotInstalled);
+    }
+    let kind = if m.qos_supported { FrameKind::QosData } else { FrameKind::Data };
+    let me = m.address;
+    let mut header = match &m.role {
+        Role::Sta(s) => match s.link {
+            StaLink::Associated(bssid, _) => {
+                let mut h = WifiMacHeader::new(kind, bssid, me, to);
+                h.to_ds = true;
+                h
+            }
+            _ => {
+                m.mac_tx_drop.fire(now, &packet);
+                return Err(EnqueueError::NotAssociated);
+            }
+        },
+        Role::Ap(_) => {
+            let mut h = WifiMacHeader::new(kind, to, me, from);
+            h.from_ds = true;
+            h
+        }
+        Role::Adhoc => WifiMacHeader::new(kind, to, me, me),
+    };
+    if m.queue.len() >= m.max_queue_size as usize {
+        m.mac_tx_drop.fire(now, &packet);
+        return Err(EnqueueError::QueueFull);
+    }
+    header.sequence = m.next_sequence();
+    m.mac_tx.fire(now, &packet);
+    m.queue.push_back(Mpdu { header, body: packet, enqueued: now });
+    request_access(sim, mac);
+    Ok(())
+}
+
+fn enqueue_mgmt(
+    sim: &mut Simulation,
+    mac: ObjectId,
+    mut header: WifiMacHeader,
+    body: &MgmtBody,
+    front: bool,
+) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    header.sequence = m.next_sequence();
+    let bytes = body.to_bytes();
+    let body = Packet::from_vec(0, bytes);
+    let mpdu = Mpdu { header, body, enqueued: now };
+    if front {
+        m.mgmt.push_front(mpdu);
+    } else {
+        m.mgmt.push_back(mpdu);
+    }
+    request_access(sim, mac);
+}
+
+/// Schedules the access event if there is a frame to send and none is scheduled.
+fn request_access(sim: &mut Simulation, mac: ObjectId) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    if m.access_event.is_some()
+        || !m.has_work()
+        || m.current.as_ref().is_some_and(|c| c.waiting != Waiting::Access)
+    {
+        return;
+    }
+    let ifs = m.ifs(sim);
+    let head_kind =
+        m.current.as_ref().map(|c| c.mpdu.header.kind).or_else(|| m.mgmt.front().map(|f| f.header.kind));
+    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+    let idle_from = m.idle_from();
+    let at = if head_kind == Some(FrameKind::Beacon) {
+        (idle_from + m.timing.pifs()).max(now)
+    } else {
+        // A frame that finds the medium busy (or busy within AIFS) with no backoff running
+        // draws one; one that finds it idle long enough goes at once (IEEE 802.11 10.3.4.3).
+        if !m.backoff_pending && idle_from + ifs > now {
+            m.draw_backoff(ifs);
+        }
+        let earliest = idle_from + ifs;
+        m.anchor = if m.anchor == Time::MAX { earliest } else { m.anchor.max(earliest) };
+        (m.anchor + m.timing.slot * i64::from(m.slots)).max(now)
+    };
+    let event = sim.schedule_call(at - now, access_granted, mac, 0).expect("at >= now");
+    sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut().access_event = Some(event);
+}
+
+/// The medium is busy (PHY or NAV) until `until`: freeze the counter, move the access event.
+fn medium_busy(sim: &mut Simulation, mac: ObjectId, until: Time, nav: bool) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    if nav {
+        m.nav_until = m.nav_until.max(until);
+    } else {
+        m.medium_busy_until = m.medium_busy_until.max(until);
+    }
+    if m.idle_from() <= now {
+        return;
+    }
+    m.freeze(now);
+    if let Some(ev) = m.access_event.take() {
+        sim.cancel(ev);
+        request_access(sim, mac);
+    }
+}
+
+/// The counter reached zero with the medium idle: send the next frame.
+fn access_granted(sim: &mut Simulation, mac: ObjectId, _: u64) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    m.access_event = None;
+    if m.idle_from() > now {
+        request_access(sim, mac);
+        return;
+    }
+    m.slots = 0;
+    m.backoff_pending = false;
+    m.anchor = Time::MAX;
+    if m.current.is_none() {
+        // Management frames first; data frames older than MaxQueueDelay are dropped.
+        let next = match m.mgmt.pop_front() {
+            Some(f) => Some(f),
+            None => loop {
+                match m.queue.pop_front() {
+                    Some(f) if now - f.enqueued > m.max_queue_delay => m.mac_tx_drop.fire(now, &f.body),
+                    other => break other,
+                }
+            },
+        };
+        let Some(mpdu) = next else { return };
+        m.current = Some(Exchange {
+            mpdu,
+            attempts: 0,
+            waiting: Waiting::Access,
+            tx: TxVector::new(super::mode::WifiMode::OFDM_6MBPS, 20),
+            rts: false,
+        });
+    }
+    transmit_current(sim, mac);
+}
+
+/// The vector of the current frame and whether RTS/CTS protects it.
+fn choose_vector(sim: &mut Simulation, manager: ObjectId, mpdu: &Mpdu) -> (TxVector, bool) {
+    let now = sim.now();
+    let Ok(mgr) = sim.get_as_mut::<dyn WifiRemoteStationManager>(manager) else {
+        return (TxVector::new(super::mode::WifiMode::OFDM_6MBPS, 20), false);
+    };
+    if mpdu.header.kind.is_management() {
+        let core = mgr.core();
+        return (core.vector(core.default_mode()), false);
+    }
+    if mpdu.is_group() {
+        return (mgr.core().non_unicast_vector(), false);
+    }
+    let rts = mgr.core().needs_rts(mpdu.size());
+    (mgr.data_vector(now, mpdu.header.addr1), rts)
+}
+
+fn transmit_current(sim: &mut Simulation, mac: ObjectId) {
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    let (Some(phy), Some(manager)) = (m.phy, m.manager) else { return };
+    let Some(mut ex) = m.current.clone() else { return };
+    let sifs = m.timing.sifs;
+    let slot = m.timing.slot;
+    let (tx, rts) = choose_vector(sim, manager, &ex.mpdu);
+    ex.tx = tx;
+    ex.rts = rts;
+    ex.attempts += 1;
+    if ex.attempts > 1 {
+        ex.mpdu.header.retry = true;
+    }
+    let band =
+        sim.get::<YansWifiPhy>(phy).map(|p| p.band()).unwrap_or(super::standard::WifiPhyBand::Band5GHz);
+    let ack_tx = TxVector::new(control_answer_mode(&tx, band), tx.width_mhz);
+    let rts_tx = if rts {
+        sim.get_as_mut::<dyn WifiRemoteStationManager>(manager)
+            .map(|m| m.rts_vector(ex.mpdu.header.addr1))
+            .unwrap_or(tx)
+    } else {
+        tx
+    };
+    let dur = |bytes: usize, v: &TxVector| phy::tx_duration(sim, phy, bytes, v).unwrap_or(Time::ZERO);
+    let ack_time = dur(14, &ack_tx);
+    let group = ex.mpdu.is_group();
+    let (psdu, tx_used, waiting, response) = if rts {
+        let cts_tx = TxVector::new(control_answer_mode(&rts_tx, band), rts_tx.width_mhz);
+        let nav = sifs * 3 + dur(14, &cts_tx) + dur(ex.mpdu.size(), &tx) + ack_time;
+        let h = WifiMacHeader::control(
+            FrameKind::Rts,
+            ex.mpdu.header.addr1,
+            Some(ex.mpdu.header.addr2),
+            micros(nav),
+        );
+        (control_frame(h), rts_tx, Waiting::Cts, cts_tx)
+    } else {
+        ex.mpdu.header.duration_us = if group { 0 } else { micros(sifs + ack_time) };
+        (ex.mpdu.psdu(), tx, if group { Waiting::TxEnd } else { Waiting::Ack }, ack_tx)
+    };
+    ex.waiting = waiting;
+    let Ok(duration) = phy::send(sim, phy, psdu, tx_used) else {
+        // A mode the PHY cannot send: the frame is dropped (the scenario check reports such
+        // modes before a run).
+        finish_exchange(sim, mac, false);
+        return;
+    };
+    let now = sim.now();
+    let timeout = match waiting {
+        Waiting::TxEnd => duration,
+        _ => duration + sifs + slot + preamble_and_header(&response),
+    };
+    let ev = sim.schedule_call(timeout, response_timeout, mac, 0).expect("a delay >= 0");
+    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+    m.medium_busy_until = m.medium_busy_until.max(now + duration);
+    m.current = Some(ex);
+    m.timeout_event = Some(ev);
+}
+
+/// A control frame (no body) as a PSDU.
+fn control_frame(h: WifiMacHeader) -> Packet {
+    let mut p = Packet::from_vec(0, Vec::new());
+    p.push_header(&h);
+    p.push_trailer(&WifiMacTrailer::default());
+    p
+}
+
+fn micros(t: Time) -> u16 {
+    (t.as_nanos().max(0) as u64).div_ceil(1000).min(32_767) as u16
+}
+
+/// No response came in time (or a group frame ended).
+fn response_timeout(sim: &mut Simulation, mac: ObjectId, _: u64) {
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    m.timeout_event = None;
+    let Some(ex) = &m.current else { return };
+    if ex.waiting == Waiting::TxEnd {
+        finish_exchange(sim, mac, true);
+        return;
+    }
+    // A response that has started is waited for.
+    let phy = m.phy;
+    if let Some(end) = phy.and_then(|p| sim.get::<YansWifiPhy>(p).ok()).and_then(|p| p.receiving_until()) {
+        let now = sim.now();
+        if end >= now {
+            let ev = sim.schedule_call(end - now, response_timeout, mac, 0).expect("end >= now");
+            sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut().timeout_event = Some(ev);
+            return;
+        }
+    }
+    attempt_failed(sim, mac);
+}
+
+fn attempt_failed(sim: &mut Simulation, mac: ObjectId) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    let Some(ex) = m.current.clone() else { return };
+    let manager = m.manager;
+    let limit = manager.and_then(|g| sim.get_as::<dyn WifiRemoteStationManager>(g).ok()).map_or(7, |g| {
+        if ex.rts && ex.waiting == Waiting::Ack {
+            g.core().max_slrc
+        } else {
+            g.core().max_attempts(ex.mpdu.size())
+        }
+    });
+    if let Some(g) = manager.and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok()) {
+        g.report_data_failed(ex.mpdu.header.addr1);
+    }
+    if ex.attempts >= limit {
+        let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+        m.mac_tx_drop.fire(now, &ex.mpdu.body);
+        finish_exchange(sim, mac, false);
+        return;
+    }
+    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+    m.cw = (2 * (m.cw + 1) - 1).min(m.timing.cw_max);
+    if let Some(c) = m.current.as_mut() {
+        c.waiting = Waiting::Access;
+        c.attempts = ex.attempts;
+    }
+    redraw(sim, mac);
+}
+
+/// The exchange is over: reset (success or drop) the window, post-backoff, next frame.
+fn finish_exchange(sim: &mut Simulation, mac: ObjectId, _success: bool) {
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    m.current = None;
+    m.cw = m.timing.cw_min;
+    if let Some(ev) = m.timeout_event.take() {
+        sim.cancel(ev);
+    }
+    redraw(sim, mac);
+}
+
+fn redraw(sim: &mut Simulation, mac: ObjectId) {
+    let Ok(ifs) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac().ifs(sim)) else { return };
+    if let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac) {
+        m.mac_mut().draw_backoff(ifs);
+    }
+    request_access(sim, mac);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Receiving
+
+/// The PHY's events.
+fn on_event(sim: &mut Simulation, mac: ObjectId, event: PhyEvent) {
+    match event {
+        PhyEvent::MediumBusy(until) => medium_busy(sim, mac, until, false),
+        PhyEvent::RxFailed => {
+            if let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac) {
+                m.mac_mut().use_eifs = true;
+            }
+        }
+        PhyEvent::RxOk(ok) => receive(sim, mac, ok),
+    }
+}
+
+fn receive(sim: &mut Simulation, mac: ObjectId, ok: RxOk) {
+    let now = sim.now();
+    let mut psdu = ok.psdu.clone();
+    let (Ok(header), Ok(_)) = (psdu.pop_header::<WifiMacHeader>(), psdu.pop_trailer::<WifiMacTrailer>())
+    else {
+        return;
+    };
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    m.use_eifs = false;
+    let (me, nav_until, sifs, phy) = (m.address, m.nav_until, m.timing.sifs, m.phy);
+    if header.addr1 != me && !header.addr1.is_group() {
+        // Virtual carrier sense: another exchange reserves the medium.
+        if header.duration_us > 0 && header.duration_us <= 32_767 {
+            medium_busy(sim, mac, now + Time::from_micros(i64::from(header.duration_us)), true);
+        }
+        return;
+    }
+    match header.kind {
+        FrameKind::Ack => ack_received(sim, mac, &ok),
+        FrameKind::Cts => cts_received(sim, mac),
+        FrameKind::Rts => {
+            if nav_until <= now {
+                let cts_tx = rx_answer_vector(sim, mac, &ok.tx);
+                let cts_time = phy.and_then(|p| phy::tx_duration(sim, p, 14, &cts_tx)).unwrap_or(Time::ZERO);
+                let nav = Time::from_micros(i64::from(header.duration_us)) - sifs - cts_time;
+                let h =
+                    WifiMacHeader::control(FrameKind::Cts, header.addr2, None, micros(nav.max(Time::ZERO)));
+                respond(sim, mac, h, cts_tx, ok.snr);
+            }
+        }
+        _ => {
+            if !header.addr1.is_group() {
+                let ack_tx = rx_answer_vector(sim, mac, &ok.tx);
+                respond(
+                    sim,
+                    mac,
+                    WifiMacHeader::control(FrameKind::Ack, header.addr2, None, 0),
+                    ack_tx,
+                    ok.snr,
+                );
+            }
+            let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+            if is_duplicate(m, &header) {
+                m.mac_rx_drop.fire(now, &psdu);
+                return;
+            }
+            if header.kind.is_management() {
+                management_received(sim, mac, &header, &psdu, ok.snr);
+            } else {
+                data_received(sim, mac, &header, psdu);
+            }
+        }
+    }
+}
+
+fn rx_answer_vector(sim: &Simulation, mac: ObjectId, solicit: &TxVector) -> TxVector {
+    let band = sim
+        .get_as::<dyn WifiMac>(mac)
+        .ok()
+        .and_then(|m| m.mac().phy)
+        .and_then(|p| sim.get::<YansWifiPhy>(p).ok())
+        .map_or(super::standard::WifiPhyBand::Band5GHz, |p| p.band());
+    TxVector::new(control_answer_mode(solicit, band), solicit.width_mhz)
+}
+
+/// Remembers the last sequence number per sender; a retry of it is a duplicate.
+fn is_duplicate(m: &mut MacCore, h: &WifiMacHeader) -> bool {
+    match m.last_seen.iter_mut().find(|(a, _)| *a == h.addr2) {
+        Some(e) if h.retry && e.1 == h.sequence => true,
+        Some(e) => {
+            e.1 = h.sequence;
+            false
+        }
+        None => {
+            m.last_seen.push((h.addr2, h.sequence));
+            false
+        }
+    }
+}
+
+/// Sends an ACK or CTS SIFS after the frame that solicited it, without channel access.
+fn respond(sim: &mut Simulation, mac: ObjectId, header: WifiMacHeader, tx: TxVector, snr: f64) {
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    let Some(phy) = m.phy else { return };
+    let sifs = m.timing.sifs;
+    let mut p = control_frame(header);
+    p.add_packet_tag(SnrTag(snr));
+    sim.schedule(sifs, move |s| {
+        let now = s.now();
+        if let Ok(d) = phy::send(s, phy, p, tx) {
+            if let Ok(m) = s.get_as_mut::<dyn WifiMac>(mac) {
+                let m = m.mac_mut();
+                m.medium_busy_until = m.medium_busy_until.max(now + d);
+            }
+            medium_busy(s, mac, now + d, false);
+        }
+    })
+    .expect("SIFS >= 0");
+}
+
+fn ack_received(sim: &mut Simulation, mac: ObjectId, ok: &RxOk) {
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    let Some(ex) = m.current.clone() else { return };
+    if ex.waiting != Waiting::Ack {
+        return;
+    }
+    let data_snr = ok.psdu.packet_tag::<SnrTag>().map_or(ok.snr, |t| t.0);
+    if let Some(g) = m.manager.and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok()) {
+        g.report_data_ok(ex.mpdu.header.addr1, ok.snr, data_snr);
+    }
+    // An acknowledged association request moves a station on to waiting for the response.
+    finish_exchange(sim, mac, true);
+}
+
+fn cts_received(sim: &mut Simulation, mac: ObjectId) {
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    let Some(ex) = m.current.as_mut() else { return };
+    if ex.waiting != Waiting::Cts {
+        return;
+    }
+    ex.waiting = Waiting::Ack;
+    if let Some(ev) = m.timeout_event.take() {
+        sim.cancel(ev);
+    }
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    let sifs = m.timing.sifs;
+    let slot = m.timing.slot;
+    let Some(phy) = m.phy else { return };
+    sim.schedule(sifs, move |s| {
+        let Ok(m) = s.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+        let Some(mut ex) = m.current.clone() else { return };
+        let band =
+            s.get::<YansWifiPhy>(phy).map(|p| p.band()).unwrap_or(super::standard::WifiPhyBand::Band5GHz);
+        let ack_tx = TxVector::new(control_answer_mode(&ex.tx, band), ex.tx.width_mhz);
+        let ack_time = phy::tx_duration(s, phy, 14, &ack_tx).unwrap_or(Time::ZERO);
+        ex.mpdu.header.duration_us = micros(sifs + ack_time);
+        let now = s.now();
+        let Ok(d) = phy::send(s, phy, ex.mpdu.psdu(), ex.tx) else { return };
+        let ev = s
+            .schedule_call(d + sifs + slot + preamble_and_header(&ack_tx), response_timeout, mac, 0)
+            .expect("a delay >= 0");
+        let m = s.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+        m.medium_busy_until = m.medium_busy_until.max(now + d);
+        m.timeout_event = Some(ev);
+        if let Some(c) = m.current.as_mut() {
+            c.mpdu.header.duration_us = ex.mpdu.header.duration_us;
+        }
+    })
+    .expect("SIFS >= 0");
+}
+
+fn data_received(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: Packet) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    let me = m.address;
+    let (from, to) = (h.source(), h.destination());
+    let mut forward: Option<(Packet, Mac48Address, Mac48Address)> = None;
+    let up = match &m.role {
+        Role::Sta(s) => matches!(s.link, StaLink::Associated(bssid, _) if h.from_ds && h.addr2 == bssid),
+        Role::Ap(ap) => {
+            let known = ap.stations.iter().any(|(a, _)| *a == h.addr2);
+            if !(h.to_ds && known) {
+                false
+            } else if to == me {
+                true
+            } else if to.is_group() {
+                forward = Some((body.clone(), from, to));
+                true
+            } else if ap.stations.iter().any(|(a, _)| *a == to) {
+                forward = Some((body.clone(), from, to));
+                false
+            } else {
+                true
+            }
+        }
+        Role::Adhoc => !h.to_ds && !h.from_ds,
+    };
+    if !up && forward.is_none() {
+        m.mac_rx_drop.fire(now, &body);
+        return;
+    }
+    if up {
+        m.mac_rx.fire(now, &body);
+        if let (Some(dev), Some(deliver)) = (m.device, m.deliver) {
+            let packet = if forward.is_some() { body.clone() } else { body };
+            deliver(sim, dev, Delivery { packet, from, to });
+        }
+    }
+    if let Some((p, from, to)) = forward {
+        let _ = enqueue(sim, mac, p, from, to);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Roles: management
+
+fn supported_rates(m: &MacCore) -> Vec<u8> {
+    let Some(standard) = m.standard else { return Vec::new() };
+    let legacy: Vec<_> = modes_of(&standard)
+        .into_iter()
+        .filter(|x| {
+            !matches!(x.modulation_class(), ModulationClass::Ht | ModulationClass::Vht | ModulationClass::He)
+        })
+        .collect();
+    legacy.iter().enumerate().map(|(i, &x)| rate_octet(x, i == 0)).collect()
+}
+
+fn operating_channel_number(sim: &Simulation, m: &MacCore) -> Option<u8> {
+    m.phy.and_then(|p| sim.get::<YansWifiPhy>(p).ok()).and_then(|p| p.operating_channel()).map(|o| o.number)
+}
+
+fn send_beacon(sim: &mut Simulation, mac: ObjectId, _: u64) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    let Role::Ap(ap) = &m.role else { return };
+    let interval = ap.beacon_interval;
+    let mut body = MgmtBody::new(FrameKind::Beacon);
+    body.timestamp_us = (now.as_nanos() / 1000) as u64;
+    body.beacon_interval_tu = (interval.as_nanos() / 1_024_000).clamp(1, 65_535) as u16;
+    body.capability = capability::ESS;
+    body.ssid = Some(m.ssid.clone());
+    body.rates = supported_rates(m);
+    body.channel = operating_channel_number(sim, m);
+    let h = WifiMacHeader::new(FrameKind::Beacon, Mac48Address::BROADCAST, m.address, m.address);
+    enqueue_mgmt(sim, mac, h, &body, true);
+    sim.schedule_call(interval, send_beacon, mac, 0).expect("interval > 0");
+}
+
+fn management_received(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: &Packet, snr: f64) {
+    let Ok(body) = MgmtBody::parse(h.kind, &body.to_bytes()) else { return };
+    let is_ap = matches!(sim.get_as::<dyn WifiMac>(mac).map(|m| &m.mac().role), Ok(Role::Ap(_)));
+    if is_ap {
+        ap_management(sim, mac, h, &body);
+    } else {
+        sta_management(sim, mac, h, &body, snr);
+    }
+}
+
+fn ap_management(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: &MgmtBody) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    let channel = operating_channel_number(sim, m);
+    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+    let (me, rates, ssid) = (m.address, supported_rates(m), m.ssid.clone());
+    let Role::Ap(ap) = &mut m.role else { return };
+    let response = match h.kind {
+        FrameKind::ProbeRequest if body.ssid.as_deref().is_some_and(|s| s.is_empty() || s == ssid) => {
+            let mut resp = MgmtBody::new(FrameKind::ProbeResponse);
+            resp.timestamp_us = (now.as_nanos() / 1000) as u64;
+            resp.beacon_interval_tu = (ap.beacon_interval.as_nanos() / 1_024_000).clamp(1, 65_535) as u16;
+            resp.capability = capability::ESS;
+            resp.ssid = Some(ssid);
+            resp.rates = rates;
+            resp.channel = channel;
+            Some((FrameKind::ProbeResponse, resp))
+        }
+        FrameKind::AssocRequest | FrameKind::ReassocRequest => {
+            let accepted = body.ssid.as_deref() == Some(ssid.as_str());
+            let aid = match ap.stations.iter().find(|(a, _)| *a == h.addr2) {
+                Some(&(_, aid)) => aid,
+                None if accepted => {
+                    let aid = ap.next_aid;
+                    ap.next_aid += 1;
+                    ap.stations.push((h.addr2, aid));
+                    aid
+                }
+                None => 0,
+            };
+            let kind = if h.kind == FrameKind::AssocRequest {
+                FrameKind::AssocResponse
+            } else {
+                FrameKind::ReassocResponse
+            };
+            let mut resp = MgmtBody::new(kind);
+            resp.capability = capability::ESS;
+            resp.status = if accepted { 0 } else { 1 };
+            resp.aid = aid;
+            resp.rates = rates;
+            Some((kind, resp))
+        }
+        FrameKind::Disassociation => {
+            ap.stations.retain(|(a, _)| *a != h.addr2);
+            None
+        }
+        _ => None,
+    };
+    if let Some((kind, body)) = response {
+        enqueue_mgmt(sim, mac, WifiMacHeader::new(kind, h.addr2, me, me), &body, false);
+    }
+}
+
+fn sta_management(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: &MgmtBody, snr: f64) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    let ssid = m.ssid.clone();
+    let Role::Sta(s) = &mut m.role else { return };
+    match h.kind {
+        FrameKind::Beacon | FrameKind::ProbeResponse if body.ssid.as_deref() == Some(ssid.as_str()) => {
+            let bssid = h.addr2;
+            match &mut s.link {
+                StaLink::Scanning(best)
+                    if (h.kind == FrameKind::Beacon && !s.active_probing
+                        || h.kind == FrameKind::ProbeResponse)
+                        && best.map_or(true, |(_, b)| snr > b) =>
+                {
+                    *best = Some((bssid, snr));
+                }
+                StaLink::Associated(b, _) if *b == bssid && h.kind == FrameKind::Beacon => {
+                    s.last_beacon = now;
+                    s.beacon_interval = Time::from_micros(i64::from(body.beacon_interval_tu) * 1024);
+                }
+                _ => {}
+            }
+        }
+        FrameKind::AssocResponse | FrameKind::ReassocResponse => {
+            if let StaLink::WaitAssocResp(bssid) = s.link {
+                if h.addr2 == bssid && body.status == 0 {
+                    s.link = StaLink::Associated(bssid, body.aid);
+                    s.last_beacon = now;
+                    if let Some(ev) = s.timer.take() {
+                        sim.cancel(ev);
+                    }
+                    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+                    m.assoc.fire(now, &bssid);
+                    schedule_beacon_watch(sim, mac);
+                }
+            }
+        }
+        FrameKind::Disassociation => {
+            if let StaLink::Associated(bssid, _) = s.link {
+                if h.addr2 == bssid {
+                    lose_association(sim, mac);
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+fn set_sta_timer(sim: &mut Simulation, mac: ObjectId, after: Time, f: fn(&mut Simulation, ObjectId, u64)) {
+    let ev = sim.schedule_call(after, f, mac, 0).expect("a delay >= 0");
+    if let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac) {
+        if let Role::Sta(s) = &mut m.mac_mut().role {
+            if let Some(old) = s.timer.replace(ev) {
+                sim.cancel(old);
+            }
+        }
+    }
+}
+
+fn start_scanning(sim: &mut Simulation, mac: ObjectId, _: u64) {
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    let ssid = m.ssid.clone();
+    let me = m.address;
+    let rates = supported_rates(m);
+    let Role::Sta(s) = &mut m.role else { return };
+    s.link = StaLink::Scanning(None);
+    let (active, wait) =
+        (s.active_probing, if s.active_probing { s.probe_request_timeout } else { s.wait_beacon_timeout });
+    if active {
+        let mut body = MgmtBody::new(FrameKind::ProbeRequest);
+        body.ssid = Some(ssid);
+        body.rates = rates;
+        let h =
+            WifiMacHeader::new(FrameKind::ProbeRequest, Mac48Address::BROADCAST, me, Mac48Address::BROADCAST);
+        enqueue_mgmt(sim, mac, h, &body, false);
+    }
+    set_sta_timer(sim, mac, wait, scanning_done);
+}
+
+fn scanning_done(sim: &mut Simulation, mac: ObjectId, _: u64) {
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    let Role::Sta(s) = &mut m.role else { return };
+    s.timer = None;
+    match s.link {
+        StaLink::Scanning(Some((bssid, _))) => {
+            s.link = StaLink::WaitAssocResp(bssid);
+            send_assoc_request(sim, mac, 0);
+        }
+        StaLink::Scanning(None) => start_scanning(sim, mac, 0),
+        _ => {}
+    }
+}
+
+fn send_assoc_request(sim: &mut Simulation, mac: ObjectId, _: u64) {
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    let ssid = m.ssid.clone();
+    let me = m.address;
+    let rates = supported_rates(m);
+    let Role::Sta(s) = &mut m.role else { return };
+    let StaLink::WaitAssocResp(bssid) = s.link else { return };
+    let timeout = s.assoc_request_timeout;
+    let mut body = MgmtBody::new(FrameKind::AssocRequest);
+    body.capability = capability::ESS;
+    body.listen_interval = 1;
+    body.ssid = Some(ssid);
+    body.rates = rates;
+    enqueue_mgmt(sim, mac, WifiMacHeader::new(FrameKind::AssocRequest, bssid, me, bssid), &body, false);
+    set_sta_timer(sim, mac, timeout, send_assoc_request);
+}
+
+fn schedule_beacon_watch(sim: &mut Simulation, mac: ObjectId) {
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    let Role::Sta(s) = &m.role else { return };
+    let limit = s.beacon_interval * i64::from(s.max_missed_beacons);
+    let due = s.last_beacon + limit;
+    let after = (due - sim.now()).max(Time::ZERO);
+    set_sta_timer(sim, mac, after, beacon_watch);
+}
+
+fn beacon_watch(sim: &mut Simulation, mac: ObjectId, _: u64) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    let Role::Sta(s) = &mut m.role else { return };
+    s.timer = None;
+    if !matches!(s.link, StaLink::Associated(..)) {
+        return;
+    }
+    let limit = s.beacon_interval * i64::from(s.max_missed_beacons);
+    if now - s.last_beacon >= limit {
+        lose_association(sim, mac);
+    } else {
+        schedule_beacon_watch(sim, mac);
+    }
+}
+
+fn lose_association(sim: &mut Simulation, mac: ObjectId) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    let Role::Sta(s) = &mut m.role else { return };
+    let StaLink::Associated(bssid, _) = s.link else { return };
+    s.link = StaLink::Scanning(None);
+    m.deassoc.fire(now, &bssid);
+    sim.schedule_call(Time::ZERO, start_scanning, mac, 0).expect("a delay >= 0");
+}
+
+iodsim_core::log_component!("WifiMac", "iodsim::wifi");

@@ -1,0 +1,335 @@
+//! How long things take on the air: the duration of a PPDU (preamble, PHY header, payload) for
+//! every modulation class, and the MAC timing of a standard in a band (slot, SIFS, contention
+//! windows), as IEEE 802.11-2020 defines them and ns-3 models them.
+//!
+//! PPDU durations, per modulation class (clauses 15–27 of IEEE 802.11-2020):
+//! - DSSS / HR/DSSS: PLCP preamble 144 µs + header 48 µs (long), or 72 + 24 µs (short, only for
+//!   HR/DSSS rates); the payload takes ⌈8·bytes / rate⌉ µs.
+//! - OFDM (11a/p) and ERP-OFDM (11g): L-STF + L-LTF 16 µs and L-SIG 4 µs at 20 MHz (doubled at
+//!   10 MHz, quadrupled at 5 MHz); payload of ⌈(16 + 8·bytes + 6) / N_DBPS⌉ symbols of 4 µs
+//!   (8, 16 µs). ERP-OFDM in the 2.4 GHz band adds a 6 µs signal extension.
+//! - HT mixed format: the legacy 20 µs, HT-SIG 8 µs, HT-STF 4 µs and one HT-LTF of 4 µs per
+//!   stream (4 for three streams); symbols of 3.6 µs (400 ns GI) or 4 µs.
+//! - VHT: the legacy 20 µs, VHT-SIG-A 8 µs, VHT-STF 4 µs, the VHT-LTFs (as HT) and VHT-SIG-B 4 µs.
+//! - HE SU: the legacy 20 µs, RL-SIG 4 µs, HE-SIG-A 8 µs, HE-STF 4 µs and one HE-LTF per stream
+//!   (rounded up to an even count past one) of 8 µs (the 2x LTF, 6.4 µs plus the 0.8 µs GI — our
+//!   choice; the 4x LTF is 12.8 µs plus the GI); symbols of 12.8 µs plus the GI.
+//!
+//! The payload bits of OFDM-family PPDUs are the 16 SERVICE bits, the PSDU and 6 tail bits per
+//! BCC encoder (one per 600 Mb/s or part thereof, as ns-3 computes). HT, VHT and HE PPDUs in the
+//! 2.4 GHz band carry the 6 µs signal extension too.
+//!
+//! ```
+//! use iodsim_core::Time;
+//! use iodsim_models::wifi::{ppdu_duration, TxVector, WifiMode, WifiPhyBand};
+//!
+//! // 1000 bytes at DSSS 1 Mb/s, long preamble: 192 µs + 8000 µs.
+//! let dsss = TxVector::new(WifiMode::DSSS_1MBPS, 22);
+//! assert_eq!(ppdu_duration(1000, &dsss, WifiPhyBand::Band2_4GHz), Some(Time::from_micros(8192)));
+//! // 1000 bytes at OFDM 6 Mb/s: 20 µs + 335 symbols of 4 µs.
+//! let ofdm = TxVector::new(WifiMode::OFDM_6MBPS, 20);
+//! assert_eq!(ppdu_duration(1000, &ofdm, WifiPhyBand::Band5GHz), Some(Time::from_micros(1360)));
+//! ```
+
+use super::mode::{ModulationClass, WifiMode};
+use super::standard::{WifiPhyBand, WifiStandard};
+use iodsim_core::Time;
+
+/// The parameters of one transmission (ns-3 `WifiTxVector`): mode, width, guard interval,
+/// streams, preamble and power level.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TxVector {
+    /// The mode.
+    pub mode: WifiMode,
+    /// Channel width occupied (MHz; 22 for DSSS).
+    pub width_mhz: u16,
+    /// Guard interval (ns).
+    pub gi_ns: u16,
+    /// Spatial streams (HT: implied by the MCS).
+    pub nss: u8,
+    /// Short DSSS preamble (HR/DSSS rates only).
+    pub short_preamble: bool,
+    /// Transmit power level (0 = `TxPowerStart`).
+    pub power_level: u8,
+}
+
+impl TxVector {
+    /// `mode` on `width_mhz`, 800 ns GI, one stream (HT: its own), long preamble, level 0.
+    /// DSSS modes always occupy 22 MHz; non-HT OFDM at most 20 MHz (wider channels carry it
+    /// duplicated; the occupied width is the channel's).
+    pub fn new(mode: WifiMode, width_mhz: u16) -> TxVector {
+        let width_mhz = match mode.modulation_class() {
+            ModulationClass::Dsss | ModulationClass::HrDsss => 22,
+            _ => width_mhz,
+        };
+        TxVector {
+            mode,
+            width_mhz,
+            gi_ns: 800,
+            nss: mode.ht_streams().unwrap_or(1),
+            short_preamble: false,
+            power_level: 0,
+        }
+    }
+
+    /// The width the mode's rate is computed at: non-HT OFDM rates are 20 MHz rates on wider
+    /// channels; HT stops at 40 MHz.
+    pub fn rate_width_mhz(&self) -> u16 {
+        match self.mode.modulation_class() {
+            ModulationClass::Dsss | ModulationClass::HrDsss => 20,
+            ModulationClass::Ofdm | ModulationClass::ErpOfdm => self.width_mhz.min(20),
+            ModulationClass::Ht => self.width_mhz.min(40),
+            _ => self.width_mhz.min(160),
+        }
+    }
+
+    /// The data rate (bit/s), if the combination exists.
+    pub fn data_rate(&self) -> Option<u64> {
+        self.mode.data_rate(self.rate_width_mhz(), self.gi_ns, self.nss)
+    }
+}
+
+/// Duration of the preamble and PHY headers (up to the first payload symbol).
+pub fn preamble_and_header(tx: &TxVector) -> Time {
+    let us = Time::from_micros;
+    let legacy = |w: u16| match w {
+        5 => us(80),
+        10 => us(40),
+        _ => us(20),
+    };
+    let ltfs = |nss: u8| {
+        i64::from(match nss {
+            1 => 1,
+            2 => 2,
+            3 | 4 => 4,
+            5 | 6 => 6,
+            _ => 8,
+        })
+    };
+    match tx.mode.modulation_class() {
+        ModulationClass::Dsss => us(192),
+        ModulationClass::HrDsss => us(if tx.short_preamble { 96 } else { 192 }),
+        ModulationClass::Ofdm => legacy(tx.mode.ofdm_width_mhz().unwrap_or(20).min(tx.width_mhz)),
+        ModulationClass::ErpOfdm => us(20),
+        ModulationClass::Ht => us(20 + 8 + 4) + us(4) * ltfs(tx.nss),
+        ModulationClass::Vht => us(20 + 8 + 4 + 4) + us(4) * ltfs(tx.nss),
+        ModulationClass::He => {
+            let n = if tx.nss == 1 { 1 } else { ltfs(tx.nss) };
+            us(20 + 4 + 8 + 4) + us(8) * n
+        }
+    }
+}
+
+/// The mode the PHY header (PLCP header, L-SIG and the SIG fields) is sent with: what a receiver
+/// must decode before the payload, and what its error model is asked about for the header.
+pub fn header_mode(tx: &TxVector) -> WifiMode {
+    match tx.mode.modulation_class() {
+        ModulationClass::Dsss | ModulationClass::HrDsss => {
+            if tx.short_preamble {
+                "DsssRate2Mbps".parse().expect("a mode name")
+            } else {
+                WifiMode::DSSS_1MBPS
+            }
+        }
+        ModulationClass::ErpOfdm => "ErpOfdmRate6Mbps".parse().expect("a mode name"),
+        ModulationClass::Ofdm => match tx.mode.ofdm_width_mhz() {
+            Some(10) => "OfdmRate3MbpsBW10MHz".parse().expect("a mode name"),
+            Some(5) => "OfdmRate1_5MbpsBW5MHz".parse().expect("a mode name"),
+            _ => WifiMode::OFDM_6MBPS,
+        },
+        // L-SIG and the HT/VHT/HE SIG fields are BPSK 1/2 (6 Mb/s at 20 MHz).
+        _ => WifiMode::OFDM_6MBPS,
+    }
+}
+
+/// Duration of the payload of `bytes` bytes, or `None` if the mode does not exist for the vector.
+pub fn payload_duration(bytes: usize, tx: &TxVector, band: WifiPhyBand) -> Option<Time> {
+    let rate = tx.data_rate()?;
+    let bits = 8 * bytes as u64;
+    match tx.mode.modulation_class() {
+        ModulationClass::Dsss | ModulationClass::HrDsss => {
+            let us = (bits * 1_000_000).div_ceil(rate);
+            Some(Time::from_micros(us as i64))
+        }
+        class => {
+            let symbol_ns: u64 = match class {
+                ModulationClass::Ofdm => match tx.mode.ofdm_width_mhz().unwrap_or(20) {
+                    5 => 16_000,
+                    10 => 8_000,
+                    _ => 4_000,
+                },
+                ModulationClass::ErpOfdm => 4_000,
+                ModulationClass::He => 12_800 + u64::from(tx.gi_ns),
+                _ => 3_200 + u64::from(tx.gi_ns),
+            };
+            // Data bits per symbol; rates are exact multiples for every defined mode.
+            let ndbps = (rate * symbol_ns).div_ceil(1_000_000_000);
+            let encoders = rate.div_ceil(600_000_000).max(1);
+            let symbols = (16 + bits + 6 * encoders).div_ceil(ndbps);
+            let extension = match (class, band) {
+                (ModulationClass::Ofdm, _) => 0,
+                (_, WifiPhyBand::Band2_4GHz) => 6_000,
+                _ => 0,
+            };
+            Some(Time::from_nanos((symbols * symbol_ns + extension) as i64))
+        }
+    }
+}
+
+/// Duration of a whole PPDU carrying `bytes` bytes (ns-3 `WifiPhy::CalculateTxDuration`).
+pub fn ppdu_duration(bytes: usize, tx: &TxVector, band: WifiPhyBand) -> Option<Time> {
+    Some(preamble_and_header(tx) + payload_duration(bytes, tx, band)?)
+}
+
+/// The MAC timing of a standard in a band (ns-3 `WifiMac::ConfigureStandard` and the PHY's
+/// SIFS/slot), for the non-QoS DCF and the EDCA best-effort category.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MacTiming {
+    /// Slot time.
+    pub slot: Time,
+    /// Short interframe space.
+    pub sifs: Time,
+    /// Minimum contention window (slots).
+    pub cw_min: u32,
+    /// Maximum contention window (slots).
+    pub cw_max: u32,
+}
+
+impl MacTiming {
+    /// The timing of `standard` in `band`: 802.11b 20 µs slots, 10 µs SIFS, CW 31–1023; the
+    /// other 2.4 GHz standards 20 µs slots (long slot, as ns-3 configures 11g and 11n), 10 µs
+    /// SIFS, CW 15–1023; 5 and 6 GHz 9 µs slots, 16 µs SIFS, CW 15–1023; 802.11p (10 MHz) 13 µs
+    /// slots, 32 µs SIFS.
+    pub fn of(standard: WifiStandard, band: WifiPhyBand) -> MacTiming {
+        let us = Time::from_micros;
+        match (standard, band) {
+            (WifiStandard::B, _) => MacTiming { slot: us(20), sifs: us(10), cw_min: 31, cw_max: 1023 },
+            (WifiStandard::P, _) => MacTiming { slot: us(13), sifs: us(32), cw_min: 15, cw_max: 1023 },
+            (_, WifiPhyBand::Band2_4GHz) => {
+                MacTiming { slot: us(20), sifs: us(10), cw_min: 15, cw_max: 1023 }
+            }
+            _ => MacTiming { slot: us(9), sifs: us(16), cw_min: 15, cw_max: 1023 },
+        }
+    }
+
+    /// AIFS for `aifsn` slots: SIFS + aifsn × slot (DIFS is AIFSN 2; EDCA best effort 3).
+    pub fn aifs(&self, aifsn: u32) -> Time {
+        self.sifs + self.slot * i64::from(aifsn)
+    }
+
+    /// PIFS: SIFS + one slot (beacons are sent with this priority).
+    pub fn pifs(&self) -> Time {
+        self.aifs(1)
+    }
+}
+
+/// The rate of a control response (ACK, CTS) to a frame sent with `solicit` (IEEE 802.11-2020
+/// 10.6.6.5, ns-3 `GetControlAnswerMode`): the highest mandatory rate of the same family not
+/// above the soliciting frame's rate, in the family the band allows (DSSS/HR for DSSS frames;
+/// 6, 12, 24 Mb/s OFDM — ERP-OFDM at 2.4 GHz — for the others).
+pub fn control_answer_mode(solicit: &TxVector, band: WifiPhyBand) -> WifiMode {
+    let names: &[&str] = match solicit.mode.modulation_class() {
+        ModulationClass::Dsss | ModulationClass::HrDsss => {
+            &["DsssRate1Mbps", "DsssRate2Mbps", "DsssRate5_5Mbps", "DsssRate11Mbps"]
+        }
+        ModulationClass::Ofdm if solicit.mode.ofdm_width_mhz() == Some(10) => {
+            &["OfdmRate3MbpsBW10MHz", "OfdmRate6MbpsBW10MHz", "OfdmRate12MbpsBW10MHz"]
+        }
+        ModulationClass::Ofdm if solicit.mode.ofdm_width_mhz() == Some(5) => {
+            &["OfdmRate1_5MbpsBW5MHz", "OfdmRate3MbpsBW5MHz", "OfdmRate6MbpsBW5MHz"]
+        }
+        _ if band == WifiPhyBand::Band2_4GHz => {
+            &["ErpOfdmRate6Mbps", "ErpOfdmRate12Mbps", "ErpOfdmRate24Mbps"]
+        }
+        _ => &["OfdmRate6Mbps", "OfdmRate12Mbps", "OfdmRate24Mbps"],
+    };
+    let rate = solicit.data_rate().unwrap_or(0);
+    let modes = names.iter().map(|n| n.parse::<WifiMode>().expect("mandatory mode names exist"));
+    modes
+        .clone()
+        .rfind(|m| m.nominal_data_rate() <= rate)
+        .unwrap_or_else(|| modes.clone().next().expect("non-empty"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn m(s: &str) -> WifiMode {
+        s.parse().unwrap()
+    }
+    fn us(x: i64) -> Time {
+        Time::from_micros(x)
+    }
+
+    #[test]
+    fn dsss_and_ofdm_durations_match_the_standard() {
+        let b = WifiPhyBand::Band2_4GHz;
+        // 14-byte ACK at 1 Mb/s: 192 + 112 µs; at 11 Mb/s long preamble: 192 + ceil(112/11)=11.
+        assert_eq!(ppdu_duration(14, &TxVector::new(WifiMode::DSSS_1MBPS, 22), b), Some(us(304)));
+        assert_eq!(ppdu_duration(14, &TxVector::new(m("DsssRate11Mbps"), 22), b), Some(us(203)));
+        let mut short = TxVector::new(m("DsssRate11Mbps"), 22);
+        short.short_preamble = true;
+        assert_eq!(ppdu_duration(14, &short, b), Some(us(107)));
+        // 802.11a ACK at 6 Mb/s: 20 + ceil((16+112+6)/24)=6 symbols → 44 µs.
+        assert_eq!(
+            ppdu_duration(14, &TxVector::new(WifiMode::OFDM_6MBPS, 20), WifiPhyBand::Band5GHz),
+            Some(us(44))
+        );
+        // 1500 bytes at 54 Mb/s: ceil((16+12000+6)/216)=56 symbols → 20 + 224 µs.
+        assert_eq!(
+            ppdu_duration(1500, &TxVector::new(m("OfdmRate54Mbps"), 20), WifiPhyBand::Band5GHz),
+            Some(us(244))
+        );
+        // ERP-OFDM adds the 6 µs signal extension.
+        assert_eq!(ppdu_duration(14, &TxVector::new(m("ErpOfdmRate6Mbps"), 20), b), Some(us(50)));
+        // 10 MHz 802.11p at 3 Mb/s: 40 µs + 6 symbols of 8 µs for an ACK.
+        assert_eq!(
+            ppdu_duration(14, &TxVector::new(m("OfdmRate3MbpsBW10MHz"), 10), WifiPhyBand::Band5GHz),
+            Some(us(88))
+        );
+    }
+
+    #[test]
+    fn ht_vht_he_durations() {
+        let five = WifiPhyBand::Band5GHz;
+        // HtMcs7, 20 MHz, 800 ns GI: 65 Mb/s, N_DBPS 260; 1500 B: ceil(12022/260)=47 symbols.
+        // Preamble 20 + 8 + 4 + 4 = 36 µs; total 36 + 188 = 224 µs.
+        assert_eq!(ppdu_duration(1500, &TxVector::new(m("HtMcs7"), 20), five), Some(us(224)));
+        // At 2.4 GHz, plus the 6 µs signal extension.
+        assert_eq!(
+            ppdu_duration(1500, &TxVector::new(m("HtMcs7"), 20), WifiPhyBand::Band2_4GHz),
+            Some(us(230))
+        );
+        // HtMcs15 (2 streams): two HT-LTFs.
+        assert_eq!(preamble_and_header(&TxVector::new(m("HtMcs15"), 20)), us(40));
+        // VhtMcs0 at 80 MHz: 29.25 Mb/s, N_DBPS 117; 100 B: ceil(822/117)=8 symbols; 40 µs preamble.
+        assert_eq!(ppdu_duration(100, &TxVector::new(m("VhtMcs0"), 80), five), Some(us(72)));
+        // HeMcs0 at 20 MHz, 800 ns GI: 8.603 Mb/s, symbol 13.6 µs, N_DBPS 117; preamble 44 µs.
+        assert_eq!(
+            ppdu_duration(100, &TxVector::new(m("HeMcs0"), 20), five),
+            Some(us(44) + Time::from_nanos(8 * 13_600))
+        );
+    }
+
+    #[test]
+    fn mac_timing_per_standard() {
+        let b = MacTiming::of(WifiStandard::B, WifiPhyBand::Band2_4GHz);
+        assert_eq!((b.slot, b.sifs, b.cw_min), (us(20), us(10), 31));
+        assert_eq!(b.aifs(2), us(50), "DIFS of 802.11b");
+        let a = MacTiming::of(WifiStandard::A, WifiPhyBand::Band5GHz);
+        assert_eq!((a.aifs(2), a.aifs(3), a.pifs()), (us(34), us(43), us(25)));
+    }
+
+    #[test]
+    fn control_answers_use_the_highest_mandatory_rate_not_above() {
+        let b = WifiPhyBand::Band2_4GHz;
+        let five = WifiPhyBand::Band5GHz;
+        assert_eq!(control_answer_mode(&TxVector::new(WifiMode::DSSS_1MBPS, 22), b), WifiMode::DSSS_1MBPS);
+        assert_eq!(control_answer_mode(&TxVector::new(m("DsssRate11Mbps"), 22), b), m("DsssRate11Mbps"));
+        assert_eq!(control_answer_mode(&TxVector::new(m("OfdmRate54Mbps"), 20), five), m("OfdmRate24Mbps"));
+        assert_eq!(control_answer_mode(&TxVector::new(m("OfdmRate9Mbps"), 20), five), m("OfdmRate6Mbps"));
+        assert_eq!(control_answer_mode(&TxVector::new(m("HtMcs7"), 20), b), m("ErpOfdmRate24Mbps"));
+        assert_eq!(control_answer_mode(&TxVector::new(m("HtMcs0"), 20), five), m("OfdmRate6Mbps"));
+    }
+}

@@ -1,0 +1,352 @@
+//! Wi-Fi end to end: received power against Friis, 802.11b goodput against its closed form,
+//! association of many stations, hidden stations with and without RTS/CTS, rate adaptation.
+
+use super::*;
+use crate::link::{send, ProtocolHandler, Received};
+use crate::mobility::MobilityModel;
+use crate::network::headers::ether_type;
+use crate::network::{Mac48Address, Packet, PacketUids};
+use crate::node::Node;
+use iodsim_core::attribute::{AttrValue, Vector};
+use iodsim_core::registry::TypeBuilder;
+use iodsim_core::{register_type, Object, ObjectId, ObjectType, Simulation, Time};
+use std::cell::RefCell;
+use std::rc::Rc;
+
+/// Counts what its node's devices hand up.
+#[derive(Debug, Default)]
+struct Counter {
+    frames: u64,
+    bytes: u64,
+}
+impl Object for Counter {}
+impl ObjectType for Counter {
+    const NAME: &'static str = "test::WifiCounter";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("Counts received frames.")
+    }
+}
+register_type!(Counter);
+
+fn counter_on(sim: &mut Simulation, node: ObjectId) -> ObjectId {
+    let c = sim.create::<Counter>().unwrap().id();
+    let deliver: fn(&mut Simulation, ObjectId, Received) = |sim, me, rx| {
+        let c = sim.get_mut::<Counter>(me).unwrap();
+        c.frames += 1;
+        c.bytes += rx.packet.len() as u64;
+    };
+    sim.get_as_mut::<Node>(node).unwrap().register_protocol_handler(ProtocolHandler {
+        protocol: ether_type::IPV4,
+        device: None,
+        target: c,
+        deliver,
+    });
+    c
+}
+
+fn node_at(sim: &mut Simulation, x: f64, y: f64) -> ObjectId {
+    let n = Node::create(sim).unwrap().id();
+    let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+    let now = sim.now();
+    sim.get_as_mut::<dyn MobilityModel>(m).unwrap().set_position(now, Vector::new(x, y, 0.0));
+    sim.aggregate(n, m).unwrap();
+    n
+}
+
+fn channel_with(sim: &mut Simulation, loss: &str, attrs: &[(&str, AttrValue)]) -> ObjectId {
+    let inputs: Vec<_> = attrs.iter().map(|(k, v)| (*k, v.clone().into())).collect();
+    let loss = sim.create_by_name(loss, &inputs).unwrap();
+    let delay = sim.create_by_name("ns3::ConstantSpeedPropagationDelayModel", &[]).unwrap();
+    let ch = YansWifiChannel::create(sim, &[]).unwrap();
+    let c = sim.get_mut::<YansWifiChannel>(ch).unwrap();
+    c.set_loss_model(Some(loss));
+    c.set_delay_model(Some(delay));
+    ch
+}
+
+fn constant(data: &str) -> Vec<(String, AttrValue)> {
+    let mode: WifiMode = data.parse().unwrap();
+    vec![
+        ("DataMode".into(), AttrValue::Custom(Box::new(mode))),
+        ("ControlMode".into(), AttrValue::Custom(Box::new(mode))),
+    ]
+}
+
+fn address_of(sim: &Simulation, dev: ObjectId) -> Mac48Address {
+    sim.get::<WifiNetDevice>(dev).unwrap().core().address
+}
+
+use crate::link::NetDevice;
+
+/// Sends `bytes`-byte packets from `dev` to `to` every `interval` from `start` to `stop`.
+fn traffic(
+    sim: &mut Simulation,
+    dev: ObjectId,
+    to: Mac48Address,
+    bytes: usize,
+    interval: Time,
+    start: Time,
+    stop: Time,
+) {
+    fn tick(sim: &mut Simulation, dev: ObjectId, to: Mac48Address, bytes: usize, interval: Time, stop: Time) {
+        if sim.now() >= stop {
+            return;
+        }
+        let p = Packet::zeros(sim.extension_mut::<PacketUids>(), bytes);
+        let _ = send(sim, dev, p, to, ether_type::IPV4);
+        sim.schedule(interval, move |s| tick(s, dev, to, bytes, interval, stop)).unwrap();
+    }
+    sim.schedule(start, move |s| tick(s, dev, to, bytes, interval, stop)).unwrap();
+}
+
+#[test]
+fn received_power_and_noise_follow_friis_and_ktb() {
+    let mut sim = Simulation::new();
+    let a = node_at(&mut sim, 0.0, 0.0);
+    let b = node_at(&mut sim, 50.0, 0.0);
+    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 5.18e9.into())]);
+    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac");
+    let devs = install_wifi(&mut sim, &[a, b], ch, &cfg).unwrap();
+    let seen = Rc::new(RefCell::new(Vec::new()));
+    let s2 = seen.clone();
+    sim.config()
+        .connect_without_context(
+            "/NodeList/1/DeviceList/0/$ns3::WifiNetDevice/Phy/MonitorSnifferRx",
+            move |_, m: &MonitorInfo| {
+                s2.borrow_mut().push((m.signal_dbm.unwrap(), m.noise_dbm.unwrap(), m.frequency_mhz));
+            },
+        )
+        .unwrap();
+    let counter = counter_on(&mut sim, b);
+    let to = address_of(&sim, devs[1]);
+    traffic(&mut sim, devs[0], to, 500, Time::from_millis(10), Time::from_millis(1), Time::from_millis(100));
+    sim.stop_at(Time::from_secs(1)).unwrap();
+    sim.run().unwrap();
+    // Friis at 50 m, 5180 MHz: 20·log10(4π·50·f/c).
+    let lambda = 299_792_458.0 / 5.18e9;
+    let expected = 16.0206 - 20.0 * (4.0 * std::f64::consts::PI * 50.0 / lambda).log10();
+    // kTB over 20 MHz plus the 7 dB noise figure.
+    let noise = 10.0 * (1.380_649e-23 * 290.0 * 20e6f64).log10() + 30.0 + 7.0;
+    let seen = seen.borrow();
+    assert_eq!(seen.len(), 10, "ten data frames received");
+    for &(s, n, f) in seen.iter() {
+        assert!((s - expected).abs() < 1e-9, "signal {s} vs Friis {expected}");
+        assert!((n - noise).abs() < 1e-9, "noise {n} vs kTB·NF {noise}");
+        assert_eq!(f, 5180);
+    }
+    assert_eq!(sim.get::<Counter>(counter).unwrap().frames, 10);
+}
+
+#[test]
+fn dsss_1mbps_goodput_matches_the_dcf_closed_form() {
+    // Saturated unicast at 1 Mb/s with 1000-byte payloads: every frame costs DIFS (50 µs), the
+    // mean backoff (15.5 slots of 20 µs), the data PPDU (192 µs + 8·1036 bits), SIFS and the
+    // ACK (192 + 112 µs): 9154 µs for 8000 payload bits, 0.874 Mb/s.
+    let mut sim = Simulation::new();
+    let a = node_at(&mut sim, 0.0, 0.0);
+    let b = node_at(&mut sim, 10.0, 0.0);
+    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 2.412e9.into())]);
+    let cfg = WifiConfig::new("802.11b".parse().unwrap(), "ns3::AdhocWifiMac")
+        .manager("ns3::ConstantRateWifiManager", constant("DsssRate1Mbps"));
+    let devs = install_wifi(&mut sim, &[a, b], ch, &cfg).unwrap();
+    let counter = counter_on(&mut sim, b);
+    let to = address_of(&sim, devs[1]);
+    // 1.5 Mb/s offered: the queue never runs dry.
+    traffic(&mut sim, devs[0], to, 1000, Time::from_micros(5_333), Time::ZERO, Time::from_secs(20));
+    let measured = Rc::new(RefCell::new((0u64, 0u64)));
+    let m2 = measured.clone();
+    sim.schedule(Time::from_secs(2), move |s| m2.borrow_mut().0 = s.get::<Counter>(counter).unwrap().bytes)
+        .unwrap();
+    let m3 = measured.clone();
+    sim.schedule(Time::from_secs(12), move |s| m3.borrow_mut().1 = s.get::<Counter>(counter).unwrap().bytes)
+        .unwrap();
+    sim.stop_at(Time::from_secs(12)).unwrap();
+    sim.run().unwrap();
+    let (b0, b1) = *measured.borrow();
+    let goodput = (b1 - b0) as f64 * 8.0 / 10.0;
+    let expected = 8000.0 / 9154e-6;
+    assert!((goodput / expected - 1.0).abs() < 0.02, "goodput {goodput:.0} b/s vs {expected:.0} b/s");
+}
+
+#[test]
+fn thirty_stations_associate_with_one_ap() {
+    let mut sim = Simulation::new();
+    let ap = node_at(&mut sim, 0.0, 0.0);
+    let stas: Vec<ObjectId> = (0..30)
+        .map(|i| {
+            let a = f64::from(i) * std::f64::consts::TAU / 30.0;
+            node_at(&mut sim, 10.0 * a.cos(), 10.0 * a.sin())
+        })
+        .collect();
+    let ch = channel_with(&mut sim, "ns3::LogDistancePropagationLossModel", &[]);
+    let standard: WifiPhyStandard = "802.11n-5GHz".parse().unwrap();
+    let ssid = AttrValue::String("drones".into());
+    let ap_dev = install_wifi(
+        &mut sim,
+        &[ap],
+        ch,
+        &WifiConfig::new(standard, "ns3::ApWifiMac").mac_attr("Ssid", ssid.clone()),
+    )
+    .unwrap()[0];
+    let sta_devs = install_wifi(
+        &mut sim,
+        &stas,
+        ch,
+        &WifiConfig::new(standard, "ns3::StaWifiMac").mac_attr("Ssid", ssid),
+    )
+    .unwrap();
+    let assoc = Rc::new(RefCell::new(0));
+    let a2 = assoc.clone();
+    sim.config()
+        .connect_without_context(
+            "/NodeList/*/DeviceList/*/$ns3::WifiNetDevice/Mac/$ns3::StaWifiMac/Assoc",
+            move |_, _: &Mac48Address| {
+                *a2.borrow_mut() += 1;
+            },
+        )
+        .unwrap();
+    sim.stop_at(Time::from_secs(3)).unwrap();
+    sim.run().unwrap();
+    let mac = sim.get::<WifiNetDevice>(ap_dev).unwrap().mac().unwrap();
+    let stations = sim.get_as::<dyn WifiMac>(mac).unwrap().mac().associated_stations();
+    assert_eq!(stations.len(), 30);
+    assert_eq!(*assoc.borrow(), 30, "each station associated once");
+    for d in sta_devs {
+        let m = sim.get::<WifiNetDevice>(d).unwrap().mac().unwrap();
+        assert!(sim.get_as::<dyn WifiMac>(m).unwrap().mac().is_associated());
+    }
+}
+
+#[test]
+fn a_station_reassociates_after_losing_beacons() {
+    let mut sim = Simulation::new();
+    let ap = node_at(&mut sim, 0.0, 0.0);
+    let sta = node_at(&mut sim, 5.0, 0.0);
+    let ch = channel_with(&mut sim, "ns3::LogDistancePropagationLossModel", &[]);
+    let standard: WifiPhyStandard = "802.11a".parse().unwrap();
+    let ap_dev = install_wifi(&mut sim, &[ap], ch, &WifiConfig::new(standard, "ns3::ApWifiMac")).unwrap()[0];
+    install_wifi(&mut sim, &[sta], ch, &WifiConfig::new(standard, "ns3::StaWifiMac")).unwrap();
+    let events = Rc::new(RefCell::new(Vec::new()));
+    for (trace, tag) in [("Assoc", "assoc"), ("DeAssoc", "deassoc")] {
+        let e = events.clone();
+        sim.config()
+            .connect_without_context(
+                &format!("/NodeList/1/DeviceList/0/$ns3::WifiNetDevice/Mac/$ns3::StaWifiMac/{trace}"),
+                move |t, _: &Mac48Address| {
+                    e.borrow_mut().push((t, tag));
+                },
+            )
+            .unwrap();
+    }
+    // The AP stops beaconing from 1 s to 3 s (its PHY is moved out of range).
+    let mobility = sim.find_aggregate::<dyn MobilityModel>(ap).unwrap();
+    sim.schedule(Time::from_secs(1), move |s| {
+        let now = s.now();
+        s.get_as_mut::<dyn MobilityModel>(mobility).unwrap().set_position(now, Vector::new(1e5, 0.0, 0.0));
+    })
+    .unwrap();
+    sim.schedule(Time::from_secs(3), move |s| {
+        let now = s.now();
+        s.get_as_mut::<dyn MobilityModel>(mobility).unwrap().set_position(now, Vector::new(0.0, 0.0, 0.0));
+    })
+    .unwrap();
+    let _ = ap_dev;
+    sim.stop_at(Time::from_secs(5)).unwrap();
+    sim.run().unwrap();
+    let ev = events.borrow();
+    let tags: Vec<&str> = ev.iter().map(|e| e.1).collect();
+    assert_eq!(tags, ["assoc", "deassoc", "assoc"], "{ev:?}");
+    // Ten missed beacons of 102.4 ms after the last one heard before 1 s.
+    let lost = ev[1].0.as_secs_f64();
+    assert!((1.9..2.1).contains(&lost), "lost at {lost}");
+    assert!(ev[2].0 > Time::from_secs(3));
+}
+
+fn hidden_throughput(rts: bool) -> f64 {
+    // A and C are 200 m apart and cannot hear each other; B, in the middle, hears both.
+    let mut sim = Simulation::new();
+    let a = node_at(&mut sim, 0.0, 0.0);
+    let b = node_at(&mut sim, 100.0, 0.0);
+    let c = node_at(&mut sim, 200.0, 0.0);
+    let ch = channel_with(&mut sim, "ns3::RangePropagationLossModel", &[("MaxRange", 150.0.into())]);
+    let threshold = if rts { 100u32 } else { 4_692_480 };
+    let mut attrs = constant("OfdmRate6Mbps");
+    attrs.push(("RtsCtsThreshold".into(), threshold.into()));
+    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac")
+        .manager("ns3::ConstantRateWifiManager", attrs);
+    let devs = install_wifi(&mut sim, &[a, b, c], ch, &cfg).unwrap();
+    let counter = counter_on(&mut sim, b);
+    let to = address_of(&sim, devs[1]);
+    for dev in [devs[0], devs[2]] {
+        traffic(&mut sim, dev, to, 1500, Time::from_micros(1000), Time::ZERO, Time::from_secs(5));
+    }
+    sim.stop_at(Time::from_secs(5)).unwrap();
+    sim.run().unwrap();
+    sim.get::<Counter>(counter).unwrap().bytes as f64 * 8.0 / 5.0
+}
+
+#[test]
+fn rts_cts_rescues_hidden_stations() {
+    let without = hidden_throughput(false);
+    let with = hidden_throughput(true);
+    // Without protection the two senders' 2 ms data frames collide at B most of the time; with
+    // RTS/CTS only the 52 µs RTS frames can collide, and the CTS silences the hidden sender.
+    assert!(with > 2.0 * without, "with RTS/CTS {with:.0} b/s, without {without:.0} b/s");
+    assert!(with > 3.0e6, "with RTS/CTS {with:.0} b/s of a 6 Mb/s channel");
+}
+
+#[test]
+fn ideal_manager_slows_down_with_distance() {
+    let rate_at = |d: f64| {
+        let mut sim = Simulation::new();
+        let a = node_at(&mut sim, 0.0, 0.0);
+        let b = node_at(&mut sim, d, 0.0);
+        let ch = channel_with(&mut sim, "ns3::LogDistancePropagationLossModel", &[]);
+        let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac")
+            .manager("ns3::IdealWifiManager", vec![]);
+        let devs = install_wifi(&mut sim, &[a, b], ch, &cfg).unwrap();
+        let last = Rc::new(RefCell::new(0u64));
+        let l2 = last.clone();
+        sim.config()
+            .connect_without_context("/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/RemoteStationManager/$ns3::IdealWifiManager/Rate", move |_, r: &(u64, u64)| {
+                *l2.borrow_mut() = r.1;
+            })
+            .unwrap();
+        let counter = counter_on(&mut sim, b);
+        let to = address_of(&sim, devs[1]);
+        traffic(&mut sim, devs[0], to, 1000, Time::from_millis(5), Time::ZERO, Time::from_secs(1));
+        sim.stop_at(Time::from_secs(1)).unwrap();
+        sim.run().unwrap();
+        let got = sim.get::<Counter>(counter).unwrap().frames;
+        let rate = *last.borrow();
+        (rate, got)
+    };
+    let (near, near_got) = rate_at(5.0);
+    // 40 m: 94.7 dB of loss, −78.7 dBm, 15.3 dB SNR (at 60 m the −84 dBm preamble would be
+    // below the −82 dBm detection threshold).
+    let (mid, mid_got) = rate_at(40.0);
+    assert_eq!(near, 54_000_000, "at 5 m the SNR allows 54 Mb/s");
+    assert!(mid < near && mid >= 6_000_000, "at 40 m: {mid}");
+    assert!(near_got >= 195 && mid_got >= 190, "frames delivered: {near_got}, {mid_got}");
+}
+
+#[test]
+fn bad_modes_and_channel_settings_are_refused_with_the_accepted_values() {
+    let mut sim = Simulation::new();
+    let a = node_at(&mut sim, 0.0, 0.0);
+    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[]);
+    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac")
+        .manager("ns3::ConstantRateWifiManager", constant("DsssRate1Mbps"));
+    let e = install_wifi(&mut sim, &[a], ch, &cfg).unwrap_err().to_string();
+    assert!(e.contains("DataMode") && e.contains("DsssRate1Mbps") && e.contains("Ofdm"), "{e}");
+    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac").phy_attr(
+        "ChannelSettings",
+        AttrValue::Custom(Box::new("{14, 20, BAND_5GHZ, 0}".parse::<ChannelSettings>().unwrap())),
+    );
+    let e = install_wifi(&mut sim, &[a], ch, &cfg).unwrap_err().to_string();
+    assert!(e.contains("{14, 20, BAND_5GHZ, 0}"), "{e}");
+    let e = sim
+        .create_by_name("ns3::YansWifiPhy", &[("ChannelSettings", "{36, 20, BAND_9GHZ, 0}".into())])
+        .unwrap_err();
+    assert!(e.to_string().contains("BAND_9GHZ"), "{e}");
+}
