@@ -91,6 +91,9 @@ impl Drop for TextFile {
     }
 }
 
+/// The devices ASCII traces support (the Wi-Fi PHY's ASCII format is not written yet).
+const WIRED: &[&str] = &["ns3::CsmaNetDevice", "ns3::PointToPointNetDevice"];
+
 /// The trace state of one device: its file and the packet announced by `MacTx` whose fate
 /// (queued, dropped, or sent at once) is not known yet.
 struct DeviceTrace {
@@ -110,7 +113,7 @@ impl DeviceTrace {
     fn link_first(&self) -> FirstHeader {
         match self.kind {
             DeviceKind::Csma => FirstHeader::Ethernet { trailer: true },
-            DeviceKind::PointToPoint => FirstHeader::Ppp,
+            DeviceKind::PointToPoint | DeviceKind::Wifi => FirstHeader::Ppp,
         }
     }
 
@@ -208,6 +211,9 @@ pub fn enable_ascii(
     prefix: impl AsRef<Path>,
 ) -> Result<PathBuf, TraceError> {
     let info = describe_device(sim, device)?;
+    if info.kind == DeviceKind::Wifi {
+        return Err(TraceError::UnsupportedDevice { device, type_name: info.type_name, supported: WIRED });
+    }
     let path = info.file_path(prefix.as_ref(), "tr");
     let base = info.base_path();
     let mut sources = vec![
@@ -223,6 +229,7 @@ pub fn enable_ascii(
         DeviceKind::PointToPoint => {
             sources.extend([("MacRx", Event::PppMacRx), ("PhyRxDrop", Event::PppRxDrop)]);
         }
+        DeviceKind::Wifi => unreachable!("refused above"),
     }
     capture::check_not_open(sim, &path)?;
     let file = TextFile::create(path.clone())?;
@@ -249,7 +256,10 @@ pub fn enable_ascii(
 /// [`enable_ascii`] on every CSMA and point-to-point device of every node (loopback devices are
 /// skipped); returns the names.
 pub fn enable_ascii_all(sim: &mut Simulation, prefix: impl AsRef<Path>) -> Result<Vec<PathBuf>, TraceError> {
-    capture::supported_devices(sim).into_iter().map(|dev| enable_ascii(sim, dev, prefix.as_ref())).collect()
+    capture::supported_devices(sim, WIRED)
+        .into_iter()
+        .map(|dev| enable_ascii(sim, dev, prefix.as_ref()))
+        .collect()
 }
 
 #[cfg(test)]

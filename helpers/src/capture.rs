@@ -108,13 +108,15 @@ impl From<PcapError> for TraceError {
 }
 
 /// The device types the trace helpers wire up.
-pub(crate) const SUPPORTED: &[&str] = &["ns3::CsmaNetDevice", "ns3::PointToPointNetDevice"];
+pub(crate) const SUPPORTED: &[&str] =
+    &["ns3::CsmaNetDevice", "ns3::PointToPointNetDevice", "ns3::WifiNetDevice"];
 
-/// The two wired device kinds.
+/// The device kinds the trace helpers know.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum DeviceKind {
     Csma,
     PointToPoint,
+    Wifi,
 }
 
 /// A device as the trace helpers see it.
@@ -148,6 +150,7 @@ pub(crate) fn describe_device(sim: &Simulation, device: ObjectId) -> Result<Devi
     let kind = match type_name {
         "ns3::CsmaNetDevice" => DeviceKind::Csma,
         "ns3::PointToPointNetDevice" => DeviceKind::PointToPoint,
+        "ns3::WifiNetDevice" => DeviceKind::Wifi,
         _ => return Err(TraceError::UnsupportedDevice { device, type_name, supported: SUPPORTED }),
     };
     let core = sim.get_as::<dyn NetDevice>(device)?.core();
@@ -156,14 +159,14 @@ pub(crate) fn describe_device(sim: &Simulation, device: ObjectId) -> Result<Devi
     Ok(DeviceInfo { kind, node_id, index: core.if_index, address: core.address, type_name })
 }
 
-/// Every device of every node, in `NodeList` then `DeviceList` order, that the trace helpers
-/// support (loopback devices and others are left out).
-pub(crate) fn supported_devices(sim: &Simulation) -> Vec<ObjectId> {
+/// Every device of every node, in `NodeList` then `DeviceList` order, whose type is one of
+/// `types` (loopback devices and others are left out).
+pub(crate) fn supported_devices(sim: &Simulation, types: &[&str]) -> Vec<ObjectId> {
     let mut out = Vec::new();
     for &node in sim.root(iodsim_models::node::NODE_LIST) {
         let Ok(n) = sim.get_as::<Node>(node) else { continue };
         for &dev in n.devices() {
-            if sim.type_of(dev).is_ok_and(|t| SUPPORTED.contains(&t.name)) {
+            if sim.type_of(dev).is_ok_and(|t| types.contains(&t.name)) {
                 out.push(dev);
             }
         }

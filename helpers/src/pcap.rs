@@ -1,7 +1,7 @@
 //! PCAP captures per device (ns-3 `PcapHelperForDevice::EnablePcap`): one file
 //! `<prefix>-<node id>-<device index>.pcap` per device, Ethernet link type for
-//! `ns3::CsmaNetDevice`, PPP for `ns3::PointToPointNetDevice`, nanosecond timestamps in
-//! simulated time.
+//! `ns3::CsmaNetDevice`, PPP for `ns3::PointToPointNetDevice`, radiotap (DLT 127) for
+//! `ns3::WifiNetDevice`, nanosecond timestamps in simulated time.
 //!
 //! Files are written as `<name>.partial` and renamed when completed: by [`close_traces`] or, if
 //! you do not call it, by the destroy event the first `enable_*` call registers
@@ -15,6 +15,7 @@ use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::link::PacketType;
 use iodsim_models::network::headers::EthernetHeader;
 use iodsim_models::network::{LinkType, Mac48Address, Packet, PcapError, PcapWriter};
+use iodsim_models::wifi::{fcs_of, radiotap_header, MonitorInfo, RadiotapInfo};
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
@@ -49,6 +50,19 @@ impl Capture {
             }
         }
         if let Err(e) = w.write_packet(time, packet) {
+            tracing::warn!(target: "iodsim::helpers", "{e}; later packets are not recorded");
+            self.failed = Some(e);
+        }
+    }
+}
+
+impl Capture {
+    fn record_bytes(&mut self, time: Time, bytes: &[u8]) {
+        if self.failed.is_some() {
+            return;
+        }
+        let Some(w) = self.writer.as_mut() else { return };
+        if let Err(e) = w.write_bytes(time, bytes) {
             tracing::warn!(target: "iodsim::helpers", "{e}; later packets are not recorded");
             self.failed = Some(e);
         }
@@ -93,7 +107,7 @@ pub fn enable_pcap_promiscuous(
 /// [`enable_pcap`] on every CSMA and point-to-point device of every node, in `NodeList` and
 /// `DeviceList` order (loopback devices have no capture and are skipped); returns the names.
 pub fn enable_pcap_all(sim: &mut Simulation, prefix: impl AsRef<Path>) -> Result<Vec<PathBuf>, TraceError> {
-    capture::supported_devices(sim)
+    capture::supported_devices(sim, capture::SUPPORTED)
         .into_iter()
         .map(|dev| enable(sim, dev, prefix.as_ref(), Scope::Own))
         .collect()
@@ -107,6 +121,9 @@ fn enable(
 ) -> Result<PathBuf, TraceError> {
     let info: DeviceInfo = describe_device(sim, device)?;
     let path = info.file_path(prefix, "pcap");
+    if info.kind == DeviceKind::Wifi {
+        return enable_wifi(sim, &info, path);
+    }
     let (link, source, own_address) = match (info.kind, scope) {
         // IMPORTANT: the CSMA device fires `Sniffer` for received frames after removing the
         // Ethernet header, while `PromiscSniffer` carries the whole frame at both transmission
@@ -117,6 +134,7 @@ fn enable(
         (DeviceKind::Csma, Scope::Promiscuous) => (LinkType::Ethernet, "PromiscSniffer", None),
         // A point-to-point device sees only its own frames, with the PPP header, in `Sniffer`.
         (DeviceKind::PointToPoint, _) => (LinkType::Ppp, "Sniffer", None),
+        (DeviceKind::Wifi, _) => unreachable!("handled above"),
     };
     capture::check_not_open(sim, &path)?;
     let writer = PcapWriter::create(&path, link)?;
@@ -131,6 +149,40 @@ fn enable(
             }
         },
     )?;
+    capture::register(sim, path.clone(), shared);
+    Ok(path)
+}
+
+/// A Wi-Fi capture: every PSDU the PHY sends or receives, behind a radiotap header with the
+/// rate, channel and (for receptions) signal and noise, FCS computed.
+fn enable_wifi(sim: &mut Simulation, info: &DeviceInfo, path: PathBuf) -> Result<PathBuf, TraceError> {
+    capture::check_not_open(sim, &path)?;
+    let writer = PcapWriter::create(&path, LinkType::Ieee80211Radiotap)?;
+    let shared = Rc::new(RefCell::new(Capture { writer: Some(writer), own_address: None, failed: None }));
+    for source in ["MonitorSnifferTx", "MonitorSnifferRx"] {
+        let state = shared.clone();
+        let mut frame = Vec::new();
+        sim.config().connect_without_context(
+            &format!("{}/Phy/{source}", info.base_path()),
+            move |t, m: &MonitorInfo| {
+                let Ok(mut c) = state.try_borrow_mut() else { return };
+                frame.clear();
+                frame.extend_from_slice(&radiotap_header(&RadiotapInfo {
+                    tx: m.tx,
+                    frequency_mhz: m.frequency_mhz,
+                    signal_dbm: m.signal_dbm,
+                    noise_dbm: m.noise_dbm,
+                }));
+                let at = frame.len();
+                m.packet.copy_to(&mut frame);
+                let fcs_at = frame.len().saturating_sub(4).max(at);
+                let fcs = fcs_of(&frame[at..fcs_at]);
+                frame.truncate(fcs_at);
+                frame.extend_from_slice(&fcs.to_le_bytes());
+                c.record_bytes(t, &frame);
+            },
+        )?;
+    }
     capture::register(sim, path.clone(), shared);
     Ok(path)
 }
