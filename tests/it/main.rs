@@ -9,3 +9,5 @@ mod registry;
 mod run;
 mod scenarios;
 mod tcp;
+mod tshark;
+mod wifi;

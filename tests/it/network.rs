@@ -13,7 +13,6 @@ use iodsim_models::link::{install_csma, install_point_to_point};
 use iodsim_models::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
 use iodsim_models::Node;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn out_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("iodsim-it-network-{name}-{}", std::process::id()));
@@ -21,26 +20,9 @@ fn out_dir(name: &str) -> PathBuf {
     d
 }
 
-fn tshark_available() -> bool {
-    let ok = Command::new("tshark").arg("-v").output().is_ok_and(|o| o.status.success());
-    if !ok {
-        eprintln!("NOTICE: tshark is not installed; skipping the dissector check (apt-get install tshark)");
-    }
-    ok
-}
-
 /// Per frame, the requested fields (first occurrence), checksums verified by tshark.
 fn tshark_fields(file: &Path, fields: &[&str]) -> Vec<Vec<String>> {
-    let mut cmd = Command::new("tshark");
-    cmd.arg("-r").arg(file).args(["-n", "-T", "fields", "-E", "separator=|", "-E", "occurrence=f"]);
-    cmd.args(["-o", "ip.check_checksum:TRUE", "-o", "udp.check_checksum:TRUE"]);
-    for f in fields {
-        cmd.args(["-e", f]);
-    }
-    let out = cmd.output().expect("tshark runs");
-    assert!(out.status.success(), "tshark failed: {}", String::from_utf8_lossy(&out.stderr));
-    let text = String::from_utf8(out.stdout).expect("utf-8");
-    text.lines().map(|l| l.split('|').map(str::to_owned).collect()).collect()
+    crate::tshark::fields(file, &["ip.check_checksum:TRUE", "udp.check_checksum:TRUE"], fields)
 }
 
 /// tshark 4 prints checksum status 1 for Good (older versions print the name).
@@ -114,7 +96,7 @@ fn udp_over_csma_decodes_in_tshark_with_arp_and_good_checksums() {
     let echoed = std::iter::from_fn(|| UdpSocket::recv(&mut sim, client).unwrap()).count();
     assert_eq!(echoed, 2);
     close_traces(&mut sim).unwrap();
-    if !tshark_available() {
+    if !crate::tshark::available("the dissector check") {
         return;
     }
     let fields = [
@@ -181,7 +163,7 @@ fn udp_over_point_to_point_decodes_as_ppp_with_good_checksums() {
     echo_pair(&mut sim, a, b, ips[1], 1024, &[Time::from_secs(2)]);
     sim.run().unwrap();
     sim.destroy(); // completes the files through the destroy event
-    if !tshark_available() {
+    if !crate::tshark::available("the dissector check") {
         return;
     }
     let fields = [
@@ -343,7 +325,7 @@ fn global_routes_carry_udp_across_mixed_links_and_captures_show_ttl() {
     sim.run().unwrap();
     assert!(UdpSocket::recv(&mut sim, client).unwrap().is_some(), "the echo came back across three links");
     sim.destroy();
-    if !tshark_available() {
+    if !crate::tshark::available("the dissector check") {
         return;
     }
     let frames =

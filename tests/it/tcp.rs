@@ -10,7 +10,6 @@ use iodsim_models::network::{InetSocketAddress, Ipv4Address};
 use iodsim_models::Node;
 use std::cell::RefCell;
 use std::path::Path;
-use std::process::Command;
 use std::rc::Rc;
 
 struct World {
@@ -122,30 +121,12 @@ fn set_default_segment_size_as_staticns3config_does() {
     );
 }
 
-fn tshark_available() -> bool {
-    let ok = Command::new("tshark").arg("-v").output().is_ok_and(|o| o.status.success());
-    if !ok {
-        eprintln!("NOTICE: tshark is not installed; skipping the TCP capture check (apt-get install tshark)");
-    }
-    ok
-}
-
 fn tshark_fields(file: &Path, fields: &[&str]) -> Vec<Vec<String>> {
-    let mut cmd = Command::new("tshark");
-    cmd.arg("-r").arg(file).args(["-n", "-T", "fields", "-E", "separator=|", "-E", "occurrence=f"]);
-    for pref in ["ip.check_checksum:TRUE", "tcp.check_checksum:TRUE", "tcp.relative_sequence_numbers:FALSE"] {
-        cmd.args(["-o", pref]);
-    }
-    for f in fields {
-        cmd.args(["-e", f]);
-    }
-    let out = cmd.output().expect("tshark runs");
-    assert!(out.status.success(), "tshark failed: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| l.split('|').map(str::to_owned).collect())
-        .collect()
+    crate::tshark::fields(
+        file,
+        &["ip.check_checksum:TRUE", "tcp.check_checksum:TRUE", "tcp.relative_sequence_numbers:FALSE"],
+        fields,
+    )
 }
 
 #[test]
@@ -158,7 +139,7 @@ fn pcap_of_a_bulk_transfer_decodes_with_good_tcp_checksums() {
     w.sim.run().unwrap();
     close_traces(&mut w.sim).unwrap();
     assert!(file.ends_with("bulk-0-0.pcap"), "{file:?}");
-    if !tshark_available() {
+    if !crate::tshark::available("the TCP capture check") {
         return;
     }
     let rows = tshark_fields(

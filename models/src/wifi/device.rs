@@ -155,16 +155,15 @@ pub struct WifiConfig {
 }
 
 impl WifiConfig {
-    /// `standard` with a `mac_type` MAC, default PHY attributes and ns-3's default manager
-    /// (`ns3::ConstantRateWifiManager` — ns-3's `WifiHelper` default is `IdealWifiManager`
-    /// since 3.38; IoD-Sim's scenarios always name theirs).
+    /// `standard` with a `mac_type` MAC, default PHY attributes and the station manager of
+    /// ns-3's `WifiHelper`, `ns3::IdealWifiManager` (IoD-Sim's scenarios always name theirs).
     pub fn new(standard: WifiPhyStandard, mac_type: &str) -> WifiConfig {
         WifiConfig {
             standard,
             phy_attributes: Vec::new(),
             mac_type: mac_type.to_string(),
             mac_attributes: Vec::new(),
-            manager_type: ConstantRateWifiManager::NAME.to_string(),
+            manager_type: super::manager::IdealWifiManager::NAME.to_string(),
             manager_attributes: Vec::new(),
         }
     }
