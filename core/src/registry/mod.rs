@@ -144,6 +144,8 @@ pub struct TypeInfo {
     pub(crate) constructor: Option<fn() -> Box<dyn Object>>,
     pub(crate) embed: Option<Embed>,
     pub(crate) casters: Vec<Caster>,
+    /// Index of the parent in the registry (resolved when the registry is built).
+    pub(crate) parent_index: Option<usize>,
 }
 
 impl TypeInfo {
@@ -162,6 +164,7 @@ impl TypeInfo {
             constructor: None,
             embed: None,
             casters: Vec::new(),
+            parent_index: None,
         }
     }
 
@@ -305,8 +308,49 @@ impl std::error::Error for FactoryError {}
 /// The table of every registered type.
 pub struct Registry {
     types: Vec<TypeInfo>,
-    by_name: HashMap<&'static str, usize>,
-    by_rust: HashMap<RustTypeId, usize>,
+    by_name: HashMap<&'static str, usize, FastHash>,
+    by_rust: HashMap<RustTypeId, usize, FastHash>,
+}
+
+/// The registry's maps are read on every typed object access (`get_as`, casts to interfaces),
+/// with keys the program itself defines: a multiply-rotate hash (the "Fx" hash of rustc) costs a
+/// few instructions where the default SipHash costs a hundred.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct FastHash;
+
+impl std::hash::BuildHasher for FastHash {
+    type Hasher = FxHasher;
+    fn build_hasher(&self) -> FxHasher {
+        FxHasher(0)
+    }
+}
+
+pub(crate) struct FxHasher(u64);
+
+impl std::hash::Hasher for FxHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_u128(&mut self, v: u128) {
+        self.write_u64(v as u64);
+        self.write_u64((v >> 64) as u64);
+    }
+    fn write_usize(&mut self, v: usize) {
+        self.write_u64(v as u64);
+    }
+    fn write_u8(&mut self, v: u8) {
+        self.write_u64(u64::from(v));
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
 }
 
 static REGISTRY: Lazy<Registry> = Lazy::new(|| match Registry::build() {
@@ -336,8 +380,8 @@ impl Registry {
     pub fn from_infos(mut types: Vec<TypeInfo>) -> Result<Registry, Vec<RegistryError>> {
         types.sort_by(|a, b| a.name.cmp(b.name));
         let mut problems = Vec::new();
-        let mut by_name = HashMap::new();
-        let mut by_rust = HashMap::new();
+        let mut by_name = HashMap::with_hasher(FastHash);
+        let mut by_rust = HashMap::with_hasher(FastHash);
         for (i, t) in types.iter().enumerate() {
             for name in std::iter::once(&t.name).chain(&t.aliases) {
                 if by_name.insert(*name, i).is_some() {
@@ -345,6 +389,9 @@ impl Registry {
                 }
             }
             by_rust.insert(t.rust_type, i);
+        }
+        for t in types.iter_mut() {
+            t.parent_index = t.parent.and_then(|p| by_name.get(p).copied());
         }
         let mut reg = Registry { types, by_name, by_rust };
         reg.check(&mut problems);
@@ -490,9 +537,7 @@ impl Registry {
 
     /// The type and its ancestors, most derived first.
     pub fn ancestors<'a>(&'a self, t: &'a TypeInfo) -> impl Iterator<Item = &'a TypeInfo> + 'a {
-        std::iter::successors(Some(t), move |c| {
-            c.parent.and_then(|p| self.by_name.get(p)).map(|&i| &self.types[i])
-        })
+        std::iter::successors(Some(t), move |c| c.parent_index.map(|i| &self.types[i]))
     }
 
     /// Whether `name` is `base` or derives from it (through parents and aliases).
