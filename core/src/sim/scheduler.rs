@@ -1,4 +1,4 @@
-//! The event queue: a 4-ary min-heap of small keys, plus a slab holding the pending actions.
+//! The event queue: a calendar queue of small keys, plus a slab holding the pending actions.
 //!
 //! IMPORTANT: the ordering contract of the whole simulator lives here. Events run in
 //! non-decreasing time; events with equal times run in the order they were scheduled (FIFO by a
@@ -14,7 +14,12 @@
 //! events (many nodes with the same timer) appends in O(1). Keys are 24 bytes and compare as
 //! one 128-bit integer; the actions stay in the slab and never move while they wait. A binary
 //! heap, a 4-ary heap and a radix heap were measured and were slower on the steady-state
-//! workload.
+//! workload (re-measured with the Wi-Fi bench, 2026-12-15: a 4-ary heap ran the hold model at
+//! 9.5 M events/s against 18.6 M, and the Wi-Fi and UDP benches within 3 % of this queue).
+//! Bursts of nearly simultaneous events spaced by long silences (a Wi-Fi frame reaching 100
+//! receivers, then nothing for a millisecond) are the calendar queue's weak case: the day length
+//! is estimated from distinct instants with Brown's trimming of long gaps, and re-estimated when
+//! insertions keep walking long bucket lists.
 
 use crate::time::Time;
 
@@ -198,6 +203,8 @@ struct CalendarQueue {
     tails: Vec<u32>,
     /// Pops that had to search for the minimum since the last resize.
     misses: u32,
+    /// Insertions that walked a long bucket list since the last resize.
+    crowded: u32,
     nodes: Vec<CalNode>,
     free: Vec<u32>,
     /// Day length (ns), at least 1.
@@ -208,6 +215,9 @@ struct CalendarQueue {
 }
 
 const NIL: u32 = u32::MAX;
+
+/// A sorted insertion that walks more than this many keys of one bucket counts as crowded.
+const CROWDED_STEPS: u32 = 16;
 
 #[derive(Clone, Copy)]
 struct CalNode {
@@ -221,6 +231,7 @@ impl Default for CalendarQueue {
             heads: vec![NIL; 2],
             tails: vec![NIL; 2],
             misses: 0,
+            crowded: 0,
             nodes: Vec::new(),
             free: Vec::new(),
             width: 1 << 20,
@@ -263,15 +274,26 @@ impl CalendarQueue {
         }
         let mut prev = NIL;
         let mut cur = self.heads[b];
+        let mut steps = 0u32;
         while cur != NIL && self.nodes[cur as usize].key.order() < order {
             prev = cur;
             cur = self.nodes[cur as usize].next;
+            steps += 1;
         }
         self.nodes[node as usize].next = cur;
         if prev == NIL {
             self.heads[b] = node;
         } else {
             self.nodes[prev as usize].next = node;
+        }
+        // A day far longer than the spacing of a burst (timers 1 ms apart, then 200 frame events
+        // within 300 µs) piles the burst into one bucket, and every out-of-order insertion walks
+        // it: re-estimate the day length from the events now pending.
+        if steps > CROWDED_STEPS {
+            self.crowded += 1;
+            if self.crowded > 8 {
+                self.resize(self.heads.len());
+            }
         }
     }
 
@@ -361,12 +383,30 @@ impl CalendarQueue {
     fn resize(&mut self, n: usize) {
         let mut keys: Vec<Key> = self.keys().collect();
         keys.sort_unstable_by_key(Key::order);
-        let sample = &keys[..keys.len().min(25)];
-        let gaps: Vec<u64> = sample.windows(2).map(|w| w[1].time - w[0].time).filter(|g| *g > 0).collect();
+        // The gaps between the first 25 distinct instants (a burst of simultaneous keys says
+        // nothing about the spacing), without the gaps over twice their mean (Brown's
+        // trimming: one long silence must not set the day length of the bursts around it).
+        let mut gaps: Vec<u64> = Vec::with_capacity(24);
+        let mut last = None;
+        for k in &keys {
+            if let Some(prev) = last {
+                if k.time > prev {
+                    gaps.push(k.time - prev);
+                    if gaps.len() == 24 {
+                        break;
+                    }
+                }
+            }
+            last = Some(k.time);
+        }
         if !gaps.is_empty() {
-            self.width = (gaps.iter().sum::<u64>() / gaps.len() as u64).max(1);
+            let mean = gaps.iter().sum::<u64>() / gaps.len() as u64;
+            let kept: Vec<u64> = gaps.iter().copied().filter(|&g| g <= 2 * mean).collect();
+            let trimmed = if kept.is_empty() { mean } else { kept.iter().sum::<u64>() / kept.len() as u64 };
+            self.width = trimmed.max(1);
         }
         self.misses = 0;
+        self.crowded = 0;
         self.heads = vec![NIL; n.next_power_of_two()];
         self.tails = vec![NIL; n.next_power_of_two()];
         self.nodes.clear();
