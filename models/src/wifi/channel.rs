@@ -397,6 +397,10 @@ pub fn transmit(
         arrivals.push((r, delay, rx_dbm));
     }
     let n = arrivals.len();
+    // Scheduled in time order (stable: equal delays keep attachment order, so the run order is
+    // the same as scheduling in attachment order); the event queue appends in-order keys in
+    // O(1) where out-of-order ones are sorted into place.
+    arrivals.sort_by_key(|a| a.1);
     for &(r, delay, rx_power_dbm) in &arrivals {
         let arrival = RxArrival {
             channel,

@@ -336,10 +336,13 @@ pub fn nist_coded_ber(p: f64, rate: CodeRate) -> f64 {
         CodeRate::R3_4 => (3.0, SPECTRUM_3_4),
         CodeRate::R5_6 => (5.0, SPECTRUM_5_6),
     };
-    let mut sum: f64 =
-        terms.iter().enumerate().map(|(i, b)| b * d_base.powi((dfree + i as u32) as i32)).sum();
-    if rate == CodeRate::R1_2 {
-        sum += SPECTRUM_1_2_TAIL.iter().enumerate().map(|(i, b)| b * d_base.powi(20 + i as i32)).sum::<f64>();
+    // Σ B_d·D^d with the powers built up by multiplication (this runs for every received chunk).
+    let mut power = d_base.powi(dfree as i32);
+    let mut sum = 0.0;
+    let tail: &[f64] = if rate == CodeRate::R1_2 { &SPECTRUM_1_2_TAIL } else { &[] };
+    for b in terms.iter().chain(tail) {
+        sum += b * power;
+        power *= d_base;
     }
     (sum / (2.0 * k)).min(1.0)
 }

@@ -339,12 +339,17 @@ impl InterferenceHelper {
         if !self.is_busy(t, threshold_dbm) {
             return None;
         }
-        let mut changes: Vec<Time> =
-            self.signals.iter().flat_map(|s| [s.start, s.end]).filter(|&c| c > t).collect();
-        changes.sort_unstable();
-        changes.dedup();
-        // The total power drops to zero after the last end, so the walk always finds an instant.
-        changes.into_iter().find(|&c| !self.is_busy(c, threshold_dbm))
+        // The power can only fall where a signal ends: walk the ends after `t` in time order
+        // (without collecting them; a receiver hears few signals at once). It is zero after the
+        // last end, so the walk always finds an instant.
+        let mut cur = t;
+        loop {
+            let next = self.signals.iter().map(|s| s.end).filter(|&e| e > cur).min()?;
+            if !self.is_busy(next, threshold_dbm) {
+                return Some(next);
+            }
+            cur = next;
+        }
     }
 
     /// How long the medium stays busy from `t` for `threshold_dbm` (zero when idle).
