@@ -120,3 +120,35 @@ fn errors_name_the_json_pointer_the_value_and_what_was_expected() {
     assert!(at("/drone").contains("did you mean \"drones\""));
     assert!(e.to_string().starts_with("t.json: "), "{e}");
 }
+
+/// `paper_s1.json` unmodified: the three drones associate with the ZSP's AP over 802.11n at
+/// 2.4 GHz (DSSS 1 Mb/s), find the telemetry server by broadcast HELLO, and stream UPDATEs to it
+/// every 0.3 s until the end (the paper's behaviour; the reference, with its shared random
+/// stream and its default StopTime, sends none).
+#[test]
+fn paper_s1_runs_unmodified_and_the_drones_stream_telemetry() {
+    use iodsim_models::applications::DroneClientApplication;
+    let Some(file) = shared_scenarios().into_iter().find(|f| f.ends_with("paper_s1.json")) else { return };
+    let mut s = load(&file, Options::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.wifi_devices.len(), 4);
+    let assoc = s.sim.config().get("/NodeList/*/DeviceList/0/$ns3::WifiNetDevice/Mac/Ssid").unwrap();
+    assert!(assoc.iter().all(|(_, v)| v.to_string() == "wifi-default"), "{assoc:?}");
+    s.sim.run().unwrap();
+    assert_eq!(s.sim.now(), s.duration);
+    for &drone in &s.drones {
+        let node = s.sim.get_as::<iodsim_models::Node>(drone).unwrap();
+        let app = node.applications()[0];
+        let c = s.sim.get::<DroneClientApplication>(app).unwrap();
+        let connected = c.connected_at().expect("the drone found the server").as_secs_f64();
+        assert!(connected < 2.0, "connected at {connected} s");
+        // UPDATEs every 0.3 s from connection to the end (51 s), nearly all acknowledged.
+        let expected = ((51.0 - connected) / 0.3) as u64;
+        assert!(c.updates_sent() + 2 >= expected, "{} updates, expected about {expected}", c.updates_sent());
+        assert!(
+            c.update_acks() as f64 >= 0.95 * c.updates_sent() as f64,
+            "{} of {} acknowledged",
+            c.update_acks(),
+            c.updates_sent()
+        );
+    }
+}

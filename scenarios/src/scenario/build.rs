@@ -3,6 +3,7 @@
 use super::diagnostics::{show, Diagnostics, ScenarioErrors};
 use super::jsonc;
 use super::model::{factory, unknown_type_message};
+use super::stack::{Stacks, WifiDeviceInfo};
 use iodsim_core::attribute::{AttrInput, BoxValue};
 use iodsim_core::config::ConfigError;
 use iodsim_core::registry::FactoryError;
@@ -87,6 +88,8 @@ pub struct Scenario {
     pub remotes: Vec<ObjectId>,
     /// The energy wiring of each drone (same order as `drones`), if it has a battery.
     pub energy: Vec<Option<DroneEnergy>>,
+    /// The Wi-Fi devices, in installation order, with what names their trace files.
+    pub wifi_devices: Vec<WifiDeviceInfo>,
 }
 
 /// Reads and builds a scenario file.
@@ -111,6 +114,7 @@ pub fn build(doc: &Value, file: &Path, options: Options) -> Result<Scenario, Sce
     }
     let mut b = Builder {
         d,
+        stacks: Stacks::default(),
         sim: Simulation::with_seed(options.seed, options.run),
         drones: Vec::new(),
         zsps: Vec::new(),
@@ -144,7 +148,7 @@ pub fn build(doc: &Value, file: &Path, options: Options) -> Result<Scenario, Sce
     if let Some(world) = b.d.member(doc, "", "world", false) {
         b.world(world);
     }
-    b.layers(doc);
+    b.stacks = Stacks::read(&mut b.d, &mut b.sim, doc);
     for (group, key) in [(Group::Node, "nodes"), (Group::Drone, "drones"), (Group::Zsp, "ZSPs")] {
         for (i, e) in b.d.array(doc, "", key, false).iter().enumerate() {
             b.entity(group, i, e, &format!("/{key}/{i}"));
@@ -153,7 +157,7 @@ pub fn build(doc: &Value, file: &Path, options: Options) -> Result<Scenario, Sce
     for (i, r) in b.d.array(doc, "", "remotes", false).iter().enumerate() {
         b.remote(r, &format!("/remotes/{i}"));
     }
-    let Builder { d, mut sim, drones, zsps, remotes, mut energy } = b;
+    let Builder { d, stacks, mut sim, drones, zsps, remotes, mut energy } = b;
     energy.resize(drones.len(), None);
     d.finish(file.to_path_buf())?;
     let duration = Time::from_secs_f64(duration.unwrap_or(0.0));
@@ -170,6 +174,7 @@ pub fn build(doc: &Value, file: &Path, options: Options) -> Result<Scenario, Sce
         zsps,
         remotes,
         energy,
+        wifi_devices: stacks.wifi_devices,
     })
 }
 
@@ -182,6 +187,7 @@ enum Group {
 
 struct Builder {
     d: Diagnostics,
+    stacks: Stacks,
     sim: Simulation,
     drones: Vec<ObjectId>,
     zsps: Vec<ObjectId>,
@@ -348,33 +354,6 @@ impl Builder {
         }
     }
 
-    /// Protocol layers need the radios (Wi-Fi, LTE), which iodsim does not have yet.
-    fn layers(&mut self, doc: &Value) {
-        for key in ["phyLayer", "macLayer"] {
-            if self.d.member(doc, "", key, true).is_none() {
-                continue;
-            }
-            for (i, layer) in self.d.array(doc, "", key, true).iter().enumerate() {
-                let at = format!("/{key}/{i}");
-                match self.d.string(layer, &at, "type", true) {
-                    Some("none") | None => {}
-                    Some(t) => self.d.error(
-                        format!("{at}/type"),
-                        format!(
-                            "{key} type {t:?} is not supported yet: iodsim does not model Wi-Fi or LTE yet"
-                        ),
-                    ),
-                }
-            }
-        }
-        for (i, _) in self.d.array(doc, "", "networkLayer", false).iter().enumerate() {
-            self.d.error(
-                format!("/networkLayer/{i}"),
-                "network layers are not supported yet: iodsim has no Wi-Fi or LTE devices to put them on yet",
-            );
-        }
-    }
-
     fn entity(&mut self, group: Group, index: usize, e: &Value, at: &str) {
         let node = match group {
             Group::Node => self.sim.root(iodsim_models::node::NODE_LIST)[index],
@@ -388,10 +367,12 @@ impl Builder {
         if let Some(m) = self.d.member(e, at, "mobilityModel", true) {
             self.mobility(node, m, &format!("{at}/mobilityModel"));
         }
-        for (i, dev) in self.d.array(e, at, "netDevices", false).iter().enumerate() {
-            let t = dev.get("type").map(show).unwrap_or_else(|| "(no type)".into());
-            self.d.error(format!("{at}/netDevices/{i}/type"), format!("net device type {t} is not supported yet: iodsim does not model Wi-Fi or LTE devices yet"));
-        }
+        let key = match group {
+            Group::Node => "nodes",
+            Group::Drone => "drones",
+            Group::Zsp => "ZSPs",
+        };
+        self.stacks.install_devices(&mut self.d, &mut self.sim, node, e, at, (key, index));
         self.applications(node, e, at);
         if group == Group::Drone {
             self.drone_parts(node, e, at);

@@ -9,6 +9,8 @@ mod build;
 mod diagnostics;
 pub mod jsonc;
 mod model;
+mod stack;
 
 pub use build::{build, load, Options, Scenario};
 pub use diagnostics::{Diagnostic, Diagnostics, ScenarioErrors};
+pub use stack::WifiDeviceInfo;

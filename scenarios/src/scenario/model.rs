@@ -10,12 +10,11 @@ use serde_json::Value;
 /// The model families iodsim does not have yet, by name pattern, with the capability that
 /// brings them; a scenario naming one gets "not supported yet" instead of "unknown type".
 const PLANNED: &[(&str, &str)] = &[
-    ("Wifi", "Wi-Fi"),
-    ("Yans", "Wi-Fi"),
+    ("Minstrel", "Minstrel rate control"),
+    ("SpectrumWifi", "the spectrum Wi-Fi PHY"),
     ("Lte", "LTE"),
     ("Epc", "LTE"),
-    ("PropagationLossModel", "radio propagation"),
-    ("PropagationDelayModel", "radio propagation"),
+    ("Spectrum", "spectrum channels (LTE)"),
     ("Application", "the IoD applications"),
     ("Tcp", "TCP"),
     ("Antenna", "radio antennas"),
