@@ -5,6 +5,7 @@ mod determinism;
 mod fuzz_scenarios;
 mod network;
 mod reference_trajectories;
+mod reference_wifi;
 mod registry;
 mod run;
 mod scenarios;

@@ -4,6 +4,7 @@ mod progress;
 mod record;
 mod report;
 mod results;
+mod routing;
 
 pub use record::{Recorder, Sample, StateChange};
 pub use report::cpp_default;
@@ -56,10 +57,15 @@ pub fn run(mut s: Scenario, options: &RunOptions) -> std::io::Result<RunSummary>
     let drones: Vec<_> = s.drones.iter().copied().zip(s.energy.iter().copied()).collect();
     let recorder = Recorder::attach(&mut s.sim, drones, options.sample_interval);
     progress::Progress::attach(&progress, &mut s.sim);
+    let tables = if s.log_on_file { Some(traces(&mut s, &dir)?) } else { None };
     let wall = Instant::now();
     let _log = LogGuard::install(&s.log_components, if s.log_on_file { Some(dir.as_path()) } else { None })?;
     s.sim.run().map_err(|e| std::io::Error::other(e.to_string()))?;
     recorder.borrow_mut().sample(&s.sim);
+    iodsim_helpers::close_traces(&mut s.sim).map_err(|e| std::io::Error::other(e.to_string()))?;
+    if let Some(tables) = tables {
+        write_atomic(&dir, "ipv4-routing-tables.txt", tables.borrow().as_bytes())?;
+    }
     let wall_seconds = wall.elapsed().as_secs_f64();
     let log = progress.borrow_mut().finish(&ctime(&chrono::Local::now()));
     write_atomic(&dir, "progress.log", &log)?;
@@ -79,6 +85,26 @@ pub fn run(mut s: Scenario, options: &RunOptions) -> std::io::Result<RunSummary>
         wall_seconds,
         simulated_seconds: s.sim.now().as_secs_f64(),
     })
+}
+
+/// The traces of `logOnFile`: a radiotap PCAP per Wi-Fi device
+/// (`wifi-phy-<stack>-<group>-host-<node id>-<device index>.pcap`, as the reference names them)
+/// and the routing tables at t = 1 s (returned, written after the run).
+fn traces(s: &mut Scenario, dir: &Path) -> std::io::Result<Rc<RefCell<String>>> {
+    for w in &s.wifi_devices {
+        let prefix = dir.join(format!("wifi-phy-{}-{}-host", w.stack, w.group));
+        iodsim_helpers::enable_pcap(&mut s.sim, w.device, prefix)
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
+    }
+    let tables = Rc::new(RefCell::new(String::new()));
+    let t = tables.clone();
+    let has_networks = !s.wifi_devices.is_empty();
+    if has_networks && s.duration >= routing::PRINT_AT {
+        s.sim
+            .schedule_at(routing::PRINT_AT, move |sim| *t.borrow_mut() = routing::routing_tables(sim))
+            .expect("1 s is not in the past before the run");
+    }
+    Ok(tables)
 }
 
 /// C `ctime()` text without the newline, as ns-3's progress lines use it.

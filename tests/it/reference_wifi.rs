@@ -1,0 +1,63 @@
+//! `simple_wifi.json` against the reference's outputs of the same file
+//! (`../shared/iodsim-reference-results/simple_wifi`): the routing tables byte for byte, and the
+//! frames of the ZSP's radiotap capture counted by kind.
+//!
+//! Tolerances: beacons and the other management frames must match exactly (AP beacons every
+//! 102.4 ms, one association per drone); UDP data frames within 2 % (the reference's shared
+//! random stream delays association by a few beacons; the telemetry is the same); ACKs within
+//! 3 %. ARP and ICMP differ by a handful of frames (ARP cache timing; an ICMP unreachable after
+//! the reference's server stops) and are not compared.
+
+use iodsim_scenarios::run::{run, RunOptions};
+use iodsim_scenarios::scenario::{load, Options};
+use std::path::{Path, PathBuf};
+
+fn reference_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/iodsim-reference-results/simple_wifi")
+}
+
+fn count(file: &Path, filter: &str) -> usize {
+    let out = std::process::Command::new("tshark")
+        .arg("-r")
+        .arg(file)
+        .args(["-Y", filter, "-T", "fields", "-e", "frame.number"])
+        .output()
+        .expect("tshark runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).lines().count()
+}
+
+#[test]
+fn simple_wifi_matches_the_reference_routing_and_frame_counts() {
+    let reference = reference_dir();
+    let scenario =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/iodsim-scenarios/simple_wifi.json");
+    if !reference.exists() || !scenario.exists() {
+        eprintln!("skipped: the shared reference results are not here");
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("iodsim-it-ref-wifi-{}", std::process::id()));
+    let s = load(&scenario, Options::default()).unwrap_or_else(|e| panic!("{e}"));
+    let options = RunOptions { results_dir: Some(dir.clone()), progress: false, ..RunOptions::default() };
+    let summary = run(s, &options).unwrap();
+    let ours = std::fs::read_to_string(summary.results.join("ipv4-routing-tables.txt")).unwrap();
+    let theirs = std::fs::read_to_string(reference.join("raw/ipv4-routing-tables.txt")).unwrap();
+    assert_eq!(ours, theirs, "routing tables");
+    if !crate::tshark::available("the reference frame counts") {
+        return;
+    }
+    let (a, b) = (
+        summary.results.join("wifi-phy-0-ZSPs-host-2-0.pcap"),
+        reference.join("raw/wifi-phy-0-ZSPs-host-2-0.pcap"),
+    );
+    let within = |filter: &str, tolerance: f64| {
+        let (x, y) = (count(&a, filter), count(&b, filter));
+        assert!(y > 0, "{filter}: the reference has none");
+        let rel = (x as f64 - y as f64).abs() / y as f64;
+        assert!(rel <= tolerance, "{filter}: {x} frames here, {y} in the reference");
+    };
+    within("wlan.fc.type_subtype == 0x0008", 0.0);
+    within("wlan.fc.type == 0", 0.0);
+    within("udp", 0.02);
+    within("wlan.fc.type_subtype == 0x001d", 0.03);
+}
