@@ -66,6 +66,22 @@ pub fn noise_floor_w(width_hz: f64, noise_figure_db: f64) -> f64 {
     BOLTZMANN * NOISE_TEMPERATURE_K * width_hz * db_to_ratio(noise_figure_db)
 }
 
+/// Probability that the part of a signal within `[from, to)` is received, given its `chunks`
+/// (in time order, as [`InterferenceHelper::sinr_chunks`] gives them): the product over the
+/// chunks' overlaps with the window of `chunk_success(sinr, overlap)`, each clamped to [0, 1].
+pub fn window_success<F>(chunks: &[SinrChunk], from: Time, to: Time, chunk_success: F) -> f64
+where
+    F: Fn(f64, Time) -> f64,
+{
+    chunks
+        .iter()
+        .filter_map(|c| {
+            let (a, b) = (c.start.max(from), c.end.min(to));
+            (a < b).then(|| chunk_success(c.sinr, b - a).clamp(0.0, 1.0))
+        })
+        .product()
+}
+
 /// A signal recorded by an [`InterferenceHelper`]; ids are given in the order signals are
 /// added, starting at 0, and are never reused by the same helper.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -308,6 +324,35 @@ impl InterferenceHelper {
             .collect())
     }
 
+    /// [`InterferenceHelper::sinr_chunks`] into `out` (cleared first), with `cuts` as scratch
+    /// space: the allocation-free form a PHY calls for every reception.
+    pub fn sinr_chunks_into(
+        &self,
+        id: SignalId,
+        cuts: &mut Vec<Time>,
+        out: &mut Vec<SinrChunk>,
+    ) -> Result<(), InterferenceError> {
+        let s = *self.signal(id)?;
+        cuts.clear();
+        out.clear();
+        cuts.extend([s.start, s.end]);
+        for o in self.signals.iter().filter(|o| o.id != id) {
+            for t in [o.start, o.end] {
+                if s.start < t && t < s.end {
+                    cuts.push(t);
+                }
+            }
+        }
+        cuts.sort_unstable();
+        cuts.dedup();
+        let noise = self.noise_floor_w();
+        out.extend(cuts.windows(2).map(|w| {
+            let interference_w = self.power_at_w(w[0], Some(id));
+            SinrChunk { start: w[0], end: w[1], interference_w, sinr: s.power_w / (noise + interference_w) }
+        }));
+        Ok(())
+    }
+
     /// Probability that signal `id` is received correctly over `[from, to)`: the product over
     /// its chunks of `chunk_success(sinr, duration)`, the probability that one chunk of that
     /// SINR (linear) and length is received without error (an error-rate model turns the
@@ -323,7 +368,7 @@ impl InterferenceHelper {
         F: Fn(f64, Time) -> f64,
     {
         let chunks = self.sinr_chunks_in(id, from, to)?;
-        Ok(chunks.iter().map(|c| chunk_success(c.sinr, c.duration()).clamp(0.0, 1.0)).product())
+        Ok(window_success(&chunks, from, to, chunk_success))
     }
 
     /// Energy detection: whether the total power on the medium at `t` (every signal, no noise)

@@ -39,8 +39,8 @@ pub use error_rate::{
 };
 pub use frame::{fcs_of, radiotap_header, FrameKind, MgmtBody, RadiotapInfo, WifiMacHeader, WifiMacTrailer};
 pub use interference::{
-    db_to_ratio, dbm_to_w, noise_floor_w, ratio_to_db, w_to_dbm, InterferenceError, InterferenceHelper,
-    Signal, SignalId, SinrChunk, BOLTZMANN, DEFAULT_NOISE_FIGURE_DB, NOISE_TEMPERATURE_K,
+    db_to_ratio, dbm_to_w, noise_floor_w, ratio_to_db, w_to_dbm, window_success, InterferenceError,
+    InterferenceHelper, Signal, SignalId, SinrChunk, BOLTZMANN, DEFAULT_NOISE_FIGURE_DB, NOISE_TEMPERATURE_K,
 };
 pub use mac::{AdhocWifiMac, ApWifiMac, MacCore, Role, StaLink, StaWifiMac, WifiMac};
 pub use manager::{ConstantRateWifiManager, IdealWifiManager, OptionalWifiMode, WifiRemoteStationManager};

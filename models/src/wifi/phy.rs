@@ -32,7 +32,9 @@
 
 use super::channel::{self, RxArrival, RxParams, TxSignal, WifiEndpoint};
 use super::error_rate::{ErrorRateModel, TxParams};
-use super::interference::{dbm_to_w, ratio_to_db, w_to_dbm, InterferenceHelper, SignalId};
+use super::interference::{
+    dbm_to_w, ratio_to_db, w_to_dbm, window_success, InterferenceHelper, SignalId, SinrChunk,
+};
 use super::mode::{check_mode, ModulationClass, WifiMode};
 use super::standard::{OperatingChannel, WifiPhyBand, WifiPhyStandard, WifiStandard};
 use super::timing::{header_mode, payload_duration, ppdu_duration, preamble_and_header, TxVector};
@@ -381,6 +383,8 @@ pub struct YansWifiPhy {
     tx_end: Time,
     rx: Option<Reception>,
     notified_busy_until: Time,
+    /// Reused buffers of the SINR chunk computation (cut instants, chunks).
+    scratch: (Vec<Time>, Vec<SinrChunk>),
     // Traces.
     phy_tx_begin: TracedCallback<(Packet, f64)>,
     phy_rx_begin: TracedCallback<Packet>,
@@ -422,6 +426,7 @@ impl Default for YansWifiPhy {
             tx_end: Time::ZERO,
             rx: None,
             notified_busy_until: Time::ZERO,
+            scratch: (Vec::new(), Vec::new()),
             phy_tx_begin: TracedCallback::default(),
             phy_rx_begin: TracedCallback::default(),
             phy_rx_end: TracedCallback::default(),
@@ -925,8 +930,14 @@ fn start_reception(
     });
 }
 
-/// The probability that the header and the payload of `rx` were received.
-fn success_probability(sim: &Simulation, p: &YansWifiPhy, rx: &Reception) -> (f64, f64) {
+/// The probability that the header and the payload of `rx` were received, from the chunks of
+/// constant SINR over the whole PPDU.
+fn success_probability(
+    sim: &Simulation,
+    p: &YansWifiPhy,
+    rx: &Reception,
+    chunks: &[SinrChunk],
+) -> (f64, f64) {
     let tx = &rx.ppdu.tx;
     let model = p.error_rate_model.and_then(|m| sim.get_as::<dyn ErrorRateModel>(m).ok());
     let chunk = |mode: WifiMode, tx: &TxVector| {
@@ -957,20 +968,22 @@ fn success_probability(sim: &Simulation, p: &YansWifiPhy, rx: &Reception) -> (f6
     let header_from = rx.start + us(training);
     let header_to = (header_from + us(header_len)).min(rx.end);
     let payload_from = (rx.start + preamble_and_header(tx)).min(rx.end);
-    let ih = &p.interference;
-    let hmode = header_mode(tx);
-    let header = ih.success_probability(rx.signal, header_from, header_to, chunk(hmode, tx)).unwrap_or(0.0);
-    let payload = ih.success_probability(rx.signal, payload_from, rx.end, chunk(tx.mode, tx)).unwrap_or(0.0);
+    let header = window_success(chunks, header_from, header_to, chunk(header_mode(tx), tx));
+    let payload = window_success(chunks, payload_from, rx.end, chunk(tx.mode, tx));
     (header, payload)
 }
 
 /// The end of a PPDU the PHY was locked on to: decide, trace, tell the MAC.
 fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let now = sim.now();
-    let Ok(p) = sim.get::<YansWifiPhy>(phy) else { return };
+    let Ok(p) = sim.get_mut::<YansWifiPhy>(phy) else { return };
     let Some(rx) = p.rx.clone() else { return };
-    let (header, payload) = if rx.decodable { success_probability(sim, p, &rx) } else { (0.0, 0.0) };
-    let chunks = p.interference.sinr_chunks(rx.signal).unwrap_or_default();
+    let (mut cuts, mut chunks) = std::mem::take(&mut p.scratch);
+    let p = sim.get::<YansWifiPhy>(phy).expect("looked up above");
+    if p.interference.sinr_chunks_into(rx.signal, &mut cuts, &mut chunks).is_err() {
+        chunks.clear();
+    }
+    let (header, payload) = if rx.decodable { success_probability(sim, p, &rx, &chunks) } else { (0.0, 0.0) };
     let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
     p.rx = None;
     let u = p.draw.as_mut().map_or(0.5, RandomVariable::value);
@@ -986,6 +999,7 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
         None
     };
     if let Some(reason) = reason {
+        p.scratch = (cuts, chunks);
         p.phy_rx_drop.fire(now, &(psdu, reason));
         notify(sim, listener, PhyEvent::RxFailed);
         notify_busy(sim, phy);
@@ -999,6 +1013,7 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
     } else {
         0.0
     };
+    p.scratch = (cuts, chunks);
     let noise_w = p.interference.noise_floor_w() + mean_interference;
     let frequency_mhz = p.frequency_mhz();
     p.phy_rx_end.fire(now, &psdu);
