@@ -121,6 +121,8 @@ pub struct WifiMacHeader {
     pub to_ds: bool,
     /// From the distribution system (AP → station).
     pub from_ds: bool,
+    /// More fragments of this MSDU follow.
+    pub more_fragments: bool,
     /// A retransmission.
     pub retry: bool,
     /// Duration/ID field: the NAV others set (µs).
@@ -154,6 +156,7 @@ impl WifiMacHeader {
             kind,
             to_ds: false,
             from_ds: false,
+            more_fragments: false,
             retry: false,
             duration_us,
             addr1: ra,
@@ -176,6 +179,7 @@ impl WifiMacHeader {
             kind,
             to_ds: false,
             from_ds: false,
+            more_fragments: false,
             retry: false,
             duration_us: 0,
             addr1,
@@ -218,7 +222,10 @@ impl Header for WifiMacHeader {
     fn serialize(&self, b: &mut [u8]) {
         let (t, s) = self.kind.type_subtype();
         b[0] = (t << 2) | (s << 4);
-        b[1] = u8::from(self.to_ds) | (u8::from(self.from_ds) << 1) | (u8::from(self.retry) << 3);
+        b[1] = u8::from(self.to_ds)
+            | (u8::from(self.from_ds) << 1)
+            | (u8::from(self.more_fragments) << 2)
+            | (u8::from(self.retry) << 3);
         b[2..4].copy_from_slice(&self.duration_us.to_le_bytes());
         b[4..10].copy_from_slice(&self.addr1.0);
         if self.kind == FrameKind::Rts {
@@ -256,6 +263,7 @@ impl Header for WifiMacHeader {
         let mut h = WifiMacHeader::control(kind, mac(4), None, u16::from_le_bytes([b[2], b[3]]));
         h.to_ds = b[1] & 1 != 0;
         h.from_ds = b[1] & 2 != 0;
+        h.more_fragments = b[1] & 4 != 0;
         h.retry = b[1] & 8 != 0;
         let size = h.serialized_size();
         HeaderError::need("WifiMacHeader", size, b)?;
@@ -301,9 +309,10 @@ impl fmt::Display for WifiMacHeader {
             }
             _ => write!(
                 f,
-                "ToDS={}, FromDS={}, MoreFrag=0, Retry={}, Duration/ID={}us, DA={}, SA={}, BSSID={}, FragNumber={}, SeqNumber={}",
+                "ToDS={}, FromDS={}, MoreFrag={}, Retry={}, Duration/ID={}us, DA={}, SA={}, BSSID={}, FragNumber={}, SeqNumber={}",
                 u8::from(self.to_ds),
                 u8::from(self.from_ds),
+                u8::from(self.more_fragments),
                 u8::from(self.retry),
                 self.duration_us,
                 self.destination(),
@@ -635,6 +644,8 @@ mod tests {
         let mut data = WifiMacHeader::new(FrameKind::QosData, mac(1), mac(2), mac(3));
         data.to_ds = true;
         data.retry = true;
+        data.more_fragments = true;
+        data.fragment = 3;
         data.sequence = 4095;
         data.tid = 0;
         data.duration_us = 44;

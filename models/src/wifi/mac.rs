@@ -23,8 +23,15 @@
 //! (management). The transmit queue holds at most `MaxQueueSize` frames for at most
 //! `MaxQueueDelay` (ns-3 `WifiMacQueue`: 500 packets, 500 ms).
 //!
-//! Not modelled (said in docs/differences.md): fragmentation, A-MPDU/A-MSDU aggregation and
-//! block ACK, the other three EDCA categories, power save.
+//! **Fragmentation.** A unicast data MPDU longer than the manager's `FragmentationThreshold` is
+//! sent as fragments of at most that size (same sequence number, fragment numbers from 0, "more
+//! fragments" on all but the last), each acknowledged, the next following SIFS after the ACK
+//! without contending again (a fragment burst); the duration field of a fragment reserves the
+//! medium up to the next fragment's ACK. A lost fragment is retried after backoff like any
+//! frame. The receiver reassembles them in order.
+//!
+//! Not modelled (said in docs/differences.md): A-MPDU/A-MSDU aggregation and block ACK, the
+//! other three EDCA categories, power save.
 
 use super::frame::{capability, rate_octet, FrameKind, MgmtBody, WifiMacHeader, WifiMacTrailer};
 use super::manager::WifiRemoteStationManager;
@@ -206,8 +213,14 @@ pub struct MacCore {
     mgmt: VecDeque<Mpdu>,
     queue: VecDeque<Mpdu>,
     current: Option<Exchange>,
+    /// The remaining fragments of the MSDU being sent.
+    burst: VecDeque<Mpdu>,
     sequence: u16,
-    last_seen: Vec<(Mac48Address, u16)>,
+    /// Per sender, the sequence and fragment number of the last frame received.
+    last_seen: Vec<(Mac48Address, u16, u8)>,
+    /// Per sender, an MSDU being reassembled: its sequence number, the next fragment expected
+    /// and the body so far.
+    reassembly: Vec<(Mac48Address, u16, u8, Packet)>,
     // Channel access.
     cw: u32,
     slots: u32,
@@ -253,8 +266,10 @@ impl MacCore {
             mgmt: VecDeque::new(),
             queue: VecDeque::new(),
             current: None,
+            burst: VecDeque::new(),
             sequence: 0,
             last_seen: Vec::new(),
+            reassembly: Vec::new(),
             cw: 15,
             slots: 0,
             backoff_pending: false,
@@ -779,6 +794,11 @@ fn medium_busy(sim: &mut Simulation, mac: ObjectId, until: Time, nav: bool) {
 /// The counter reached zero with the medium idle: send the next frame.
 fn access_granted(sim: &mut Simulation, mac: ObjectId, _: u64) {
     let now = sim.now();
+    let threshold = sim
+        .get_as::<dyn WifiMac>(mac)
+        .ok()
+        .and_then(|m| m.mac().manager_core(sim))
+        .map_or(usize::MAX, |c| c.fragmentation_threshold as usize);
     let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
     m.access_event = None;
     if m.idle_from() > now {
@@ -799,7 +819,16 @@ fn access_granted(sim: &mut Simulation, mac: ObjectId, _: u64) {
                 }
             },
         };
-        let Some(mpdu) = next else { return };
+        let Some(mut mpdu) = next else { return };
+        if mpdu.header.kind.is_data()
+            && !mpdu.is_group()
+            && mpdu.size() > threshold
+            && mpdu.header.fragment == 0
+        {
+            let mut parts: VecDeque<Mpdu> = fragment(mpdu, threshold).into();
+            mpdu = parts.pop_front().expect("at least one fragment");
+            m.burst = parts;
+        }
         m.current = Some(Exchange {
             mpdu,
             attempts: 0,
@@ -865,7 +894,16 @@ fn transmit_current(sim: &mut Simulation, mac: ObjectId) {
         );
         (control_frame(h), rts_tx, Waiting::Cts, cts_tx)
     } else {
-        ex.mpdu.header.duration_us = if group { 0 } else { micros(sifs + ack_time) };
+        let next_fragment =
+            sim.get_as::<dyn WifiMac>(mac).ok().and_then(|m| m.mac().burst.front().map(Mpdu::size));
+        ex.mpdu.header.duration_us = match (group, next_fragment) {
+            (true, _) => 0,
+            // A fragment reserves the medium up to the ACK of the next one.
+            (false, Some(next)) if ex.mpdu.header.more_fragments => {
+                micros(sifs * 3 + ack_time * 2 + phy::tx_duration(sim, phy, next, &tx).unwrap_or(Time::ZERO))
+            }
+            (false, _) => micros(sifs + ack_time),
+        };
         (ex.mpdu.psdu(), tx, if group { Waiting::TxEnd } else { Waiting::Ack }, ack_tx)
     };
     ex.waiting = waiting;
@@ -938,6 +976,7 @@ fn attempt_failed(sim: &mut Simulation, mac: ObjectId) {
     }
     if ex.attempts >= limit {
         let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+        m.burst.clear();
         m.mac_tx_drop.fire(now, &ex.mpdu.body);
         finish_exchange(sim, mac, false);
         return;
@@ -1032,10 +1071,11 @@ fn receive(sim: &mut Simulation, mac: ObjectId, ok: RxOk) {
                 m.mac_rx_drop.fire(now, &psdu);
                 return;
             }
+            let Some(body) = reassemble(m, &header, psdu) else { return };
             if header.kind.is_management() {
-                management_received(sim, mac, &header, &psdu, ok.snr);
+                management_received(sim, mac, &header, &body, ok.snr);
             } else {
-                data_received(sim, mac, &header, psdu);
+                data_received(sim, mac, &header, body);
             }
         }
     }
@@ -1051,19 +1091,67 @@ fn rx_answer_vector(sim: &Simulation, mac: ObjectId, solicit: &TxVector) -> TxVe
     TxVector::new(control_answer_mode(solicit, band), solicit.width_mhz)
 }
 
-/// Remembers the last sequence number per sender; a retry of it is a duplicate.
+/// Remembers the last sequence and fragment number per sender; a retry of it is a duplicate.
 fn is_duplicate(m: &mut MacCore, h: &WifiMacHeader) -> bool {
-    match m.last_seen.iter_mut().find(|(a, _)| *a == h.addr2) {
-        Some(e) if h.retry && e.1 == h.sequence => true,
+    match m.last_seen.iter_mut().find(|(a, _, _)| *a == h.addr2) {
+        Some(e) if h.retry && e.1 == h.sequence && e.2 == h.fragment => true,
         Some(e) => {
-            e.1 = h.sequence;
+            (e.1, e.2) = (h.sequence, h.fragment);
             false
         }
         None => {
-            m.last_seen.push((h.addr2, h.sequence));
+            m.last_seen.push((h.addr2, h.sequence, h.fragment));
             false
         }
     }
+}
+
+/// Adds a fragment to the sender's MSDU being reassembled; the whole body once the last
+/// fragment is in. A fragment out of order (one was lost for good) discards the MSDU, as the
+/// receiver cannot complete it.
+fn reassemble(m: &mut MacCore, h: &WifiMacHeader, body: Packet) -> Option<Packet> {
+    if !h.more_fragments && h.fragment == 0 {
+        return Some(body);
+    }
+    let slot = m.reassembly.iter().position(|(a, _, _, _)| *a == h.addr2);
+    if h.fragment == 0 {
+        if let Some(i) = slot {
+            m.reassembly.swap_remove(i);
+        }
+        m.reassembly.push((h.addr2, h.sequence, 1, body));
+        return None;
+    }
+    let i = slot?;
+    let (_, seq, next, _) = m.reassembly[i];
+    if seq != h.sequence || next != h.fragment {
+        m.reassembly.swap_remove(i);
+        return None;
+    }
+    m.reassembly[i].3.append(&body);
+    m.reassembly[i].2 += 1;
+    if h.more_fragments {
+        return None;
+    }
+    Some(m.reassembly.swap_remove(i).3)
+}
+
+/// Splits a unicast data MPDU whose size exceeds `threshold` into fragments of at most
+/// `threshold` bytes (header and FCS included), numbered from 0, all but the last flagged
+/// "more fragments".
+fn fragment(mpdu: Mpdu, threshold: usize) -> Vec<Mpdu> {
+    let overhead = mpdu.header.serialized_size() + WifiMacHeader::FCS_SIZE;
+    let per = threshold.saturating_sub(overhead).max(1);
+    let len = mpdu.body.len();
+    let count = len.div_ceil(per).max(1);
+    (0..count)
+        .map(|i| {
+            let mut header = mpdu.header;
+            header.fragment = i as u8;
+            header.more_fragments = i + 1 < count;
+            let body = mpdu.body.fragment(i * per, per.min(len - i * per));
+            Mpdu { header, body, enqueued: mpdu.enqueued }
+        })
+        .collect()
 }
 
 /// Sends an ACK or CTS SIFS after the frame that solicited it, without channel access.
@@ -1096,7 +1184,19 @@ fn ack_received(sim: &mut Simulation, mac: ObjectId, ok: &RxOk) {
     if let Some(g) = m.manager.and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok()) {
         g.report_data_ok(ex.mpdu.header.addr1, ok.snr, data_snr);
     }
-    // An acknowledged association request moves a station on to waiting for the response.
+    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+    if let Some(next) = m.burst.pop_front() {
+        // The next fragment follows SIFS after the ACK, without contending again.
+        if let Some(ev) = m.timeout_event.take() {
+            sim.cancel(ev);
+        }
+        let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+        m.current =
+            Some(Exchange { mpdu: next, attempts: 0, waiting: Waiting::Access, tx: ex.tx, rts: false });
+        let sifs = m.timing.sifs;
+        sim.schedule(sifs, move |s| transmit_current(s, mac)).expect("SIFS >= 0");
+        return;
+    }
     finish_exchange(sim, mac, true);
 }
 

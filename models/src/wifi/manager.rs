@@ -86,7 +86,7 @@ pub struct ManagerCore {
     pub max_slrc: u32,
     /// MPDUs longer than this (bytes) are protected by RTS/CTS.
     pub rts_cts_threshold: u32,
-    /// MPDUs longer than this (bytes) would be fragmented.
+    /// Unicast data MPDUs longer than this (bytes) are fragmented.
     pub fragmentation_threshold: u32,
     /// Mode of group-addressed data frames (`None`: the PHY's default mode).
     pub non_unicast_mode: OptionalWifiMode,
@@ -227,7 +227,7 @@ fn describe_manager(
         )
         .attr(
             "FragmentationThreshold",
-            "MPDUs longer than this are fragmented (not modelled yet: they are sent whole).",
+            "Unicast data MPDUs longer than this are sent in fragments of at most this size.",
             AttrKind::uint32(Unit::Byte).min(256.0).max(65_535.0),
             65_535u32,
             |m| m.core().fragmentation_threshold,

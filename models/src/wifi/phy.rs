@@ -641,12 +641,17 @@ pub enum WifiPhyError {
     Mode(String),
     /// The channel refused (not attached, no models, a link that cannot be evaluated).
     Medium(String),
+    /// The transmit power levels are inconsistent.
+    Power(String),
 }
 
 impl fmt::Display for WifiPhyError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            WifiPhyError::Channel(s) | WifiPhyError::Mode(s) | WifiPhyError::Medium(s) => f.write_str(s),
+            WifiPhyError::Channel(s)
+            | WifiPhyError::Mode(s)
+            | WifiPhyError::Medium(s)
+            | WifiPhyError::Power(s) => f.write_str(s),
         }
     }
 }
@@ -720,11 +725,19 @@ impl YansWifiPhy {
         }
     }
 
-    /// The instant the medium will be idle, as now known (`now` if idle).
+    /// The instant the medium will be idle, as now known (`now` if idle): the end of our
+    /// transmission, of the PPDU we are locked on to, of every other PPDU on the air at or above
+    /// `CcaSensitivity` (carrier sense: a valid PPDU that strong keeps the medium busy even when
+    /// the PHY is not receiving it), and of energy above `CcaEdThreshold`.
     pub fn busy_until(&self, now: Time) -> Time {
         let mut t = now.max(self.tx_end);
         if let Some(rx) = &self.rx {
             t = t.max(rx.end);
+        }
+        let sensitivity_w = dbm_to_w(self.cca_sensitivity);
+        for s in self.interference.signals().iter().filter(|s| s.is_on_at(now) && s.power_w >= sensitivity_w)
+        {
+            t = t.max(s.end);
         }
         if let Some(u) = self.interference.busy_until(now, self.cca_ed_threshold) {
             t = t.max(u);
@@ -765,6 +778,12 @@ pub fn configure(
     channel: ObjectId,
 ) -> Result<OperatingChannel, WifiPhyError> {
     let p = sim.get_mut::<YansWifiPhy>(phy).map_err(|e| WifiPhyError::Medium(e.to_string()))?;
+    if p.tx_power_end < p.tx_power_start {
+        return Err(WifiPhyError::Power(format!(
+            "TxPowerEnd ({} dBm) is below TxPowerStart ({} dBm); the power levels run from TxPowerStart up to TxPowerEnd",
+            p.tx_power_end, p.tx_power_start
+        )));
+    }
     let s = p.channel_settings;
     let band = s.band.unwrap_or(standard.band());
     let standard =

@@ -224,14 +224,13 @@ impl MacTiming {
 }
 
 /// The rate of a control response (ACK, CTS) to a frame sent with `solicit` (IEEE 802.11-2020
-/// 10.6.6.5, ns-3 `GetControlAnswerMode`): the highest mandatory rate of the same family not
-/// above the soliciting frame's rate, in the family the band allows (DSSS/HR for DSSS frames;
-/// 6, 12, 24 Mb/s OFDM — ERP-OFDM at 2.4 GHz — for the others).
+/// 10.6.6.5, ns-3 `GetControlAnswerMode`): the highest rate of the BSS basic rate set of the same
+/// family not above the soliciting frame's rate. The basic rates are those ns-3's access points
+/// advertise: 1 and 2 Mb/s for DSSS/HR-DSSS frames; 6, 12 and 24 Mb/s OFDM (ERP-OFDM at 2.4 GHz;
+/// 3, 6, 12 at 10 MHz; 1.5, 3, 6 at 5 MHz) for the others.
 pub fn control_answer_mode(solicit: &TxVector, band: WifiPhyBand) -> WifiMode {
     let names: &[&str] = match solicit.mode.modulation_class() {
-        ModulationClass::Dsss | ModulationClass::HrDsss => {
-            &["DsssRate1Mbps", "DsssRate2Mbps", "DsssRate5_5Mbps", "DsssRate11Mbps"]
-        }
+        ModulationClass::Dsss | ModulationClass::HrDsss => &["DsssRate1Mbps", "DsssRate2Mbps"],
         ModulationClass::Ofdm if solicit.mode.ofdm_width_mhz() == Some(10) => {
             &["OfdmRate3MbpsBW10MHz", "OfdmRate6MbpsBW10MHz", "OfdmRate12MbpsBW10MHz"]
         }
@@ -322,11 +321,11 @@ mod tests {
     }
 
     #[test]
-    fn control_answers_use_the_highest_mandatory_rate_not_above() {
+    fn control_answers_use_the_highest_basic_rate_not_above() {
         let b = WifiPhyBand::Band2_4GHz;
         let five = WifiPhyBand::Band5GHz;
         assert_eq!(control_answer_mode(&TxVector::new(WifiMode::DSSS_1MBPS, 22), b), WifiMode::DSSS_1MBPS);
-        assert_eq!(control_answer_mode(&TxVector::new(m("DsssRate11Mbps"), 22), b), m("DsssRate11Mbps"));
+        assert_eq!(control_answer_mode(&TxVector::new(m("DsssRate11Mbps"), 22), b), m("DsssRate2Mbps"));
         assert_eq!(control_answer_mode(&TxVector::new(m("OfdmRate54Mbps"), 20), five), m("OfdmRate24Mbps"));
         assert_eq!(control_answer_mode(&TxVector::new(m("OfdmRate9Mbps"), 20), five), m("OfdmRate6Mbps"));
         assert_eq!(control_answer_mode(&TxVector::new(m("HtMcs7"), 20), b), m("ErpOfdmRate24Mbps"));

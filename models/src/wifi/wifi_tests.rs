@@ -350,3 +350,45 @@ fn bad_modes_and_channel_settings_are_refused_with_the_accepted_values() {
         .unwrap_err();
     assert!(e.to_string().contains("BAND_9GHZ"), "{e}");
 }
+
+#[test]
+fn long_frames_go_in_acknowledged_fragments_and_are_reassembled() {
+    // 1400-byte packets with FragmentationThreshold 500: 1400 + 8 (LLC) + 24 + 4 = 1436 bytes,
+    // fragments of at most 500 bytes carry 472 body bytes each: 3 fragments of 472, 472, 464.
+    let mut sim = Simulation::new();
+    let a = node_at(&mut sim, 0.0, 0.0);
+    let b = node_at(&mut sim, 10.0, 0.0);
+    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 5.18e9.into())]);
+    let mut attrs = constant("OfdmRate24Mbps");
+    attrs.push(("FragmentationThreshold".into(), 500u32.into()));
+    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac")
+        .manager("ns3::ConstantRateWifiManager", attrs);
+    let devs = install_wifi(&mut sim, &[a, b], ch, &cfg).unwrap();
+    let counter = counter_on(&mut sim, b);
+    let sent = Rc::new(RefCell::new(Vec::new()));
+    let s2 = sent.clone();
+    sim.config()
+        .connect_without_context(
+            "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/Phy/PhyTxBegin",
+            move |_, p: &(Packet, f64)| {
+                let h = p.0.peek_header::<WifiMacHeader>().unwrap();
+                if h.kind.is_data() {
+                    s2.borrow_mut().push((h.sequence, h.fragment, h.more_fragments, p.0.len()));
+                }
+            },
+        )
+        .unwrap();
+    let to = address_of(&sim, devs[1]);
+    traffic(&mut sim, devs[0], to, 1400, Time::from_millis(10), Time::from_millis(1), Time::from_millis(50));
+    sim.stop_at(Time::from_secs(1)).unwrap();
+    sim.run().unwrap();
+    let c = sim.get::<Counter>(counter).unwrap();
+    assert_eq!((c.frames, c.bytes), (5, 5 * 1400), "five packets reassembled whole");
+    let sent = sent.borrow();
+    assert_eq!(sent.len(), 15, "{sent:?}");
+    for burst in sent.chunks(3) {
+        let seq = burst[0].0;
+        let kinds: Vec<_> = burst.iter().map(|f| (f.0, f.1, f.2, f.3)).collect();
+        assert_eq!(kinds, [(seq, 0, true, 500), (seq, 1, true, 500), (seq, 2, false, 492)]);
+    }
+}
