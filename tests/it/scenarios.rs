@@ -133,6 +133,20 @@ fn paper_s1_runs_unmodified_and_the_drones_stream_telemetry() {
     assert_eq!(s.wifi_devices.len(), 4);
     let assoc = s.sim.config().get("/NodeList/*/DeviceList/0/$ns3::WifiNetDevice/Mac/Ssid").unwrap();
     assert!(assoc.iter().all(|(_, v)| v.to_string() == "wifi-default"), "{assoc:?}");
+    // staticNs3Config reached every station manager through the interface's attributes.
+    let base = "/NodeList/*/DeviceList/0/$ns3::WifiNetDevice";
+    let rts = s.sim.config().get(&format!("{base}/RemoteStationManager/RtsCtsThreshold")).unwrap();
+    assert!(rts.len() == 4 && rts.iter().all(|(_, v)| v.to_string() == "2200"), "{rts:?}");
+    let nonunicast = s.sim.config().get(&format!("{base}/RemoteStationManager/NonUnicastMode")).unwrap();
+    assert!(nonunicast.iter().all(|(_, v)| v.to_string() == "DsssRate1Mbps"), "{nonunicast:?}");
+    // The PHY is configured by path as in ns-3.
+    s.sim.config().set(&format!("{base}/Phy/TxPowerStart"), "18.0").unwrap();
+    let power = s.sim.config().get(&format!("{base}/Phy/TxPowerStart")).unwrap();
+    assert!(
+        power.iter().all(|(_, v)| matches!(v, iodsim_core::attribute::AttrValue::Double(p) if *p == 18.0)),
+        "{power:?}"
+    );
+    s.sim.config().set(&format!("{base}/Phy/TxPowerEnd"), "18.0").unwrap();
     s.sim.run().unwrap();
     assert_eq!(s.sim.now(), s.duration);
     for &drone in &s.drones {
