@@ -255,6 +255,19 @@ impl ObjectStore {
         Ok(())
     }
 
+    /// The first member of `id`'s aggregate (itself included, in aggregation order) for which
+    /// `pred` holds, without collecting the members.
+    pub fn find_member(
+        &self,
+        id: ObjectId,
+        mut pred: impl FnMut(ObjectId) -> bool,
+    ) -> Result<Option<ObjectId>, ObjectError> {
+        Ok(match self.slot(id)?.group {
+            Some(g) => self.groups[g as usize].iter().copied().find(|&m| pred(m)),
+            None => pred(id).then_some(id),
+        })
+    }
+
     /// Every member of the object's aggregate, itself included, in the order they joined.
     pub fn aggregate_members(&self, id: ObjectId) -> Result<Vec<ObjectId>, ObjectError> {
         Ok(match self.slot(id)?.group {

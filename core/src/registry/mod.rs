@@ -545,7 +545,12 @@ impl Registry {
         let (Ok(t), Ok(b)) = (self.get(name), self.get(base)) else {
             return false;
         };
-        self.ancestors(t).any(|a| a.name == b.name)
+        self.derives_from(t, b)
+    }
+
+    /// Whether `t` is `base` or derives from it (both records of this registry).
+    pub fn derives_from(&self, t: &TypeInfo, base: &TypeInfo) -> bool {
+        self.ancestors(t).any(|a| std::ptr::eq(a, base))
     }
 
     /// Finds an attribute on the type or its ancestors.

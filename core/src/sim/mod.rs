@@ -584,11 +584,11 @@ impl Simulation {
     /// The member of `id`'s aggregate whose type is or derives from the registered `type_name`.
     pub fn find_aggregate_by_name(&self, id: ObjectId, type_name: &str) -> Option<ObjectId> {
         let reg = registry();
+        // Resolved once, then compared by record: this runs on every mobility or energy lookup.
+        let base = reg.get(type_name).ok()?;
         self.objects
-            .aggregate_members(id)
+            .find_member(id, |m| self.objects.type_info(m).is_ok_and(|t| reg.derives_from(t, base)))
             .ok()?
-            .into_iter()
-            .find(|m| self.objects.type_info(*m).is_ok_and(|t| reg.is_subtype(t.name, type_name)))
     }
 
     // ---- attributes and traces on one object ------------------------------------------------
