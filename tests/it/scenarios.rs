@@ -166,3 +166,27 @@ fn paper_s1_runs_unmodified_and_the_drones_stream_telemetry() {
         );
     }
 }
+
+/// `test_periphstream-wifi.json` unmodified: the drone's TCP stub client connects to the ZSP's
+/// echo server over Wi-Fi and streams a 112-byte PDU (12-byte header, 100-byte payload) every
+/// second from 1 s until the end (100 s), which the server echoes (the reference's stub client
+/// never starts and its server listens on loopback only).
+#[test]
+fn test_periphstream_wifi_streams_over_tcp_and_the_server_echoes() {
+    use iodsim_models::applications::{TcpEchoServerApplication, TcpStubClientApplication};
+    let Some(file) = shared_scenarios().into_iter().find(|f| f.ends_with("test_periphstream-wifi.json"))
+    else {
+        return;
+    };
+    let mut s = load(&file, Options::default()).unwrap_or_else(|e| panic!("{e}"));
+    s.sim.run().unwrap();
+    let app_of = |s: &iodsim_scenarios::scenario::Scenario, node| {
+        s.sim.get_as::<iodsim_models::Node>(node).unwrap().applications()[0]
+    };
+    let client = s.sim.get::<TcpStubClientApplication>(app_of(&s, s.drones[0])).unwrap();
+    let server = s.sim.get::<TcpEchoServerApplication>(app_of(&s, s.zsps[0])).unwrap();
+    assert!(client.is_connected());
+    // One PDU a second from about 1 s to 100 s.
+    assert!((97..=100).contains(&client.sent_pdus()), "{} PDUs", client.sent_pdus());
+    assert!(server.received_bytes() >= 97 * 112, "{} bytes at the server", server.received_bytes());
+}

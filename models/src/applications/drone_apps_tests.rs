@@ -376,3 +376,38 @@ fn drone_free_data_and_store_data_use_the_storage() {
     assert_eq!(storage(d0), bits(&rx));
     assert_eq!(storage(d1), 1_000_000 - bits(&tx));
 }
+
+#[test]
+fn tcp_storage_client_offloads_and_frees_what_is_acknowledged_and_the_server_echoes() {
+    let mut w = world(1, false);
+    let d = w.drones[0];
+    // 80 000 bits stored: 10 000 bytes, sent as PDUs of at most 1024 payload bytes.
+    let json = serde_json::json!({"name": "ns3::StoragePeripheral", "attributes": [
+        {"name": "Capacity", "value": 1_000_000}, {"name": "InitialRemainingCapacity", "value": 920_000}]});
+    let recipe = w.sim.registry().factory_from_json(&json, "ns3::DronePeripheral").unwrap();
+    install_peripherals(&mut w.sim, d, &[recipe]).unwrap();
+    let server_addr = w.addresses[0].to_string();
+    let srv = w.sim.create_by_name("ns3::TcpEchoServerApplication", &[]).unwrap();
+    install_application(&mut w.sim, w.server_node, srv).unwrap();
+    let cli = w
+        .sim
+        .create_by_name(
+            "ns3::TcpStorageClientApplication",
+            &[
+                ("Address", AttrInput::Str(&server_addr)),
+                ("PayloadSize", 1024u32.into()),
+                ("StartTime", "1s".into()),
+            ],
+        )
+        .unwrap();
+    install_application(&mut w.sim, d, cli).unwrap();
+    w.sim.stop_at(Time::from_secs(5)).unwrap();
+    w.sim.run().unwrap();
+    let c = w.sim.get::<crate::applications::TcpStorageClientApplication>(cli).unwrap();
+    assert_eq!(c.sent_pdus(), 10, "9 full PDUs and one of 784 bytes");
+    assert_eq!(c.freed_bits(), 80_000, "everything acknowledged and freed");
+    let storage = storage_of(&w.sim, d).unwrap();
+    assert_eq!(w.sim.get::<StoragePeripheral>(storage).unwrap().used(), 0);
+    let s = w.sim.get::<crate::applications::TcpEchoServerApplication>(srv).unwrap();
+    assert_eq!(s.received_bytes(), 10_000 + 10 * 12);
+}

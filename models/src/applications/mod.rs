@@ -12,6 +12,7 @@ mod drone_server;
 mod echo;
 mod onoff;
 mod sink;
+mod tcp_apps;
 #[cfg(test)]
 mod tests;
 
@@ -24,6 +25,10 @@ pub use drone_server::{ClientRecord, DroneServerApplication};
 pub use echo::{UdpEchoClient, UdpEchoServer};
 pub use onoff::OnOffApplication;
 pub use sink::{PacketSink, SinkProtocol};
+pub use tcp_apps::{
+    parse_tcp_pdu, tcp_pdu, TcpEchoServerApplication, TcpStorageClientApplication, TcpStubClientApplication,
+    TCP_PDU_HEADER,
+};
 
 use crate::node::Node;
 use iodsim_core::registry::TypeBuilder;

@@ -1,0 +1,600 @@
+//! IoD-Sim's TCP applications (spec §3.11.3): `ns3::TcpEchoServerApplication`,
+//! `ns3::TcpStorageClientApplication` and `ns3::TcpStubClientApplication`, with the attributes
+//! of their common base `ns3::TcpClientServerApplication` (`Address`, `Port` 4242).
+//!
+//! Each client PDU is a 12-byte header — sequence number (u32, big-endian, from 0) and creation
+//! time (u64 ns, big-endian) — followed by the payload pattern: 16-bit little-endian counters
+//! 0, 1, 2, … (an odd last byte is 0, where the reference leaves uninitialised memory).
+//!
+//! Where the reference does not do what its names say (spec §7), these do:
+//! - the echo server echoes what it receives (the reference only logs it), and it listens on
+//!   every address unless `Address` is set (the reference's default 127.0.0.1 accepts only
+//!   loopback connections, so the shipped `test_periphstream-*` streams could never connect);
+//! - the stub client starts (the reference never schedules it), connects with retries every
+//!   0.5 s and sends `PayloadSize` bytes every 1/`TxFrequency` s;
+//! - the storage client frees the storage when TCP *acknowledges* the data, not when the socket
+//!   accepts it.
+
+use super::{AppCore, Application};
+use crate::internet::{TcpClose, TcpFailure, TcpSocket, TcpSocketError};
+use crate::network::address::IPV4_ADDRESS;
+use crate::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
+use crate::peripherals::StoragePeripheral;
+use iodsim_core::registry::TypeBuilder;
+use iodsim_core::{
+    register_type, AttrKind, Object, ObjectId, ObjectType, Simulation, Time, TracedCallback, Unit,
+};
+use std::collections::VecDeque;
+
+/// Size of the client PDU header.
+pub const TCP_PDU_HEADER: usize = 12;
+
+/// A client PDU: the header and `payload` bytes of the counter pattern.
+pub fn tcp_pdu(sim: &mut Simulation, seq: u32, payload: usize) -> Packet {
+    let mut bytes = Vec::with_capacity(TCP_PDU_HEADER + payload);
+    bytes.extend_from_slice(&seq.to_be_bytes());
+    bytes.extend_from_slice(&(sim.now().as_nanos().max(0) as u64).to_be_bytes());
+    for i in 0..payload / 2 {
+        bytes.extend_from_slice(&(i as u16).to_le_bytes());
+    }
+    if payload % 2 == 1 {
+        bytes.push(0);
+    }
+    let uid = sim.extension_mut::<PacketUids>().next();
+    Packet::from_vec(uid, bytes)
+}
+
+/// Reads the (sequence number, creation time) of a client PDU.
+pub fn parse_tcp_pdu(bytes: &[u8]) -> Option<(u32, Time)> {
+    let seq = u32::from_be_bytes(bytes.get(0..4)?.try_into().ok()?);
+    let t = u64::from_be_bytes(bytes.get(4..12)?.try_into().ok()?);
+    Some((seq, Time::from_nanos(t as i64)))
+}
+
+macro_rules! client_server_attrs {
+    ($t:ty, $addr_default:expr) => {
+        |t: TypeBuilder<$t>| {
+            t.attr(
+                "Address",
+                "Remote address for clients; listening address for servers.",
+                AttrKind::Custom(&IPV4_ADDRESS),
+                $addr_default,
+                |a| a.address,
+                |a, v| a.address = v,
+            )
+            .attr(
+                "Port",
+                "Remote port for clients; listening port for servers.",
+                AttrKind::uint16(Unit::Dimensionless),
+                4242u16,
+                |a| a.port,
+                |a, v| a.port = v,
+            )
+            .trace("ConnectionEstablished", "A connection was established (the socket).", |a| {
+                &mut a.established
+            })
+        }
+    };
+}
+
+// ---------------------------------------------------------------------------------------------
+// Echo server
+
+/// `ns3::TcpEchoServerApplication`: accepts every connection on `Address:Port` and echoes what
+/// it receives.
+#[derive(Debug)]
+pub struct TcpEchoServerApplication {
+    app: AppCore,
+    address: Ipv4Address,
+    port: u16,
+    socket: Option<ObjectId>,
+    established: TracedCallback<ObjectId>,
+    rx: TracedCallback<(Packet, InetSocketAddress)>,
+    received_bytes: u64,
+}
+
+impl Default for TcpEchoServerApplication {
+    fn default() -> Self {
+        TcpEchoServerApplication {
+            app: AppCore::default(),
+            address: Ipv4Address::ANY,
+            port: 4242,
+            socket: None,
+            established: TracedCallback::default(),
+            rx: TracedCallback::default(),
+            received_bytes: 0,
+        }
+    }
+}
+
+impl Object for TcpEchoServerApplication {}
+
+impl ObjectType for TcpEchoServerApplication {
+    const NAME: &'static str = "ns3::TcpEchoServerApplication";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        let t = t
+            .help("Accepts TCP connections on Address:Port (default: every address) and echoes what it receives.")
+            .group("Applications")
+            .parent::<dyn Application>()
+            .implements::<dyn Application>(|a| a, |a| a)
+            .trace("Rx", "Bytes were received (the packet, the sender).", |a| &mut a.rx);
+        client_server_attrs!(Self, Ipv4Address::ANY)(t)
+    }
+}
+register_type!(TcpEchoServerApplication);
+
+impl Application for TcpEchoServerApplication {
+    fn app(&self) -> &AppCore {
+        &self.app
+    }
+    fn app_mut(&mut self) -> &mut AppCore {
+        &mut self.app
+    }
+    fn start(&mut self, me: ObjectId, sim: &mut Simulation) {
+        let Some(node) = self.app.node else { return };
+        let local = InetSocketAddress::new(self.address, self.port);
+        let result = (|| -> Result<ObjectId, TcpSocketError> {
+            let sock = TcpSocket::create(sim, node)?;
+            TcpSocket::bind(sim, sock, local)?;
+            TcpSocket::set_recv_callback(sim, sock, me, Self::on_data)?;
+            TcpSocket::set_close_callback(sim, sock, me, Self::on_close)?;
+            TcpSocket::listen(sim, sock, me, Self::on_accept)?;
+            Ok(sock)
+        })();
+        match result {
+            Ok(sock) => self.socket = Some(sock),
+            Err(e) => {
+                tracing::warn!(target: "iodsim::applications", "TcpEchoServerApplication {me}: cannot listen on {local}: {e}")
+            }
+        }
+    }
+    fn stop(&mut self, _me: ObjectId, sim: &mut Simulation) {
+        if let Some(s) = self.socket.take() {
+            let _ = TcpSocket::close(sim, s);
+        }
+    }
+}
+
+impl TcpEchoServerApplication {
+    /// Bytes received on all connections.
+    pub fn received_bytes(&self) -> u64 {
+        self.received_bytes
+    }
+
+    fn on_accept(sim: &mut Simulation, me: ObjectId, sock: ObjectId, _from: InetSocketAddress) {
+        let now = sim.now();
+        if let Ok(a) = sim.get_mut::<TcpEchoServerApplication>(me) {
+            a.established.fire(now, &sock);
+        }
+    }
+
+    fn on_data(sim: &mut Simulation, me: ObjectId, sock: ObjectId) {
+        let from = sim.get::<TcpSocket>(sock).ok().and_then(TcpSocket::remote).unwrap_or_default();
+        while let Ok(p) = TcpSocket::recv(sim, sock, usize::MAX) {
+            if p.is_empty() {
+                break;
+            }
+            let now = sim.now();
+            if let Ok(a) = sim.get_mut::<TcpEchoServerApplication>(me) {
+                a.received_bytes += p.len() as u64;
+                a.rx.fire_with(now, || (p.clone(), from));
+            }
+            tracing::debug!(target: "iodsim::applications", "Rx Packet (Size={},Sender={from})", p.len());
+            if let Err(e) = TcpSocket::send(sim, sock, p) {
+                tracing::warn!(target: "iodsim::applications", "TcpEchoServerApplication {me}: echo to {from}: {e}");
+            }
+        }
+    }
+
+    fn on_close(sim: &mut Simulation, _me: ObjectId, sock: ObjectId, how: TcpClose) {
+        if how == TcpClose::PeerClosed {
+            let _ = TcpSocket::close(sim, sock);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Storage and stub clients
+
+/// What the two clients share: the connection and the PDUs in flight.
+#[derive(Debug, Default)]
+struct ClientLink {
+    socket: Option<ObjectId>,
+    connected: bool,
+    seq: u32,
+    /// Per PDU accepted by TCP and not yet acknowledged: its size and the storage bits it
+    /// carries.
+    in_flight: VecDeque<(u64, u64)>,
+    /// Bytes of the oldest in-flight PDU already acknowledged.
+    acked_partial: u64,
+    sent_pdus: u64,
+}
+
+/// Opens a connection from `node` for the application `me` (which may be lent out: called from
+/// its `start`).
+fn connect_link(
+    sim: &mut Simulation,
+    (me, node): (ObjectId, Option<ObjectId>),
+    remote: InetSocketAddress,
+    f: Callbacks,
+) -> Option<ObjectId> {
+    let sock = TcpSocket::create(sim, node?).ok()?;
+    let _ = TcpSocket::set_connect_callback(sim, sock, me, f.connected);
+    let _ = TcpSocket::set_sent_callback(sim, sock, me, f.sent);
+    let _ = TcpSocket::set_error_callback(sim, sock, me, f.error);
+    match TcpSocket::connect(sim, sock, remote) {
+        Ok(()) => Some(sock),
+        Err(e) => {
+            tracing::warn!(target: "iodsim::applications", "TCP client {me}: connect to {remote}: {e}");
+            None
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Callbacks {
+    connected: fn(&mut Simulation, ObjectId, ObjectId),
+    sent: fn(&mut Simulation, ObjectId, ObjectId, u64),
+    error: fn(&mut Simulation, ObjectId, ObjectId, TcpFailure),
+}
+
+impl ClientLink {
+    /// Acknowledged bytes: the storage bits of the PDUs now wholly acknowledged.
+    fn acknowledge(&mut self, bytes: u64) -> u64 {
+        let mut freed = 0;
+        let mut left = bytes + self.acked_partial;
+        self.acked_partial = 0;
+        while let Some(&(size, bits)) = self.in_flight.front() {
+            if left < size {
+                self.acked_partial = left;
+                break;
+            }
+            left -= size;
+            freed += bits;
+            self.in_flight.pop_front();
+        }
+        freed
+    }
+}
+
+/// How to reach a client's link.
+type LinkOf = fn(&mut Simulation, ObjectId) -> Option<&mut ClientLink>;
+
+fn storage_link(sim: &mut Simulation, me: ObjectId) -> Option<&mut ClientLink> {
+    sim.get_mut::<TcpStorageClientApplication>(me).ok().map(|a| &mut a.link)
+}
+
+fn stub_link(sim: &mut Simulation, me: ObjectId) -> Option<&mut ClientLink> {
+    sim.get_mut::<TcpStubClientApplication>(me).ok().map(|a| &mut a.link)
+}
+
+/// Sends one PDU of `payload` bytes carrying `bits` of storage data; `None` if TCP refused it.
+fn send_pdu(
+    sim: &mut Simulation,
+    (me, sock): (ObjectId, ObjectId),
+    link: LinkOf,
+    payload: usize,
+    bits: u64,
+) -> Option<Packet> {
+    let seq = link(sim, me)?.seq;
+    let pdu = tcp_pdu(sim, seq, payload);
+    let size = pdu.len() as u64;
+    match TcpSocket::send(sim, sock, pdu.clone()) {
+        Ok(_) => {
+            let l = link(sim, me)?;
+            l.seq = l.seq.wrapping_add(1);
+            l.in_flight.push_back((size, bits));
+            l.sent_pdus += 1;
+            Some(pdu)
+        }
+        Err(e) => {
+            tracing::warn!(target: "iodsim::applications", "Error while sending {payload} bytes: {e}");
+            None
+        }
+    }
+}
+
+/// `ns3::TcpStorageClientApplication`: offloads the drone's storage peripheral over TCP, in
+/// PDUs of `PayloadSize` bytes, freeing the storage as TCP acknowledges the data.
+#[derive(Debug)]
+pub struct TcpStorageClientApplication {
+    app: AppCore,
+    address: Ipv4Address,
+    port: u16,
+    payload_size: u16,
+    link: ClientLink,
+    established: TracedCallback<ObjectId>,
+    tx: TracedCallback<Packet>,
+    freed_bits: u64,
+}
+
+impl Default for TcpStorageClientApplication {
+    fn default() -> Self {
+        TcpStorageClientApplication {
+            app: AppCore::default(),
+            address: Ipv4Address::LOOPBACK,
+            port: 4242,
+            payload_size: 65_470,
+            link: ClientLink::default(),
+            established: TracedCallback::default(),
+            tx: TracedCallback::default(),
+            freed_bits: 0,
+        }
+    }
+}
+
+impl Object for TcpStorageClientApplication {}
+
+impl ObjectType for TcpStorageClientApplication {
+    const NAME: &'static str = "ns3::TcpStorageClientApplication";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        let t = t
+            .help("Sends the drone's stored data over TCP and frees the storage as it is acknowledged.")
+            .group("Applications")
+            .parent::<dyn Application>()
+            .implements::<dyn Application>(|a| a, |a| a)
+            .attr(
+                "PayloadSize",
+                "Payload bytes per PDU (after the 12-byte header).",
+                AttrKind::uint16(Unit::Byte).min(1.0).max(65_470.0),
+                65_470u16,
+                |a| a.payload_size,
+                |a, v| a.payload_size = v,
+            )
+            .trace("Tx", "A PDU was accepted by TCP.", |a| &mut a.tx);
+        client_server_attrs!(Self, Ipv4Address::LOOPBACK)(t)
+    }
+}
+register_type!(TcpStorageClientApplication);
+
+/// How often the storage client looks at the storage (the reference sends 0.1 s after each
+/// change of its free space).
+const STORAGE_POLL: Time = Time::from_millis(100);
+
+impl Application for TcpStorageClientApplication {
+    fn app(&self) -> &AppCore {
+        &self.app
+    }
+    fn app_mut(&mut self) -> &mut AppCore {
+        &mut self.app
+    }
+    fn start(&mut self, me: ObjectId, sim: &mut Simulation) {
+        let remote = InetSocketAddress::new(self.address, self.port);
+        let cb = Callbacks { connected: Self::on_connected, sent: Self::on_sent, error: Self::on_error };
+        self.link.socket = connect_link(sim, (me, self.app.node), remote, cb);
+    }
+    fn stop(&mut self, _me: ObjectId, sim: &mut Simulation) {
+        self.link.connected = false;
+        if let Some(s) = self.link.socket.take() {
+            let _ = TcpSocket::close(sim, s);
+        }
+    }
+}
+
+impl TcpStorageClientApplication {
+    /// PDUs accepted by TCP so far.
+    pub fn sent_pdus(&self) -> u64 {
+        self.link.sent_pdus
+    }
+    /// Storage bits freed after acknowledgement.
+    pub fn freed_bits(&self) -> u64 {
+        self.freed_bits
+    }
+
+    fn storage(sim: &Simulation, me: ObjectId) -> Option<ObjectId> {
+        let node = sim.get::<TcpStorageClientApplication>(me).ok()?.app.node?;
+        super::drone_client::storage_of(sim, node)
+    }
+
+    fn on_connected(sim: &mut Simulation, me: ObjectId, sock: ObjectId) {
+        let now = sim.now();
+        if let Ok(a) = sim.get_mut::<TcpStorageClientApplication>(me) {
+            a.link.connected = true;
+            a.established.fire(now, &sock);
+        }
+        Self::poll(sim, me, 0);
+    }
+
+    /// Sends what the storage holds beyond what is already in flight, then looks again later.
+    fn poll(sim: &mut Simulation, me: ObjectId, _: u64) {
+        let Some(storage) = Self::storage(sim, me) else { return };
+        let Ok(a) = sim.get::<TcpStorageClientApplication>(me) else { return };
+        let (Some(sock), true) = (a.link.socket, a.link.connected) else { return };
+        let in_flight_bits: u64 = a.link.in_flight.iter().map(|(_, b)| b).sum();
+        let payload = usize::from(a.payload_size);
+        let used = sim.get::<StoragePeripheral>(storage).map_or(0, StoragePeripheral::used);
+        let mut pending = used.saturating_sub(in_flight_bits);
+        while pending > 0 {
+            let bytes = ((pending / 8) as usize).min(payload);
+            if bytes == 0 {
+                break;
+            }
+            let Some(pdu) = send_pdu(sim, (me, sock), storage_link, bytes, bytes as u64 * 8) else { break };
+            let now = sim.now();
+            if let Ok(a) = sim.get_mut::<TcpStorageClientApplication>(me) {
+                a.tx.fire(now, &pdu);
+            }
+            pending -= bytes as u64 * 8;
+        }
+        sim.schedule_call(STORAGE_POLL, Self::poll, me, 0).expect("a positive delay");
+    }
+
+    fn on_sent(sim: &mut Simulation, me: ObjectId, _sock: ObjectId, acked: u64) {
+        let now = sim.now();
+        let Ok(a) = sim.get_mut::<TcpStorageClientApplication>(me) else { return };
+        let bits = a.link.acknowledge(acked);
+        if bits == 0 {
+            return;
+        }
+        a.freed_bits += bits;
+        if let Some(storage) = Self::storage(sim, me) {
+            if let Ok(s) = sim.get_mut::<StoragePeripheral>(storage) {
+                let _ = s.free(now, bits);
+            }
+        }
+    }
+
+    fn on_error(sim: &mut Simulation, me: ObjectId, _sock: ObjectId, why: TcpFailure) {
+        tracing::warn!(target: "iodsim::applications", "TcpStorageClientApplication {me}: {why}");
+        if let Ok(a) = sim.get_mut::<TcpStorageClientApplication>(me) {
+            a.link.connected = false;
+        }
+    }
+}
+
+/// `ns3::TcpStubClientApplication`: sends `PayloadSize` bytes (plus the header) every
+/// 1/`TxFrequency` seconds over TCP, without touching the storage.
+#[derive(Debug)]
+pub struct TcpStubClientApplication {
+    app: AppCore,
+    address: Ipv4Address,
+    port: u16,
+    payload_size: u16,
+    tx_frequency: f64,
+    link: ClientLink,
+    established: TracedCallback<ObjectId>,
+    tx: TracedCallback<Packet>,
+}
+
+impl Default for TcpStubClientApplication {
+    fn default() -> Self {
+        TcpStubClientApplication {
+            app: AppCore::default(),
+            address: Ipv4Address::LOOPBACK,
+            port: 4242,
+            payload_size: 65_470,
+            tx_frequency: 1.0,
+            link: ClientLink::default(),
+            established: TracedCallback::default(),
+            tx: TracedCallback::default(),
+        }
+    }
+}
+
+impl Object for TcpStubClientApplication {}
+
+impl ObjectType for TcpStubClientApplication {
+    const NAME: &'static str = "ns3::TcpStubClientApplication";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        let t = t
+            .help("Sends PayloadSize bytes over TCP TxFrequency times per second.")
+            .group("Applications")
+            .parent::<dyn Application>()
+            .implements::<dyn Application>(|a| a, |a| a)
+            .attr(
+                "PayloadSize",
+                "Payload bytes per PDU (after the 12-byte header).",
+                AttrKind::uint16(Unit::Byte).min(1.0).max(65_470.0),
+                65_470u16,
+                |a| a.payload_size,
+                |a, v| a.payload_size = v,
+            )
+            .attr(
+                "TxFrequency",
+                "PDUs per second.",
+                AttrKind::double(Unit::Hertz).min(0.0),
+                1.0,
+                |a| a.tx_frequency,
+                |a, v| a.tx_frequency = v,
+            )
+            .trace("Tx", "A PDU was accepted by TCP.", |a| &mut a.tx);
+        client_server_attrs!(Self, Ipv4Address::LOOPBACK)(t)
+    }
+}
+register_type!(TcpStubClientApplication);
+
+/// How long the stub client waits before trying to connect again.
+const CONNECT_RETRY: Time = Time::from_millis(500);
+
+impl Application for TcpStubClientApplication {
+    fn app(&self) -> &AppCore {
+        &self.app
+    }
+    fn app_mut(&mut self) -> &mut AppCore {
+        &mut self.app
+    }
+    fn start(&mut self, me: ObjectId, sim: &mut Simulation) {
+        sim.schedule_call(Time::ZERO, Self::try_connect, me, 0).expect("a delay >= 0");
+    }
+    fn stop(&mut self, _me: ObjectId, sim: &mut Simulation) {
+        self.link.connected = false;
+        if let Some(s) = self.link.socket.take() {
+            let _ = TcpSocket::close(sim, s);
+        }
+    }
+}
+
+impl TcpStubClientApplication {
+    /// PDUs accepted by TCP so far.
+    pub fn sent_pdus(&self) -> u64 {
+        self.link.sent_pdus
+    }
+    /// Whether the connection is up.
+    pub fn is_connected(&self) -> bool {
+        self.link.connected
+    }
+
+    fn active(sim: &Simulation, me: ObjectId) -> bool {
+        sim.get::<TcpStubClientApplication>(me).is_ok_and(|a| sim.now() < a.app.stop)
+    }
+
+    fn try_connect(sim: &mut Simulation, me: ObjectId, _: u64) {
+        if !Self::active(sim, me) {
+            return;
+        }
+        let Ok(a) = sim.get::<TcpStubClientApplication>(me) else { return };
+        let (remote, node) = (InetSocketAddress::new(a.address, a.port), a.app.node);
+        let cb = Callbacks { connected: Self::on_connected, sent: |_, _, _, _| {}, error: Self::on_error };
+        let sock = connect_link(sim, (me, node), remote, cb);
+        match sock {
+            Some(s) => {
+                if let Ok(a) = sim.get_mut::<TcpStubClientApplication>(me) {
+                    a.link.socket = Some(s);
+                }
+            }
+            None => {
+                sim.schedule_call(CONNECT_RETRY, Self::try_connect, me, 0).expect("a positive delay");
+            }
+        }
+    }
+
+    fn on_connected(sim: &mut Simulation, me: ObjectId, sock: ObjectId) {
+        let now = sim.now();
+        if let Ok(a) = sim.get_mut::<TcpStubClientApplication>(me) {
+            a.link.connected = true;
+            a.established.fire(now, &sock);
+        }
+        Self::send_next(sim, me, 0);
+    }
+
+    fn send_next(sim: &mut Simulation, me: ObjectId, _: u64) {
+        if !Self::active(sim, me) {
+            return;
+        }
+        let Ok(a) = sim.get::<TcpStubClientApplication>(me) else { return };
+        let (Some(sock), true) = (a.link.socket, a.link.connected) else { return };
+        let (payload, frequency) = (usize::from(a.payload_size), a.tx_frequency);
+        if let Some(pdu) = send_pdu(sim, (me, sock), stub_link, payload, 0) {
+            let now = sim.now();
+            if let Ok(a) = sim.get_mut::<TcpStubClientApplication>(me) {
+                a.tx.fire(now, &pdu);
+                // Nothing to free: drop the bookkeeping of what is in flight.
+                a.link.in_flight.clear();
+            }
+        }
+        if frequency > 0.0 {
+            sim.schedule_call(Time::from_secs_f64(1.0 / frequency), Self::send_next, me, 0)
+                .expect("a positive delay");
+        }
+    }
+
+    /// A refused or broken connection is tried again after 0.5 s.
+    fn on_error(sim: &mut Simulation, me: ObjectId, _sock: ObjectId, why: TcpFailure) {
+        tracing::warn!(target: "iodsim::applications", "TcpStubClientApplication {me}: {why}; retrying");
+        if let Ok(a) = sim.get_mut::<TcpStubClientApplication>(me) {
+            a.link.connected = false;
+            a.link.socket = None;
+        }
+        sim.schedule_call(CONNECT_RETRY, Self::try_connect, me, 0).expect("a positive delay");
+    }
+}
