@@ -1,6 +1,6 @@
 //! `simple_wifi.json` against the reference's outputs of the same file
-//! (`../shared/iodsim-reference-results/simple_wifi`): the routing tables byte for byte, and the
-//! frames of the ZSP's radiotap capture counted by kind.
+//! (`../shared/iodsim-reference-results/simple_wifi`): the routing tables byte for byte, the
+//! RSSI the ZSP reports, and the frames of the ZSP's radiotap capture counted by kind.
 //!
 //! Tolerances: beacons and the other management frames must match exactly (AP beacons every
 //! 102.4 ms, one association per drone); UDP data frames within 2 % (the reference's shared
@@ -43,6 +43,18 @@ fn simple_wifi_matches_the_reference_routing_and_frame_counts() {
     let ours = std::fs::read_to_string(summary.results.join("ipv4-routing-tables.txt")).unwrap();
     let theirs = std::fs::read_to_string(reference.join("raw/ipv4-routing-tables.txt")).unwrap();
     assert_eq!(ours, theirs, "routing tables");
+    // RSSI at the ZSP: the reference reports 10·ln(P/1 mW); in dBm its first sample from each
+    // drone must equal ours (the same Friis power at the same starting positions) to 0.01 dB.
+    let ours = std::fs::read_to_string(summary.results.join("rssi.csv")).unwrap();
+    let theirs = std::fs::read_to_string(reference.join("report_rssi.csv")).unwrap();
+    for mac in ["00:00:00:00:00:01", "00:00:00:00:00:02"] {
+        let first = |text: &str, entity: &str, scale: f64| -> f64 {
+            let line = text.lines().find(|l| l.starts_with(entity) && l.contains(mac)).expect("a sample");
+            line.rsplit(',').next().unwrap().parse::<f64>().unwrap() * scale
+        };
+        let (a, b) = (first(&ours, "zsp0", 1.0), first(&theirs, "ZSP", 1.0 / std::f64::consts::LN_10));
+        assert!((a - b).abs() < 0.01, "RSSI from {mac}: {a} dBm here, {b} dBm in the reference");
+    }
     if !crate::tshark::available("the reference frame counts") {
         return;
     }

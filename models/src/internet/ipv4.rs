@@ -236,7 +236,7 @@ pub fn install_internet_stack(sim: &mut Simulation, node: ObjectId) -> Result<Ob
         n.register_protocol_handler(ProtocolHandler { protocol, device: None, target: ip, deliver });
     }
     let lo = sim.create::<LoopbackNetDevice>().map_err(|_| SendError::NoStack)?.id();
-    link::add_device(sim, node, lo)?;
+    link::add_device_with_address(sim, node, lo, crate::network::Mac48Address::default())?;
     let i = add_interface(sim, ip, lo)?;
     add_address(sim, ip, i, Ipv4Address::LOOPBACK, Ipv4Mask::from_prefix(8).expect("valid prefix"))?;
     super::tcp::install_tcp(sim, node)?;

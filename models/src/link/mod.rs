@@ -268,6 +268,18 @@ register_interface!(dyn Channel, "ns3::Channel", describe_channel);
 /// and a fresh MAC address (ns-3's `Node::AddDevice` and the helpers' address allocation).
 pub fn add_device(sim: &mut Simulation, node: ObjectId, device: ObjectId) -> Result<u32, ObjectError> {
     let address = Mac48Address::allocate(sim);
+    add_device_with_address(sim, node, device, address)
+}
+
+/// [`add_device`] with a given address, allocating none (ns-3's loopback device has
+/// `00:00:00:00:00:00` and takes no address from the allocator, so the devices after it keep
+/// ns-3's numbering).
+pub fn add_device_with_address(
+    sim: &mut Simulation,
+    node: ObjectId,
+    device: ObjectId,
+    address: Mac48Address,
+) -> Result<u32, ObjectError> {
     let index = sim.get_as_mut::<Node>(node)?.add_device(device);
     let core = sim.get_as_mut::<dyn NetDevice>(device)?.core_mut();
     core.node = Some(node);

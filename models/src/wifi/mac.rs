@@ -1244,7 +1244,10 @@ fn data_received(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: P
     let (from, to) = (h.source(), h.destination());
     let mut forward: Option<(Packet, Mac48Address, Mac48Address)> = None;
     let up = match &m.role {
-        Role::Sta(s) => matches!(s.link, StaLink::Associated(bssid, _) if h.from_ds && h.addr2 == bssid),
+        // A group frame the AP relays back to its sender is not delivered again (SA is us).
+        Role::Sta(s) => {
+            matches!(s.link, StaLink::Associated(bssid, _) if h.from_ds && h.addr2 == bssid) && h.addr3 != me
+        }
         Role::Ap(ap) => {
             let known = ap.stations.iter().any(|(a, _)| *a == h.addr2);
             if !(h.to_ds && known) {

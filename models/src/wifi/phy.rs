@@ -387,7 +387,7 @@ pub struct YansWifiPhy {
     scratch: (Vec<Time>, Vec<SinrChunk>),
     // Traces.
     phy_tx_begin: TracedCallback<(Packet, f64)>,
-    phy_rx_begin: TracedCallback<Packet>,
+    phy_rx_begin: TracedCallback<(Packet, f64)>,
     phy_rx_end: TracedCallback<Packet>,
     phy_rx_drop: TracedCallback<(Packet, PhyDropReason)>,
     monitor_rx: TracedCallback<MonitorInfo>,
@@ -617,7 +617,9 @@ impl ObjectType for YansWifiPhy {
                 |p, v| p.draw = Some(v),
             )
             .trace("PhyTxBegin", "A PPDU started (packet, power in W).", |p| &mut p.phy_tx_begin)
-            .trace("PhyRxBegin", "The PHY locked on to a PPDU.", |p| &mut p.phy_rx_begin)
+            .trace("PhyRxBegin", "The PHY locked on to a PPDU (packet, received power in W).", |p| {
+                &mut p.phy_rx_begin
+            })
             .trace("PhyRxEnd", "A PSDU was received.", |p| &mut p.phy_rx_end)
             .trace("PhyRxDrop", "A signal was dropped (packet, reason).", |p| &mut p.phy_rx_drop)
             .trace(
@@ -686,6 +688,10 @@ impl YansWifiPhy {
     /// Spatial streams the PHY sends.
     pub fn max_tx_streams(&self) -> u8 {
         self.max_tx_streams
+    }
+    /// The channel the PHY is attached to.
+    pub fn channel(&self) -> Option<ObjectId> {
+        self.channel
     }
     /// The signals the PHY hears.
     pub fn interference(&self) -> &InterferenceHelper {
@@ -937,7 +943,8 @@ fn start_reception(
     let end_event = sim.schedule_call(arrival.duration, end_reception, phy, 0).expect("a duration is >= 0");
     let p = sim.get_mut::<YansWifiPhy>(phy).expect("checked by the caller");
     let decodable = p.can_decode(&ppdu);
-    p.phy_rx_begin.fire_with(now, || ppdu.psdu.clone());
+    let power_w = dbm_to_w(arrival.rx_power_dbm);
+    p.phy_rx_begin.fire_with(now, || (ppdu.psdu.clone(), power_w));
     p.rx = Some(Reception {
         signal,
         ppdu,

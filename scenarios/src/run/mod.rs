@@ -1,5 +1,6 @@
 //! Running a scenario: results folder, progress, recording, report and CSV files.
 
+mod netrec;
 mod progress;
 mod record;
 mod report;
@@ -56,6 +57,8 @@ pub fn run(mut s: Scenario, options: &RunOptions) -> std::io::Result<RunSummary>
     let progress = Rc::new(RefCell::new(progress::Progress::new(options.progress, &ctime(&started))));
     let drones: Vec<_> = s.drones.iter().copied().zip(s.energy.iter().copied()).collect();
     let recorder = Recorder::attach(&mut s.sim, drones, options.sample_interval);
+    let entities: Vec<_> = s.drones.iter().chain(&s.zsps).chain(&s.remotes).copied().collect();
+    let net = netrec::NetRecorder::attach(&mut s.sim, &entities);
     progress::Progress::attach(&progress, &mut s.sim);
     let tables = if s.log_on_file { Some(traces(&mut s, &dir)?) } else { None };
     let wall = Instant::now();
@@ -73,10 +76,14 @@ pub fn run(mut s: Scenario, options: &RunOptions) -> std::io::Result<RunSummary>
     write_atomic(&dir, "trajectory.csv", report::trajectory_csv(&rec).as_bytes())?;
     write_atomic(&dir, "energy.csv", report::energy_csv(&rec).as_bytes())?;
     write_atomic(&dir, "peripheral_states.csv", report::peripheral_states_csv(&rec).as_bytes())?;
+    let names = entity_names(&s);
+    let net = net.borrow();
+    write_atomic(&dir, "transfers.csv", report::transfers_csv(&net, &names).as_bytes())?;
+    write_atomic(&dir, "rssi.csv", report::rssi_csv(&s.sim, &net, &names).as_bytes())?;
     if s.log_on_file {
         let facts =
             report::RunFacts { scenario: &s.name, executed_at: &stamp, real_seconds: wall_seconds as u64 };
-        let xml = report::summary_xml(&s.sim, &rec, &s.drones, &s.zsps, &s.remotes, &facts)?;
+        let xml = report::summary_xml(&s.sim, &rec, &net, &s.drones, &s.zsps, &s.remotes, &facts)?;
         write_atomic(&dir, "summary.xml", &xml)?;
     }
     Ok(RunSummary {
@@ -105,6 +112,14 @@ fn traces(s: &mut Scenario, dir: &Path) -> std::io::Result<Rc<RefCell<String>>> 
             .expect("1 s is not in the past before the run");
     }
     Ok(tables)
+}
+
+/// `drone<i>`, `zsp<i>`, `remote<i>` for each entity node.
+fn entity_names(s: &Scenario) -> Vec<(iodsim_core::ObjectId, String)> {
+    let named = |list: &[iodsim_core::ObjectId], prefix: &str| {
+        list.iter().enumerate().map(|(i, &n)| (n, format!("{prefix}{i}"))).collect::<Vec<_>>()
+    };
+    [named(&s.drones, "drone"), named(&s.zsps, "zsp"), named(&s.remotes, "remote")].concat()
 }
 
 /// C `ctime()` text without the newline, as ns-3's progress lines use it.

@@ -1,13 +1,16 @@
 //! `summary.xml`: the XML report with IoD-Sim's element structure (spec §4.5), and the CSV files
 //! a researcher reads without parsing it.
 
+use super::netrec::{interfaces, NetRecorder, Rssi, Transfer};
 use super::record::{Recorder, Sample};
 use iodsim_core::attribute::Vector;
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::mobility::MobilityModel;
+use iodsim_models::network::Ipv4Address;
 use iodsim_models::peripherals::{
     DronePeripheral, DronePeripheralContainer, InputPeripheral, StoragePeripheral,
 };
+use iodsim_models::wifi::{WifiMac, WifiNetDevice, WifiRemoteStationManager, YansWifiChannel, YansWifiPhy};
 use iodsim_models::world::{
     region_status, Building, InterestRegion, RegionStatus, BUILDING_LIST, INTEREST_REGION_LIST,
 };
@@ -92,6 +95,7 @@ fn six_decimals(values: &[f64]) -> String {
 pub fn summary_xml(
     sim: &Simulation,
     rec: &Recorder,
+    net: &NetRecorder,
     drones: &[ObjectId],
     zsps: &[ObjectId],
     remotes: &[ObjectId],
@@ -114,7 +118,7 @@ pub fn summary_xml(
             .and_then(|m| sim.get_as::<dyn MobilityModel>(m).ok())
             .map_or(Vector::zeros(), |m| m.position(Time::ZERO));
         position(&mut w, &p, Time::ZERO, None)?;
-        traffic(&mut w)?;
+        traffic(&mut w, sim, z, net)?;
         close(&mut w, "ZSP")?;
     }
     close(&mut w, "ZSPs")?;
@@ -137,14 +141,14 @@ pub fn summary_xml(
         }
         close(&mut w, "trajectory")?;
         peripherals(&mut w, sim, d)?;
-        traffic(&mut w)?;
+        traffic(&mut w, sim, d, net)?;
         close(&mut w, "Drone")?;
     }
     close(&mut w, "Drones")?;
     open(&mut w, "Remotes", &[])?;
-    for _ in remotes {
+    for &r in remotes {
         open(&mut w, "Remote", &[])?;
-        traffic(&mut w)?;
+        traffic(&mut w, sim, r, net)?;
         close(&mut w, "Remote")?;
     }
     close(&mut w, "Remotes")?;
@@ -242,19 +246,171 @@ fn peripherals(w: &mut Xml, sim: &Simulation, drone: ObjectId) -> io::Result<()>
     close(w, "Peripherals")
 }
 
-/// The traffic elements; empty until the applications and radios exist.
-fn traffic(w: &mut Xml) -> io::Result<()> {
-    empty(w, "NetDevices")?;
-    empty(w, "dataTx")?;
-    empty(w, "dataRx")?;
-    for name in ["cumulativeDataTx", "cumulativeDataRx"] {
+/// The elements `<X a="..."/>`.
+fn empty_with(w: &mut Xml, name: &str, attrs: &[(&str, &str)]) -> io::Result<()> {
+    let mut e = quick_xml::events::BytesStart::new(name);
+    for (k, v) in attrs {
+        e.push_attribute((*k, *v));
+    }
+    w.write_event(Event::Empty(e)).map_err(io::Error::other)
+}
+
+const KINDS: [&str; 5] = ["HELLO", "HELLO_ACK", "UPDATE", "UPDATE_ACK", "UNKNOWN"];
+
+fn transfers<'a>(w: &mut Xml, name: &str, list: impl Iterator<Item = &'a Transfer>) -> io::Result<()> {
+    let list: Vec<&Transfer> = list.collect();
+    if list.is_empty() {
+        return empty(w, name);
+    }
+    open(w, name, &[])?;
+    for t in list {
+        let (id, iface) = (t.node_id.to_string(), t.iface.to_string());
+        open(w, "transfer", &[("type", t.kind), ("entityid", &id), ("iface", &iface)])?;
+        leaf(w, "direction", if t.tx { "Tx" } else { "Rx" })?;
+        leaf(w, "length", &t.length.to_string())?;
+        leaf(w, "time", &t.time.as_nanos().to_string())?;
+        leaf(w, "sourceAddress", &t.source.to_string())?;
+        leaf(w, "destinationAddress", &t.destination.to_string())?;
+        leaf(w, "sequenceNumber", &t.sn.to_string())?;
+        leaf(w, "payload", &t.payload)?;
+        close(w, "transfer")?;
+    }
+    close(w, name)
+}
+
+/// The Wi-Fi layers of a `NetDevice` element.
+fn wifi_layers(w: &mut Xml, sim: &Simulation, dev: &WifiNetDevice, rssi: &[Rssi]) -> io::Result<()> {
+    let phy = dev.phy().and_then(|p| sim.get::<YansWifiPhy>(p).ok());
+    open(w, "phy", &[])?;
+    leaf(w, "standard", phy.map_or("", |p| p.standard().standard().label()))?;
+    leaf(w, "frequency", &phy.map_or(0, YansWifiPhy::frequency_mhz).to_string())?;
+    leaf(w, "address", &iodsim_models::link::NetDevice::core(dev).address.to_string())?;
+    let channel = phy.and_then(|p| p.channel()).and_then(|c| sim.get::<YansWifiChannel>(c).ok());
+    let type_of = |m: Option<ObjectId>| m.and_then(|m| sim.type_of(m).ok()).map_or("", |t| t.name);
+    leaf(w, "propagationDelayModel", type_of(channel.and_then(YansWifiChannel::delay_model)))?;
+    leaf(w, "propagationLossModel", type_of(channel.and_then(YansWifiChannel::loss_model)))?;
+    if rssi.is_empty() {
+        empty(w, "signal")?;
+    } else {
+        open(w, "signal", &[])?;
+        for r in rssi {
+            let (t, from, v) = (cpp_default(r.time.as_secs_f64()), r.from.to_string(), cpp_default(r.dbm));
+            empty_with(w, "rssi", &[("time", &t), ("from", &from), ("value", &v)])?;
+        }
+        close(w, "signal")?;
+    }
+    close(w, "phy")?;
+    open(w, "mac", &[])?;
+    let mac = dev.mac().and_then(|m| sim.get_as::<dyn WifiMac>(m).ok());
+    leaf(w, "ssid", mac.map_or("", |m| m.mac().ssid()))?;
+    let manager = dev.manager().and_then(|m| sim.get_as::<dyn WifiRemoteStationManager>(m).ok());
+    leaf(w, "mode", manager.map_or("", |m| m.core().default_mode().name()))?;
+    close(w, "mac")
+}
+
+/// `NetDevices` (one per IPv4 interface), the transfers not tied to an interface, and the
+/// cumulative bytes per message type.
+fn traffic(w: &mut Xml, sim: &Simulation, node: ObjectId, net: &NetRecorder) -> io::Result<()> {
+    let record = net.of(node);
+    let none: Vec<Transfer> = Vec::new();
+    let all = record.map_or(&none, |r| &r.transfers);
+    let ifaces = interfaces(sim, node);
+    if ifaces.is_empty() {
+        empty(w, "NetDevices")?;
+    } else {
+        open(w, "NetDevices", &[])?;
+        for (i, dev, address) in ifaces {
+            open(w, "NetDevice", &[])?;
+            leaf(w, "type", sim.type_of(dev).map_or("", |t| t.name))?;
+            let wifi = sim.get::<WifiNetDevice>(dev).ok();
+            if let Some(d) = wifi {
+                let rssi =
+                    record.and_then(|r| r.rssi.iter().find(|(x, _)| *x == dev)).map_or(&[][..], |(_, v)| v);
+                wifi_layers(w, sim, d, rssi)?;
+            }
+            open(w, "ipv4", &[])?;
+            // The reference writes the broadcast address as the mask; this is the mask.
+            leaf(w, "address", &address.map_or(String::new(), |(a, _)| a.to_string()))?;
+            leaf(w, "subnetMask", &address.map_or(String::new(), |(_, m)| m.to_string()))?;
+            close(w, "ipv4")?;
+            if wifi.is_some() {
+                open(w, "dcl", &[])?;
+                leaf(w, "notImplemented", "")?;
+                close(w, "dcl")?;
+            }
+            let here = |tx: bool| all.iter().filter(move |t| t.tx == tx && t.iface == i64::from(i));
+            transfers(w, "dataTx", here(true))?;
+            transfers(w, "dataRx", here(false))?;
+            close(w, "NetDevice")?;
+        }
+        close(w, "NetDevices")?;
+    }
+    transfers(w, "dataTx", all.iter().filter(|t| t.tx && t.iface < 0))?;
+    transfers(w, "dataRx", all.iter().filter(|t| !t.tx && t.iface < 0))?;
+    for (name, tx) in [("cumulativeDataTx", true), ("cumulativeDataRx", false)] {
         open(w, name, &[])?;
-        for kind in ["HELLO", "HELLO_ACK", "UPDATE", "UPDATE_ACK", "UNKNOWN"] {
-            leaf(w, kind, "0")?;
+        for kind in KINDS {
+            let bytes: usize = all.iter().filter(|t| t.tx == tx && t.kind == kind).map(|t| t.length).sum();
+            leaf(w, kind, &bytes.to_string())?;
         }
         close(w, name)?;
     }
     Ok(())
+}
+
+/// `transfers.csv`: every telemetry packet of every entity, with its one-way delay for
+/// receptions (from the sender's transmission of the same source, type and sequence number).
+pub fn transfers_csv(net: &NetRecorder, names: &[(ObjectId, String)]) -> String {
+    use std::collections::HashMap;
+    let mut sent: HashMap<(Ipv4Address, &str, u64), Time> = HashMap::new();
+    for (_, r) in &net.entities {
+        for t in r.transfers.iter().filter(|t| t.tx) {
+            sent.entry((t.source, t.kind, t.sn)).or_insert(t.time);
+        }
+    }
+    let mut out = String::from("entity,node,direction,type,sn,bytes,t_s,source,destination,delay_s\n");
+    for (node, r) in &net.entities {
+        let name = names.iter().find(|(n, _)| n == node).map_or("", |(_, s)| s.as_str());
+        for t in &r.transfers {
+            let delay = if t.tx {
+                String::new()
+            } else {
+                sent.get(&(t.source, t.kind, t.sn))
+                    .map_or(String::new(), |s| format!("{:.9}", (t.time - *s).as_secs_f64()))
+            };
+            let _ = writeln!(
+                out,
+                "{name},{},{},{},{},{},{:.9},{},{},{delay}",
+                t.node_id,
+                if t.tx { "Tx" } else { "Rx" },
+                t.kind,
+                t.sn,
+                t.length,
+                t.time.as_secs_f64(),
+                t.source,
+                t.destination
+            );
+        }
+    }
+    out
+}
+
+/// `rssi.csv`: every RSSI sample of every Wi-Fi device (dBm).
+pub fn rssi_csv(sim: &Simulation, net: &NetRecorder, names: &[(ObjectId, String)]) -> String {
+    let mut out = String::from("entity,node,device,t_s,from,rssi_dbm\n");
+    for (node, r) in &net.entities {
+        let name = names.iter().find(|(n, _)| n == node).map_or("", |(_, s)| s.as_str());
+        let id = sim.get_as::<iodsim_models::Node>(*node).map_or(0, |n| n.id());
+        for (dev, samples) in &r.rssi {
+            let index =
+                sim.get_as::<dyn iodsim_models::link::NetDevice>(*dev).map_or(0, |d| d.core().if_index);
+            for s in samples {
+                let _ =
+                    writeln!(out, "{name},{id},{index},{:.9},{},{:.3}", s.time.as_secs_f64(), s.from, s.dbm);
+            }
+        }
+    }
+    out
 }
 
 /// `trajectory.csv`: every sample of every drone.

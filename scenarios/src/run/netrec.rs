@@ -1,0 +1,192 @@
+//! What the report records of the network during a run (spec §4.5): the telemetry transfers
+//! seen by each entity's IPv4 layer, and the RSSI of the Wi-Fi frames each device receives.
+//!
+//! Transfers: every IPv4 packet an entity sends or receives whose UDP payload is a JSON object
+//! with a `cmd` (HELLO, HELLO_ACK, UPDATE, UPDATE_ACK, anything else UNKNOWN). The reference
+//! parses only the first 128 bytes, so it silently misses most UPDATEs; every payload is parsed
+//! here. `iface` is the interface owning the local address (the destination of a reception, the
+//! source of a transmission); a broadcast reception has none (−1) and goes to the entity's own
+//! lists, as in the reference.
+//!
+//! RSSI: at the start of every reception whose MAC destination (Addr1; Addr3 of a To-DS frame) is
+//! the device and whose sender (Addr2; Addr3 of a From-DS frame) is set (so not ACK or CTS), the
+//! received power in dBm (the reference writes 10·ln(P/1 mW), a natural logarithm).
+
+use iodsim_core::{ObjectId, Simulation, Time};
+use iodsim_models::applications::MessageType;
+use iodsim_models::internet::{ipv4_of, Ipv4L3Protocol};
+use iodsim_models::network::headers::{ip_protocol, Ipv4Header, UdpHeader};
+use iodsim_models::network::{Ipv4Address, Mac48Address, Packet};
+use iodsim_models::wifi::{w_to_dbm, WifiMacHeader, WifiNetDevice};
+use iodsim_models::Node;
+use std::cell::RefCell;
+use std::rc::Rc;
+
+/// One telemetry packet seen by an entity's IPv4 layer.
+#[derive(Clone, Debug)]
+pub struct Transfer {
+    /// `HELLO`, `HELLO_ACK`, `UPDATE`, `UPDATE_ACK` or `UNKNOWN`.
+    pub kind: &'static str,
+    /// ns-3 node id of the entity.
+    pub node_id: u32,
+    /// Interface owning the local address, −1 if none.
+    pub iface: i64,
+    /// Sent (true) or received.
+    pub tx: bool,
+    /// UDP payload bytes.
+    pub length: usize,
+    /// When.
+    pub time: Time,
+    /// IPv4 source.
+    pub source: Ipv4Address,
+    /// IPv4 destination.
+    pub destination: Ipv4Address,
+    /// `sn` of the payload.
+    pub sn: u64,
+    /// The payload text.
+    pub payload: String,
+}
+
+/// One RSSI sample of a Wi-Fi device.
+#[derive(Clone, Copy, Debug)]
+pub struct Rssi {
+    /// When the reception started.
+    pub time: Time,
+    /// The sender's MAC address.
+    pub from: Mac48Address,
+    /// Received power (dBm).
+    pub dbm: f64,
+}
+
+/// The records of one entity.
+#[derive(Debug, Default)]
+pub struct EntityRecord {
+    /// Its transfers, in time order.
+    pub transfers: Vec<Transfer>,
+    /// RSSI samples per Wi-Fi device, by device id.
+    pub rssi: Vec<(ObjectId, Vec<Rssi>)>,
+}
+
+/// The records of every entity, by node id.
+#[derive(Debug, Default)]
+pub struct NetRecorder {
+    /// Per entity node, in the order given to [`NetRecorder::attach`].
+    pub entities: Vec<(ObjectId, EntityRecord)>,
+}
+
+/// The telemetry fields of a UDP payload, if it is a JSON object with a `cmd`.
+fn telemetry(bytes: &[u8]) -> Option<(&'static str, u64, String)> {
+    let v: serde_json::Value = serde_json::from_slice(bytes).ok()?;
+    let o = v.as_object()?;
+    let cmd = o.get("cmd")?.as_str()?;
+    let kind = MessageType::from_cmd(cmd).map_or("UNKNOWN", MessageType::as_str);
+    let sn = o.get("sn").and_then(serde_json::Value::as_u64).unwrap_or(0);
+    Some((kind, sn, String::from_utf8_lossy(bytes).into_owned()))
+}
+
+/// A packet with its IPv4 header, as the IPv4 traces give it: the transfer it is, if any.
+/// `locals` are the node's (interface, address) pairs.
+fn transfer_of(
+    p: &Packet,
+    node_id: u32,
+    locals: &[(u32, Ipv4Address)],
+    tx: bool,
+    time: Time,
+) -> Option<Transfer> {
+    let mut p = p.clone();
+    let ip = p.pop_header::<Ipv4Header>().ok()?;
+    if ip.protocol != ip_protocol::UDP || ip.fragment_offset != 0 || ip.more_fragments {
+        return None;
+    }
+    p.pop_header::<UdpHeader>().ok()?;
+    let bytes = p.to_bytes();
+    let (kind, sn, payload) = telemetry(&bytes)?;
+    let local = if tx { ip.source } else { ip.destination };
+    let iface = locals.iter().find(|(_, a)| *a == local).map_or(-1, |(i, _)| i64::from(*i));
+    Some(Transfer {
+        kind,
+        node_id,
+        iface,
+        tx,
+        length: bytes.len(),
+        time,
+        source: ip.source,
+        destination: ip.destination,
+        sn,
+        payload,
+    })
+}
+
+impl NetRecorder {
+    /// Connects to the IPv4 and Wi-Fi PHY traces of `entities` (nodes with a stack).
+    pub fn attach(sim: &mut Simulation, entities: &[ObjectId]) -> Rc<RefCell<NetRecorder>> {
+        let rec = Rc::new(RefCell::new(NetRecorder {
+            entities: entities.iter().map(|&n| (n, EntityRecord::default())).collect(),
+        }));
+        for (k, &node) in entities.iter().enumerate() {
+            let Ok(node_id) = sim.get_as::<Node>(node).map(Node::id) else { continue };
+            if ipv4_of(sim, node).is_ok() {
+                let locals: Vec<(u32, Ipv4Address)> = interfaces(sim, node)
+                    .into_iter()
+                    .filter_map(|(i, _, a)| a.map(|(a, _)| (i, a)))
+                    .collect();
+                for (source, tx) in [("Tx", true), ("Rx", false)] {
+                    let r = rec.clone();
+                    let locals = locals.clone();
+                    let path = format!("/NodeList/{node_id}/$ns3::Ipv4L3Protocol/{source}");
+                    let _ = sim.config().connect_without_context(&path, move |t, (p, _): &(Packet, u32)| {
+                        if let Some(tr) = transfer_of(p, node_id, &locals, tx, t) {
+                            r.borrow_mut().entities[k].1.transfers.push(tr);
+                        }
+                    });
+                }
+            }
+            let devices: Vec<ObjectId> =
+                sim.get_as::<Node>(node).map(|n| n.devices().to_vec()).unwrap_or_default();
+            for (d, dev) in devices.into_iter().enumerate() {
+                let Ok(w) = sim.get::<WifiNetDevice>(dev) else { continue };
+                let me = iodsim_models::link::NetDevice::core(w).address;
+                let slot = {
+                    let mut r = rec.borrow_mut();
+                    r.entities[k].1.rssi.push((dev, Vec::new()));
+                    r.entities[k].1.rssi.len() - 1
+                };
+                let r = rec.clone();
+                let path = format!("/NodeList/{node_id}/DeviceList/{d}/$ns3::WifiNetDevice/Phy/PhyRxBegin");
+                let _ =
+                    sim.config().connect_without_context(&path, move |t, (p, power_w): &(Packet, f64)| {
+                        let Ok(h) = p.peek_header::<WifiMacHeader>() else { return };
+                        let dest = if h.to_ds { h.addr3 } else { h.addr1 };
+                        let from = if h.from_ds { h.addr3 } else { h.addr2 };
+                        if dest == me && from != Mac48Address::default() {
+                            r.borrow_mut().entities[k].1.rssi[slot].1.push(Rssi {
+                                time: t,
+                                from,
+                                dbm: w_to_dbm(*power_w),
+                            });
+                        }
+                    });
+            }
+        }
+        rec
+    }
+
+    /// The record of `node`.
+    pub fn of(&self, node: ObjectId) -> Option<&EntityRecord> {
+        self.entities.iter().find(|(n, _)| *n == node).map(|(_, r)| r)
+    }
+}
+
+/// The IPv4 interfaces of `node` with their device: (interface index, device, address, mask).
+pub fn interfaces(
+    sim: &Simulation,
+    node: ObjectId,
+) -> Vec<(u32, ObjectId, Option<(Ipv4Address, iodsim_models::network::Ipv4Mask)>)> {
+    let Ok(ip) = ipv4_of(sim, node) else { return Vec::new() };
+    let Ok(p) = sim.get::<Ipv4L3Protocol>(ip) else { return Vec::new() };
+    p.interfaces()
+        .iter()
+        .enumerate()
+        .map(|(i, f)| (i as u32, f.device, f.addresses.first().map(|a| (a.local, a.mask))))
+        .collect()
+}
