@@ -54,7 +54,8 @@ pub fn run(mut s: Scenario, options: &RunOptions) -> std::io::Result<RunSummary>
     let started = chrono::Local::now();
     let stamp = started.format("%Y-%m-%d.%H-%M-%S").to_string();
     let dir = results_folder(&s.results_path, options.results_dir.as_deref(), &s.name, &stamp)?;
-    let progress = Rc::new(RefCell::new(progress::Progress::new(options.progress, &ctime(&started))));
+    let progress =
+        Rc::new(RefCell::new(progress::Progress::new(options.progress, &ctime(&started), s.duration)));
     let drones: Vec<_> = s.drones.iter().copied().zip(s.energy.iter().copied()).collect();
     let recorder = Recorder::attach(&mut s.sim, drones, options.sample_interval);
     let entities: Vec<_> = s.drones.iter().chain(&s.zsps).chain(&s.remotes).copied().collect();

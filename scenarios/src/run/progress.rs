@@ -1,9 +1,10 @@
 //! Progress of a run in the format of ns-3's `ShowProgress` (IoD-Sim's `progress.log`), about
-//! once per wall-clock second, to the log file and to the terminal.
+//! once per wall-clock second, to the log file; on stdout the same lines, or, when stdout is a
+//! terminal, one bar redrawn in place (simulated time, speed-up, events per second).
 
 use iodsim_core::{Simulation, Time};
 use std::cell::RefCell;
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 use std::rc::Rc;
 use std::time::Instant;
 
@@ -17,13 +18,21 @@ pub struct Progress {
     last_events: u64,
     last_check: Instant,
     check_every: Time,
+    /// Draw a bar instead of printing lines (stdout is a terminal).
+    bar: bool,
+    /// The run's end, for the bar.
+    duration: Time,
+    last_bar: Instant,
 }
 
 impl Progress {
-    /// A reporter; `to_stdout` also prints the lines.
-    pub fn new(to_stdout: bool, wall_start: &str) -> Progress {
+    /// A reporter for a run of `duration`; `to_stdout` also shows progress on stdout.
+    pub fn new(to_stdout: bool, wall_start: &str, duration: Time) -> Progress {
         let now = Instant::now();
         let mut p = Progress {
+            bar: to_stdout && std::io::stdout().is_terminal(),
+            duration,
+            last_bar: now,
             log: Vec::new(),
             to_stdout,
             started: now,
@@ -40,9 +49,29 @@ impl Progress {
     fn line(&mut self, text: &str) {
         self.log.extend_from_slice(text.as_bytes());
         self.log.push(b'\n');
-        if self.to_stdout {
+        if self.to_stdout && !self.bar {
             println!("{text}");
         }
+    }
+
+    /// Redraws the bar: `[#####.....]  12.3 / 51.0 s  x 480.2 real time  1.21 M events/s`.
+    fn draw(&mut self, sim: &Simulation) {
+        if !self.bar || self.last_bar.elapsed().as_secs_f64() < 0.1 {
+            return;
+        }
+        self.last_bar = Instant::now();
+        let now = sim.now().as_secs_f64();
+        let total = self.duration.as_secs_f64().max(1e-9);
+        let done = ((now / total).clamp(0.0, 1.0) * 30.0) as usize;
+        let wall = self.started.elapsed().as_secs_f64().max(1e-9);
+        print!(
+            "\r[{}{}] {now:7.1} / {total:.1} s  x{:8.1} real time  {:6.2} M events/s ",
+            "#".repeat(done),
+            ".".repeat(30 - done),
+            now / wall,
+            sim.events_executed() as f64 / wall / 1e6
+        );
+        let _ = std::io::stdout().flush();
     }
 
     /// Schedules the periodic checks on `sim`. The check events count as events, as ns-3's do.
@@ -68,6 +97,7 @@ impl Progress {
                 p.last_sim = sim.now();
                 p.last_events = sim.events_executed();
             }
+            p.draw(sim);
             p.adapt();
             p.check_every
         };
@@ -95,6 +125,9 @@ impl Progress {
 
     /// The closing lines, and the whole log text.
     pub fn finish(&mut self, wall_end: &str) -> Vec<u8> {
+        if self.bar {
+            println!();
+        }
         self.line(&format!("End wall clock:  {wall_end}"));
         let secs = self.started.elapsed().as_secs();
         self.line(&format!("Elapsed wall clock: {secs}s"));
