@@ -28,9 +28,12 @@
 use crate::capture::{self, describe_device, DeviceKind, TraceError, TraceFile};
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::link::PacketType;
-use iodsim_models::network::ascii::{ascii_trace_line, packet_summary, AsciiEvent, FirstHeader};
+use iodsim_models::network::ascii::{
+    ascii_trace_line, packet_summary, seconds_text, AsciiEvent, FirstHeader,
+};
 use iodsim_models::network::headers::EthernetHeader;
 use iodsim_models::network::{Mac48Address, Packet};
+use iodsim_models::wifi::{psdu_text, MonitorInfo};
 use std::cell::RefCell;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -91,7 +94,8 @@ impl Drop for TextFile {
     }
 }
 
-/// The devices ASCII traces support (the Wi-Fi PHY's ASCII format is not written yet).
+/// The devices the link-level ASCII traces support (Wi-Fi devices have their PHY trace,
+/// [`enable_wifi_ascii`]).
 const WIRED: &[&str] = &["ns3::CsmaNetDevice", "ns3::PointToPointNetDevice"];
 
 /// The trace state of one device: its file and the packet announced by `MacTx` whose fate
@@ -251,6 +255,58 @@ pub fn enable_ascii(
     }
     capture::register(sim, path.clone(), shared);
     Ok(path)
+}
+
+/// The Wi-Fi PHY ASCII trace of `device` (ns-3 `YansWifiPhyHelper::EnableAscii`) into `path`:
+/// `t <time> <context>/Phy/State/Tx <mode> <packet>` for each PSDU sent and
+/// `r <time> <mode> <context>/Phy/State/RxOk <packet>` for each PSDU received, the packet in
+/// ns-3's print format ([`psdu_text`]).
+pub fn enable_wifi_ascii(
+    sim: &mut Simulation,
+    device: ObjectId,
+    path: impl Into<PathBuf>,
+) -> Result<PathBuf, TraceError> {
+    let info = describe_device(sim, device)?;
+    if info.kind != DeviceKind::Wifi {
+        return Err(TraceError::UnsupportedDevice {
+            device,
+            type_name: info.type_name,
+            supported: &["ns3::WifiNetDevice"],
+        });
+    }
+    let path = path.into();
+    capture::check_not_open(sim, &path)?;
+    let shared = Rc::new(RefCell::new(WifiTrace { file: TextFile::create(path.clone())? }));
+    let base = info.base_path();
+    for (source, tx) in [("MonitorSnifferTx", true), ("MonitorSnifferRx", false)] {
+        let state = shared.clone();
+        let context = format!("{base}/Phy/State/{}", if tx { "Tx" } else { "RxOk" });
+        sim.config().connect_without_context(
+            &format!("{base}/Phy/{source}"),
+            move |t, m: &MonitorInfo| {
+                let Ok(mut w) = state.try_borrow_mut() else { return };
+                let (time, mode, packet) = (seconds_text(t), m.tx.mode, psdu_text(&m.packet));
+                let line = if tx {
+                    format!("t {time} {context} {mode} {packet}")
+                } else {
+                    format!("r {time} {mode} {context} {packet}")
+                };
+                w.file.line(&line);
+            },
+        )?;
+    }
+    capture::register(sim, path.clone(), shared);
+    Ok(path)
+}
+
+struct WifiTrace {
+    file: TextFile,
+}
+
+impl TraceFile for WifiTrace {
+    fn close(&mut self) -> Result<Option<PathBuf>, TraceError> {
+        self.file.close()
+    }
 }
 
 /// [`enable_ascii`] on every CSMA and point-to-point device of every node (loopback devices are

@@ -58,7 +58,7 @@ mod capture;
 pub mod pcap;
 pub mod routing;
 
-pub use ascii::{enable_ascii, enable_ascii_all};
+pub use ascii::{enable_ascii, enable_ascii_all, enable_wifi_ascii};
 pub use capture::{close_traces, TraceError};
 pub use pcap::{enable_pcap, enable_pcap_all, enable_pcap_promiscuous};
 pub use routing::{populate_routing_tables, RoutingError};

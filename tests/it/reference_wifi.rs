@@ -55,6 +55,16 @@ fn simple_wifi_matches_the_reference_routing_and_frame_counts() {
         let (a, b) = (first(&ours, "zsp0", 1.0), first(&theirs, "ZSP", 1.0 / std::f64::consts::LN_10));
         assert!((a - b).abs() < 0.01, "RSSI from {mac}: {a} dBm here, {b} dBm in the reference");
     }
+    // The Wi-Fi ASCII trace: the drone's first telemetry transmission is the reference's line.
+    let ours = std::fs::read_to_string(summary.results.join("wifi-phy-0-drones-host-0-0.log")).unwrap();
+    let gz = reference.join("raw/wifi-phy-0-drones-host-0-0.log.gz");
+    if let Ok(out) = std::process::Command::new("gzip").arg("-dc").arg(&gz).output() {
+        let theirs = String::from_utf8_lossy(&out.stdout);
+        let first_udp = |text: &str| {
+            text.lines().find(|l| l.starts_with("t ") && l.contains("UdpHeader")).map(str::to_owned)
+        };
+        assert_eq!(first_udp(&ours), first_udp(&theirs), "first UDP transmission line");
+    }
     if !crate::tshark::available("the reference frame counts") {
         return;
     }

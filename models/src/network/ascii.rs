@@ -96,6 +96,8 @@ pub enum FirstHeader {
     Ppp,
     /// An IPv4 header (IP-level traces).
     Ipv4,
+    /// An LLC/SNAP header (the body of an 802.11 data frame).
+    Llc,
 }
 
 /// The ns-3 `Packet::Print` text of a packet, obtained by dissecting its bytes. Bytes that are
@@ -139,6 +141,7 @@ fn dissect(first: FirstHeader, p: &mut Packet, out: &mut String) -> Option<()> {
             _ => return Some(()),
         },
         FirstHeader::Ipv4 => ether_type::IPV4,
+        FirstHeader::Llc => item::<LlcSnapHeader>(p, out, "ns3::LlcSnapHeader")?.ether_type,
     };
     match next {
         ether_type::ARP => {

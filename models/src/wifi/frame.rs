@@ -283,7 +283,8 @@ impl Header for WifiMacHeader {
     }
 }
 
-/// ns-3 `WifiMacHeader::Print`, abridged: the kind, the DS bits, duration and addresses.
+/// ns-3 `WifiMacHeader::Print`: the type, then the fields ns-3 prints for it (none for QoS
+/// data).
 impl fmt::Display for WifiMacHeader {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let name = match self.kind {
@@ -307,9 +308,10 @@ impl fmt::Display for WifiMacHeader {
             FrameKind::Rts => {
                 write!(f, "Duration/ID={}us, RA={}, TA={}", self.duration_us, self.addr1, self.addr2)
             }
+            FrameKind::QosData => Ok(()),
             _ => write!(
                 f,
-                "ToDS={}, FromDS={}, MoreFrag={}, Retry={}, Duration/ID={}us, DA={}, SA={}, BSSID={}, FragNumber={}, SeqNumber={}",
+                "ToDS={}, FromDS={}, MoreFrag={}, Retry={}, PowerManagement=0, MoreData=0 Duration/ID={}us, DA={}, SA={}, BSSID={}, FragNumber={}, SeqNumber={}",
                 u8::from(self.to_ds),
                 u8::from(self.from_ds),
                 u8::from(self.more_fragments),
@@ -323,6 +325,58 @@ impl fmt::Display for WifiMacHeader {
             ),
         }
     }
+}
+
+/// ns-3's print of a management body: the header class and its SSID, rates and status.
+pub fn mgmt_body_text(kind: FrameKind, body: &MgmtBody) -> String {
+    let rates: Vec<String> = body
+        .rates
+        .iter()
+        .map(|r| format!("{}{}mbs", if r & 0x80 != 0 { "*" } else { "" }, u32::from(r & 0x7f) / 2))
+        .collect();
+    let rates = format!("rates=[{}]", rates.join(" "));
+    let ssid = body.ssid.as_deref().unwrap_or("");
+    let (class, fields) = match kind {
+        FrameKind::Beacon | FrameKind::ProbeResponse => {
+            ("MgtProbeResponseHeader", format!("ssid={ssid} , {rates} "))
+        }
+        FrameKind::ProbeRequest => ("MgtProbeRequestHeader", format!("ssid={ssid} , {rates} ")),
+        FrameKind::AssocRequest | FrameKind::ReassocRequest => {
+            ("MgtAssocRequestHeader", format!("ssid={ssid} , {rates} "))
+        }
+        FrameKind::AssocResponse | FrameKind::ReassocResponse => {
+            let status = if body.status == 0 { "success" } else { "failure" };
+            ("MgtAssocResponseHeader", format!("status code={status}, aid={}, {rates} ", body.aid))
+        }
+        _ => ("MgtDisassociationHeader", format!("reason={}", body.reason)),
+    };
+    format!("ns3::{class} ({fields})")
+}
+
+/// ns-3's `Packet::Print` of a PSDU, as the Wi-Fi ASCII traces write it: the MAC header, then
+/// the LLC/SNAP, IPv4 and transport headers of a data frame or the management body, each
+/// followed by a space.
+pub fn psdu_text(psdu: &crate::network::Packet) -> String {
+    use crate::network::ascii::{packet_summary, FirstHeader};
+    let mut p = psdu.clone();
+    let Ok(h) = p.pop_header::<WifiMacHeader>() else { return format!("Payload (size={}) ", psdu.len()) };
+    let _ = p.pop_trailer::<WifiMacTrailer>();
+    let mut out = format!("ns3::WifiMacHeader ({h}) ");
+    if p.is_empty() {
+        return out;
+    }
+    if h.kind.is_data() && h.fragment == 0 {
+        out.push_str(&packet_summary(FirstHeader::Llc, &p));
+    } else if h.kind.is_management() {
+        match MgmtBody::parse(h.kind, &p.to_bytes()) {
+            Ok(body) => out.push_str(&mgmt_body_text(h.kind, &body)),
+            Err(_) => out.push_str(&format!("Payload (size={})", p.len())),
+        }
+    } else {
+        out.push_str(&format!("Payload (size={})", p.len()));
+    }
+    out.push(' ');
+    out
 }
 
 /// The FCS after the frame body. Written as zero in the simulation; captures compute it

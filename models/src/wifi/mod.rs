@@ -37,7 +37,10 @@ pub use error_rate::{
     nist_success_rate, snr_for_success, yans_success_rate, ErrorRateModel, NistErrorRateModel, TxParams,
     YansErrorRateModel,
 };
-pub use frame::{fcs_of, radiotap_header, FrameKind, MgmtBody, RadiotapInfo, WifiMacHeader, WifiMacTrailer};
+pub use frame::{
+    fcs_of, mgmt_body_text, psdu_text, radiotap_header, FrameKind, MgmtBody, RadiotapInfo, WifiMacHeader,
+    WifiMacTrailer,
+};
 pub use interference::{
     db_to_ratio, dbm_to_w, noise_floor_w, ratio_to_db, w_to_dbm, window_success, InterferenceError,
     InterferenceHelper, Signal, SignalId, SinrChunk, BOLTZMANN, DEFAULT_NOISE_FIGURE_DB, NOISE_TEMPERATURE_K,

@@ -95,14 +95,17 @@ pub fn run(mut s: Scenario, options: &RunOptions) -> std::io::Result<RunSummary>
     })
 }
 
-/// The traces of `logOnFile`: a radiotap PCAP per Wi-Fi device
-/// (`wifi-phy-<stack>-<group>-host-<node id>-<device index>.pcap`, as the reference names them)
-/// and the routing tables at t = 1 s (returned, written after the run).
+/// The traces of `logOnFile`, named as the reference names them: per Wi-Fi device a radiotap
+/// PCAP (`wifi-phy-<stack>-<group>-host-<node id>-<device index>.pcap`) and the PHY's ASCII trace
+/// (`wifi-phy-<stack>-<group>-host-<entity index>-<netDevices index>.log`); the routing tables
+/// at t = 1 s (returned, written after the run).
 fn traces(s: &mut Scenario, dir: &Path) -> std::io::Result<Rc<RefCell<String>>> {
+    let io = |e: iodsim_helpers::TraceError| std::io::Error::other(e.to_string());
     for w in &s.wifi_devices {
         let prefix = dir.join(format!("wifi-phy-{}-{}-host", w.stack, w.group));
-        iodsim_helpers::enable_pcap(&mut s.sim, w.device, prefix)
-            .map_err(|e| std::io::Error::other(e.to_string()))?;
+        iodsim_helpers::enable_pcap(&mut s.sim, w.device, prefix).map_err(io)?;
+        let log = dir.join(format!("wifi-phy-{}-{}-host-{}-{}.log", w.stack, w.group, w.entity, w.index));
+        iodsim_helpers::enable_wifi_ascii(&mut s.sim, w.device, log).map_err(io)?;
     }
     let tables = Rc::new(RefCell::new(String::new()));
     let t = tables.clone();
