@@ -190,3 +190,27 @@ fn test_periphstream_wifi_streams_over_tcp_and_the_server_echoes() {
     assert!((97..=100).contains(&client.sent_pdus()), "{} PDUs", client.sent_pdus());
     assert!(server.received_bytes() >= 97 * 112, "{} bytes at the server", server.received_bytes());
 }
+
+/// iodsim's own `scenarios/telemetry_to_remote.json`: the Wi-Fi network's gateway (the ZSP)
+/// joins the backbone with the remote, which receives the drone's telemetry through it.
+#[test]
+fn telemetry_reaches_a_remote_through_the_wifi_gateway_and_the_backbone() {
+    use iodsim_models::applications::{DroneClientApplication, DroneServerApplication};
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/telemetry_to_remote.json");
+    let mut s = load(&file, Options::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.backbone.len(), 2, "the remote and the ZSP (the gateway) on the bus");
+    s.sim.run().unwrap();
+    let app = |s: &iodsim_scenarios::scenario::Scenario, node| {
+        s.sim.get_as::<iodsim_models::Node>(node).unwrap().applications()[0]
+    };
+    let client = s.sim.get::<DroneClientApplication>(app(&s, s.drones[0])).unwrap();
+    assert_eq!(client.server().map(|a| a.to_string()).as_deref(), Some("200.0.0.1"));
+    assert!(client.connected_at().unwrap() < iodsim_core::Time::from_secs(2));
+    assert!(
+        client.updates_sent() >= 36 && client.update_acks() == client.updates_sent(),
+        "{} sent, {} acknowledged",
+        client.updates_sent(),
+        client.update_acks()
+    );
+    let _ = s.sim.get::<DroneServerApplication>(app(&s, s.remotes[0])).unwrap();
+}

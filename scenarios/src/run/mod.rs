@@ -107,6 +107,11 @@ fn traces(s: &mut Scenario, dir: &Path) -> std::io::Result<Rc<RefCell<String>>> 
         let log = dir.join(format!("wifi-phy-{}-{}-host-{}-{}.log", w.stack, w.group, w.entity, w.index));
         iodsim_helpers::enable_wifi_ascii(&mut s.sim, w.device, log).map_err(io)?;
     }
+    // The backbone's devices, promiscuous as the reference captures them.
+    for &dev in &s.backbone {
+        iodsim_helpers::enable_pcap_promiscuous(&mut s.sim, dev, dir.join("internet")).map_err(io)?;
+        iodsim_helpers::enable_ascii(&mut s.sim, dev, dir.join("internet")).map_err(io)?;
+    }
     let tables = Rc::new(RefCell::new(String::new()));
     let t = tables.clone();
     let has_networks = !s.wifi_devices.is_empty();

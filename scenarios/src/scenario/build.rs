@@ -90,6 +90,8 @@ pub struct Scenario {
     pub energy: Vec<Option<DroneEnergy>>,
     /// The Wi-Fi devices, in installation order, with what names their trace files.
     pub wifi_devices: Vec<WifiDeviceInfo>,
+    /// The CSMA devices of the backbone ("Internet"): remotes first, then the Wi-Fi gateways.
+    pub backbone: Vec<ObjectId>,
 }
 
 /// Reads and builds a scenario file.
@@ -115,6 +117,7 @@ pub fn build(doc: &Value, file: &Path, options: Options) -> Result<Scenario, Sce
     let mut b = Builder {
         d,
         stacks: Stacks::default(),
+        backbone: Vec::new(),
         sim: Simulation::with_seed(options.seed, options.run),
         drones: Vec::new(),
         zsps: Vec::new(),
@@ -154,10 +157,13 @@ pub fn build(doc: &Value, file: &Path, options: Options) -> Result<Scenario, Sce
             b.entity(group, i, e, &format!("/{key}/{i}"));
         }
     }
+    // The backbone, then the remotes' applications (the reference's order).
+    let remotes = b.remotes.clone();
+    b.backbone = b.stacks.backbone(&mut b.sim, &remotes);
     for (i, r) in b.d.array(doc, "", "remotes", false).iter().enumerate() {
         b.remote(r, &format!("/remotes/{i}"));
     }
-    let Builder { d, stacks, mut sim, drones, zsps, remotes, mut energy } = b;
+    let Builder { d, stacks, backbone, mut sim, drones, zsps, remotes, mut energy } = b;
     energy.resize(drones.len(), None);
     d.finish(file.to_path_buf())?;
     let duration = Time::from_secs_f64(duration.unwrap_or(0.0));
@@ -175,6 +181,7 @@ pub fn build(doc: &Value, file: &Path, options: Options) -> Result<Scenario, Sce
         remotes,
         energy,
         wifi_devices: stacks.wifi_devices,
+        backbone,
     })
 }
 
@@ -188,6 +195,7 @@ enum Group {
 struct Builder {
     d: Diagnostics,
     stacks: Stacks,
+    backbone: Vec<ObjectId>,
     sim: Simulation,
     drones: Vec<ObjectId>,
     zsps: Vec<ObjectId>,
@@ -492,7 +500,6 @@ impl Builder {
             let node = self.remotes[index];
             self.applications(node, r, at);
         }
-        self.d.error(at, "remotes are not supported yet: iodsim does not build the CSMA backbone (200.0.0.0/8) from scenario files yet");
     }
 }
 

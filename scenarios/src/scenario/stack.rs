@@ -11,11 +11,12 @@
 
 use super::diagnostics::{show, Diagnostics};
 use super::model::factory;
-use iodsim_core::attribute::{AttrValue, ObjectFactory};
+use iodsim_core::attribute::{AttrInput, AttrValue, ObjectFactory};
 use iodsim_core::{ObjectId, Simulation};
 use iodsim_models::internet::{
     add_address, add_interface, add_route, install_internet_stack, ipv4_of, Route,
 };
+use iodsim_models::link::install_csma;
 use iodsim_models::network::{Ipv4Address, Ipv4Mask};
 use iodsim_models::wifi::{
     check_mode, install_wifi, WifiConfig, WifiInstallError, WifiMode, WifiPhyStandard, YansWifiChannel,
@@ -72,6 +73,8 @@ pub struct Stacks {
     net: Vec<Option<Net>>,
     /// The Wi-Fi devices installed, in installation order.
     pub wifi_devices: Vec<WifiDeviceInfo>,
+    /// Per network layer, the node that got its gateway address.
+    gateways: Vec<(usize, ObjectId)>,
 }
 
 impl Stacks {
@@ -241,7 +244,49 @@ impl Stacks {
                 metric: 0,
             };
             add_route(sim, ip, route).expect("the stack was just looked up");
+        } else {
+            self.gateways.push((k, node));
         }
+    }
+
+    /// The backbone ("Internet", spec §2.7): one CSMA bus (ns-3's `CsmaHelper` defaults:
+    /// 4294967295 bit/s, no delay) with every remote and then, as the paper describes and the
+    /// reference omits, the gateway node of every Wi-Fi network, addressed from 200.0.0.0/8 in
+    /// that order; each remote gets a route to each Wi-Fi network through its gateway. No
+    /// remote, no backbone. Returns the bus's devices.
+    pub fn backbone(&self, sim: &mut Simulation, remotes: &[ObjectId]) -> Vec<ObjectId> {
+        if remotes.is_empty() {
+            return Vec::new();
+        }
+        let mut members = remotes.to_vec();
+        for &(_, g) in &self.gateways {
+            if !members.contains(&g) {
+                members.push(g);
+            }
+        }
+        let attrs: [(&str, AttrInput<'_>); 2] =
+            [("DataRate", "4294967295bps".into()), ("Delay", "0s".into())];
+        let (devices, _) = install_csma(sim, &members, &[], &attrs).expect("CSMA types are registered");
+        let mask: Ipv4Mask = "255.0.0.0".parse().expect("a mask");
+        let mut backbone_ip = Vec::with_capacity(members.len());
+        for (i, (&node, &dev)) in members.iter().zip(&devices).enumerate() {
+            let ip = ipv4_of(sim, node)
+                .unwrap_or_else(|_| install_internet_stack(sim, node).expect("a node takes a stack"));
+            let address = Ipv4Address(0xc800_0000 + i as u32 + 1);
+            let interface = add_interface(sim, ip, dev).expect("the stack was just looked up");
+            add_address(sim, ip, interface, address, mask).expect("the stack was just looked up");
+            backbone_ip.push((ip, interface, address));
+        }
+        for &(ip, interface, _) in &backbone_ip[..remotes.len()] {
+            for &(k, g) in &self.gateways {
+                let Some(Some(net)) = self.net.get(k) else { continue };
+                let Some(pos) = members.iter().position(|m| *m == g) else { continue };
+                let gateway = backbone_ip[pos].2;
+                let route = Route { destination: net.network, mask: net.mask, gateway, interface, metric: 0 };
+                add_route(sim, ip, route).expect("the stack was just looked up");
+            }
+        }
+        devices
     }
 }
 
