@@ -411,3 +411,45 @@ fn tcp_storage_client_offloads_and_frees_what_is_acknowledged_and_the_server_ech
     let s = w.sim.get::<crate::applications::TcpEchoServerApplication>(srv).unwrap();
     assert_eq!(s.received_bytes(), 10_000 + 10 * 12);
 }
+
+#[test]
+fn iod_udp_echo_client_sends_seq_ts_datagrams_and_times_the_echoes() {
+    let mut w = world(1, false);
+    let server = w.sim.create_by_name("ns3::UdpEchoServer", &[("Port", 1337u32.into())]).unwrap();
+    install_application(&mut w.sim, w.server_node, server).unwrap();
+    let to = w.addresses[0].to_string();
+    let c = w
+        .sim
+        .create_by_name(
+            "ns3::UdpEchoClientApplication",
+            &[
+                ("RemoteAddress", AttrInput::Str(&to)),
+                ("RemotePort", 1337u32.into()),
+                ("Interval", "100ms".into()),
+                ("PacketSize", 200u32.into()),
+                ("StartTime", "1s".into()),
+                ("StopTime", "2s".into()),
+            ],
+        )
+        .unwrap();
+    install_application(&mut w.sim, w.drones[0], c).unwrap();
+    let sizes = Rc::new(RefCell::new(Vec::new()));
+    let s2 = sizes.clone();
+    w.sim
+        .config()
+        .connect_without_context(
+            "/NodeList/1/ApplicationList/0/$ns3::UdpEchoClientApplication/Tx",
+            move |_, p: &Packet| {
+                let b = p.to_bytes();
+                s2.borrow_mut().push((b.len(), u32::from_be_bytes(b[0..4].try_into().unwrap())));
+            },
+        )
+        .unwrap();
+    w.sim.stop_at(Time::from_secs(3)).unwrap();
+    w.sim.run().unwrap();
+    let a = w.sim.get::<crate::applications::UdpEchoClientApplication>(c).unwrap();
+    assert_eq!(a.sent(), 10, "at 1.0, 1.1, ..., 1.9 s");
+    assert_eq!(a.echoes(), 10);
+    let sizes = sizes.borrow();
+    assert!(sizes.iter().enumerate().all(|(i, &(len, seq))| len == 200 && seq == i as u32), "{sizes:?}");
+}

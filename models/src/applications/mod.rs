@@ -10,6 +10,7 @@ mod bulk_send;
 mod drone_client;
 mod drone_server;
 mod echo;
+mod iod_echo;
 mod onoff;
 mod sink;
 mod tcp_apps;
@@ -23,6 +24,7 @@ pub use drone_client::{
 };
 pub use drone_server::{ClientRecord, DroneServerApplication};
 pub use echo::{UdpEchoClient, UdpEchoServer};
+pub use iod_echo::{UdpEchoClientApplication, SEQ_TS_HEADER};
 pub use onoff::OnOffApplication;
 pub use sink::{PacketSink, SinkProtocol};
 pub use tcp_apps::{
