@@ -214,3 +214,96 @@ fn telemetry_reaches_a_remote_through_the_wifi_gateway_and_the_backbone() {
     );
     let _ = s.sim.get::<DroneServerApplication>(app(&s, s.remotes[0])).unwrap();
 }
+
+/// The Wi-Fi files of the acceptance list run unmodified to the end and leave complete results;
+/// every drone running the telemetry client connects within 2 s of its start and gets more than
+/// 95 % of the UPDATEs it sent while the server was running acknowledged.
+#[test]
+fn the_wifi_scenario_files_run_unmodified_and_telemetry_flows() {
+    use iodsim_models::applications::DroneClientApplication;
+    use iodsim_scenarios::run::{run, RunOptions};
+    let names = [
+        "paper_simple.json",
+        "paper_s1.json",
+        "simple_wifi.json",
+        "simple_wifi-ofdm.json",
+        "simple_wifi-threelog_pathloss.json",
+        "simple_peripherals.json",
+        "test_periphstream-wifi.json",
+    ];
+    let files = shared_scenarios();
+    let dir = std::env::temp_dir().join(format!("iodsim-it-acceptance-{}", std::process::id()));
+    for name in names {
+        let Some(file) = files.iter().find(|f| f.ends_with(name)) else { continue };
+        let mut s = load(file, Options::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        // Checked after the run: the clients of the drones.
+        let clients: Vec<_> = s
+            .drones
+            .iter()
+            .flat_map(|&d| s.sim.get_as::<iodsim_models::Node>(d).unwrap().applications().to_vec())
+            .filter(|&a| s.sim.get::<DroneClientApplication>(a).is_ok())
+            .collect();
+        let log_on_file = s.log_on_file;
+        let duration = s.duration;
+        let telemetry = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+        let t = telemetry.clone();
+        let probe = clients.clone();
+        // UPDATEs can be acknowledged only while the server runs (simple_wifi-ofdm stops it at
+        // 99 s of 300).
+        let server_stop = s
+            .zsps
+            .iter()
+            .flat_map(|&z| s.sim.get_as::<iodsim_models::Node>(z).unwrap().applications().to_vec())
+            .find_map(|a| {
+                s.sim.get_as::<dyn iodsim_models::applications::Application>(a).ok().map(|x| x.app().stop)
+            })
+            .unwrap_or(iodsim_core::Time::MAX);
+        // Just before the stop (an event scheduled now at the stop instant would not run).
+        s.sim
+            .schedule_at(duration - iodsim_core::Time::from_nanos(1), move |sim| {
+                for &c in &probe {
+                    let a = sim.get::<DroneClientApplication>(c).unwrap();
+                    let app = sim.get_as::<dyn iodsim_models::applications::Application>(c).unwrap().app();
+                    let end = app.stop.min(server_stop).min(sim.now());
+                    let interval = match sim.attribute(c, "TransmissionInterval").unwrap() {
+                        iodsim_core::attribute::AttrValue::Time(t) => t,
+                        iodsim_core::attribute::AttrValue::Double(s) => iodsim_core::Time::from_secs_f64(s),
+                        other => panic!("{other:?}"),
+                    };
+                    let answerable = a
+                        .connected_at()
+                        .map_or(0, |c| ((end - c).as_secs_f64() / interval.as_secs_f64()) as u64);
+                    t.borrow_mut().push((
+                        app.start,
+                        a.connected_at(),
+                        a.updates_sent().min(answerable),
+                        a.update_acks(),
+                    ));
+                }
+            })
+            .unwrap();
+        let options = RunOptions { results_dir: Some(dir.clone()), progress: false, ..RunOptions::default() };
+        let summary = run(s, &options).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!((summary.simulated_seconds - duration.as_secs_f64()).abs() < 1e-9, "{name} ran to its end");
+        assert!(summary.results.join("progress.log").exists(), "{name}");
+        assert_eq!(summary.results.join("summary.xml").exists(), log_on_file, "{name}");
+        let leftovers: Vec<_> = std::fs::read_dir(&summary.results)
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".partial"))
+            .collect();
+        assert!(leftovers.is_empty(), "{name}: unfinished files {leftovers:?}");
+        assert_eq!(telemetry.borrow().len(), clients.len(), "{name}: the probe ran");
+        for &(start, connected, updates, acks) in telemetry.borrow().iter() {
+            let connected = connected.unwrap_or_else(|| panic!("{name}: a drone never connected"));
+            assert!(
+                connected - start < iodsim_core::Time::from_secs(2),
+                "{name}: connected at {connected} after starting at {start}"
+            );
+            assert!(
+                updates > 0 && acks as f64 > 0.95 * updates as f64,
+                "{name}: {acks} of {updates} UPDATEs acknowledged"
+            );
+        }
+    }
+}
