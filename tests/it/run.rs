@@ -40,11 +40,20 @@ fn the_same_run_twice_gives_identical_results() {
     let base = std::env::temp_dir().join(format!("iodsim-it-run-{}", std::process::id()));
     let a = run_into(&base.join("a"));
     let b = run_into(&base.join("b"));
-    for f in ["trajectory.csv", "energy.csv", "peripheral_states.csv"] {
-        let (x, y) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap());
-        assert!(x.len() > 100, "{f} has content");
+    // Every file but the wall-clock ones (progress.log, and summary.xml's two fields below):
+    // the CSV files, the Wi-Fi captures and ASCII traces, the routing tables.
+    let mut compared = 0;
+    for entry in std::fs::read_dir(&a).unwrap().flatten() {
+        let f = entry.file_name().to_string_lossy().into_owned();
+        if f == "progress.log" || f == "summary.xml" {
+            continue;
+        }
+        let (x, y) = (std::fs::read(a.join(&f)).unwrap(), std::fs::read(b.join(&f)).unwrap());
+        assert!(x.len() > 100 || f == "scenario.log", "{f} has content");
         assert_eq!(x, y, "{f} differs between identical runs");
+        compared += 1;
     }
+    assert!(compared >= 10, "the Wi-Fi traces are among the files compared ({compared})");
     let (x, y) = (
         std::fs::read_to_string(a.join("summary.xml")).unwrap(),
         std::fs::read_to_string(b.join("summary.xml")).unwrap(),
