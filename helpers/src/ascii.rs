@@ -33,7 +33,7 @@ use iodsim_models::network::ascii::{
 };
 use iodsim_models::network::headers::EthernetHeader;
 use iodsim_models::network::{Mac48Address, Packet};
-use iodsim_models::wifi::{psdu_text, MonitorInfo};
+use iodsim_models::wifi::{psdu_text_into, MonitorInfo};
 use std::cell::RefCell;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -260,7 +260,7 @@ pub fn enable_ascii(
 /// The Wi-Fi PHY ASCII trace of `device` (ns-3 `YansWifiPhyHelper::EnableAscii`) into `path`:
 /// `t <time> <context>/Phy/State/Tx <mode> <packet>` for each PSDU sent and
 /// `r <time> <mode> <context>/Phy/State/RxOk <packet>` for each PSDU received, the packet in
-/// ns-3's print format ([`psdu_text`]).
+/// ns-3's print format ([`psdu_text`](iodsim_models::wifi::psdu_text)).
 pub fn enable_wifi_ascii(
     sim: &mut Simulation,
     device: ObjectId,
@@ -281,16 +281,20 @@ pub fn enable_wifi_ascii(
     for (source, tx) in [("MonitorSnifferTx", true), ("MonitorSnifferRx", false)] {
         let state = shared.clone();
         let context = format!("{base}/Phy/State/{}", if tx { "Tx" } else { "RxOk" });
+        let mut line = String::with_capacity(512);
         sim.config().connect_without_context(
             &format!("{base}/Phy/{source}"),
             move |t, m: &MonitorInfo| {
+                use std::fmt::Write as _;
                 let Ok(mut w) = state.try_borrow_mut() else { return };
-                let (time, mode, packet) = (seconds_text(t), m.tx.mode, psdu_text(&m.packet));
-                let line = if tx {
-                    format!("t {time} {context} {mode} {packet}")
+                let (time, mode) = (seconds_text(t), m.tx.mode);
+                line.clear();
+                let _ = if tx {
+                    write!(line, "t {time} {context} {mode} ")
                 } else {
-                    format!("r {time} {mode} {context} {packet}")
+                    write!(line, "r {time} {mode} {context} ")
                 };
+                psdu_text_into(&mut line, &m.packet);
                 w.file.line(&line);
             },
         )?;

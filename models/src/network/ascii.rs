@@ -54,7 +54,41 @@ pub fn ascii_trace_line(event: AsciiEvent, time: Time, context: &str, summary: &
 
 /// Seconds as C++ prints a `double` by default (`%g`, six significant digits).
 pub fn seconds_text(time: Time) -> String {
-    format_g6(time.as_secs_f64())
+    seconds_fast(time.as_nanos()).unwrap_or_else(|| format_g6(time.as_secs_f64()))
+}
+
+/// `%g` of `ns` nanoseconds in seconds from the integer, for 10⁻⁴ s ≤ t < 10⁶ s (every trace
+/// time in practice): rounded to six significant digits, trailing zeros dropped. `None` where
+/// the float formatter must decide (a tie in the rounding, a carry into a seventh digit, or out
+/// of range), so the text is always the one `format_g6` gives.
+fn seconds_fast(ns: i64) -> Option<String> {
+    if !(100_000..1_000_000_000_000_000).contains(&ns) {
+        return None;
+    }
+    // Decimal exponent of the value in seconds: ns has 10 + e digits.
+    let digits = ns.ilog10() as i32 + 1;
+    let e = digits - 10;
+    let decimals = (5 - e) as u32;
+    let unit = 10i64.pow(9 - decimals);
+    let (q, r) = (ns / unit, ns % unit);
+    if 2 * r == unit {
+        return None;
+    }
+    let rounded = q + i64::from(2 * r > unit);
+    // Six digits before rounding; a seventh is a carry (9.999995 s is "10").
+    if rounded >= 1_000_000 {
+        return None;
+    }
+    let scale = 10i64.pow(decimals);
+    let (int, frac) = (rounded / scale, rounded % scale);
+    if decimals == 0 || frac == 0 {
+        return Some(int.to_string());
+    }
+    let mut frac = format!("{frac:0width$}", width = decimals as usize);
+    while frac.ends_with('0') {
+        frac.pop();
+    }
+    Some(format!("{int}.{frac}"))
 }
 
 fn format_g6(v: f64) -> String {
@@ -191,6 +225,23 @@ mod tests {
     use super::*;
     use crate::network::address::{Ipv4Address, Mac48Address};
     use crate::network::packet::PacketUids;
+
+    #[test]
+    fn the_integer_path_prints_what_the_float_path_prints() {
+        let mut ns: i64 = 100_000;
+        while ns < 1_000_000_000_000_000 {
+            for k in [0, 1, 3, 499, 500, 501, 999, 4_999, 5_000, 5_001, 123_456, 999_999] {
+                let t = ns + k * (ns / 1_000_000).max(1);
+                if let Some(fast) = seconds_fast(t) {
+                    assert_eq!(fast, format_g6(t as f64 / 1e9), "{t} ns");
+                }
+            }
+            ns = ns * 7 / 3;
+        }
+        assert_eq!(seconds_fast(1_000_000_000).as_deref(), Some("1"));
+        assert_eq!(seconds_fast(1_003_190_000).as_deref(), Some("1.00319"));
+        assert_eq!(seconds_fast(120_954_000).as_deref(), Some("0.120954"));
+    }
 
     #[test]
     fn seconds_print_like_cpp_ostream() {

@@ -357,26 +357,38 @@ pub fn mgmt_body_text(kind: FrameKind, body: &MgmtBody) -> String {
 /// the LLC/SNAP, IPv4 and transport headers of a data frame or the management body, each
 /// followed by a space.
 pub fn psdu_text(psdu: &crate::network::Packet) -> String {
+    let mut out = String::with_capacity(256);
+    psdu_text_into(&mut out, psdu);
+    out
+}
+
+/// [`psdu_text`] appended to `out` (a trace writer reuses one buffer for every line).
+pub fn psdu_text_into(out: &mut String, psdu: &crate::network::Packet) {
     use crate::network::ascii::{packet_summary, FirstHeader};
+    use std::fmt::Write as _;
     let mut p = psdu.clone();
-    let Ok(h) = p.pop_header::<WifiMacHeader>() else { return format!("Payload (size={}) ", psdu.len()) };
+    let Ok(h) = p.pop_header::<WifiMacHeader>() else {
+        let _ = write!(out, "Payload (size={}) ", psdu.len());
+        return;
+    };
     let _ = p.pop_trailer::<WifiMacTrailer>();
-    let mut out = format!("ns3::WifiMacHeader ({h}) ");
+    let _ = write!(out, "ns3::WifiMacHeader ({h}) ");
     if p.is_empty() {
-        return out;
+        return;
     }
     if h.kind.is_data() && h.fragment == 0 {
         out.push_str(&packet_summary(FirstHeader::Llc, &p));
     } else if h.kind.is_management() {
         match MgmtBody::parse(h.kind, &p.to_bytes()) {
             Ok(body) => out.push_str(&mgmt_body_text(h.kind, &body)),
-            Err(_) => out.push_str(&format!("Payload (size={})", p.len())),
+            Err(_) => {
+                let _ = write!(out, "Payload (size={})", p.len());
+            }
         }
     } else {
-        out.push_str(&format!("Payload (size={})", p.len()));
+        let _ = write!(out, "Payload (size={})", p.len());
     }
     out.push(' ');
-    out
 }
 
 /// The FCS after the frame body. Written as zero in the simulation; captures compute it

@@ -38,8 +38,8 @@ pub use error_rate::{
     YansErrorRateModel,
 };
 pub use frame::{
-    fcs_of, mgmt_body_text, psdu_text, radiotap_header, FrameKind, MgmtBody, RadiotapInfo, WifiMacHeader,
-    WifiMacTrailer,
+    fcs_of, mgmt_body_text, psdu_text, psdu_text_into, radiotap_header, FrameKind, MgmtBody, RadiotapInfo,
+    WifiMacHeader, WifiMacTrailer,
 };
 pub use interference::{
     db_to_ratio, dbm_to_w, noise_floor_w, ratio_to_db, w_to_dbm, window_success, InterferenceError,
