@@ -24,12 +24,15 @@
 //! printing `Simulator::GetEventCount()` at the end. (ns-3's `UdpClient` puts its 12-byte
 //! sequence/timestamp header inside the 512 bytes, so the frames have the same size.)
 
+use common::env_or;
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::internet::{assign_addresses, install_internet_stack, Datagram, UdpSocket};
 use iodsim_models::link::install_csma;
 use iodsim_models::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
 use iodsim_models::Node;
 use std::time::Instant;
+
+mod common;
 
 const INTERVAL: Time = Time::from_millis(10);
 const SIZE: usize = 512;
@@ -60,17 +63,6 @@ fn count(sim: &mut Simulation, _: ObjectId, d: Datagram) {
     let flows = sim.extension_mut::<Flows>();
     flows.received += 1;
     flows.received_bytes += d.packet.len() as u64;
-}
-
-fn env_or(name: &str, default: u64) -> u64 {
-    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
-}
-
-/// Peak resident set size in kB (`VmHWM` of /proc/self/status), if the system reports it.
-fn peak_rss_kb() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 fn main() {
@@ -114,8 +106,5 @@ fn main() {
     println!("  simulated events    {}", sim.events_executed());
     println!("  simulated time      {}", sim.now());
     println!("  wall time           {:.3} s (setup {:.3} s)", wall.as_secs_f64(), built.as_secs_f64());
-    match peak_rss_kb() {
-        Some(kb) => println!("  peak RSS            {:.1} MB", kb as f64 / 1024.0),
-        None => println!("  peak RSS            unavailable (no /proc/self/status)"),
-    }
+    common::print_peak_rss();
 }

@@ -25,6 +25,7 @@
 //! `MaxPackets` 600, `Interval` 100 ms, `PacketSize` 200, started at `2 s + (i - 1) ms`;
 //! `Simulator::Stop(Seconds(62.1))`. Optimised build, no tracing; time with `/usr/bin/time -v`.
 
+use common::env_or;
 use iodsim_core::attribute::{AttrValue, Vector};
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::internet::{assign_addresses, install_internet_stack, Datagram, UdpSocket};
@@ -33,6 +34,8 @@ use iodsim_models::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids}
 use iodsim_models::wifi::{install_wifi, WifiConfig, WifiMode, WifiPhyStandard, YansWifiChannel};
 use iodsim_models::Node;
 use std::time::Instant;
+
+mod common;
 
 const INTERVAL: Time = Time::from_millis(100);
 const SIZE: usize = 200;
@@ -60,16 +63,6 @@ fn send_one(sim: &mut Simulation, client: ObjectId, _: u64) {
 
 fn count(sim: &mut Simulation, _: ObjectId, _: Datagram) {
     sim.extension_mut::<Flows>().received += 1;
-}
-
-fn env_or(name: &str, default: u64) -> u64 {
-    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
-}
-
-fn peak_rss_kb() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 fn node_at(sim: &mut Simulation, p: Vector) -> ObjectId {
@@ -148,8 +141,5 @@ fn main() {
     println!("  simulated events    {}", sim.events_executed());
     println!("  simulated time      {}", sim.now());
     println!("  wall time           {:.3} s (setup {:.3} s)", wall.as_secs_f64(), built.as_secs_f64());
-    match peak_rss_kb() {
-        Some(kb) => println!("  peak RSS            {:.1} MB", kb as f64 / 1024.0),
-        None => println!("  peak RSS            unavailable (no /proc/self/status)"),
-    }
+    common::print_peak_rss();
 }

@@ -77,6 +77,22 @@ macro_rules! client_server_attrs {
     };
 }
 
+/// The clients' `PayloadSize` (bytes after the 12-byte header; at most 65 535 − 64 − 1).
+macro_rules! payload_size_attr {
+    ($t:ty) => {
+        |t: TypeBuilder<$t>| {
+            t.attr(
+                "PayloadSize",
+                "Payload bytes per PDU (after the 12-byte header).",
+                AttrKind::uint16(Unit::Byte).min(1.0).max(65_470.0),
+                65_470u16,
+                |a| a.payload_size,
+                |a, v| a.payload_size = v,
+            )
+        }
+    };
+}
+
 // ---------------------------------------------------------------------------------------------
 // Echo server
 
@@ -333,16 +349,8 @@ impl ObjectType for TcpStorageClientApplication {
             .group("Applications")
             .parent::<dyn Application>()
             .implements::<dyn Application>(|a| a, |a| a)
-            .attr(
-                "PayloadSize",
-                "Payload bytes per PDU (after the 12-byte header).",
-                AttrKind::uint16(Unit::Byte).min(1.0).max(65_470.0),
-                65_470u16,
-                |a| a.payload_size,
-                |a, v| a.payload_size = v,
-            )
             .trace("Tx", "A PDU was accepted by TCP.", |a| &mut a.tx);
-        client_server_attrs!(Self, Ipv4Address::LOOPBACK)(t)
+        payload_size_attr!(Self)(client_server_attrs!(Self, Ipv4Address::LOOPBACK)(t))
     }
 }
 register_type!(TcpStorageClientApplication);
@@ -482,14 +490,6 @@ impl ObjectType for TcpStubClientApplication {
             .parent::<dyn Application>()
             .implements::<dyn Application>(|a| a, |a| a)
             .attr(
-                "PayloadSize",
-                "Payload bytes per PDU (after the 12-byte header).",
-                AttrKind::uint16(Unit::Byte).min(1.0).max(65_470.0),
-                65_470u16,
-                |a| a.payload_size,
-                |a, v| a.payload_size = v,
-            )
-            .attr(
                 "TxFrequency",
                 "PDUs per second.",
                 AttrKind::double(Unit::Hertz).min(0.0),
@@ -498,7 +498,7 @@ impl ObjectType for TcpStubClientApplication {
                 |a, v| a.tx_frequency = v,
             )
             .trace("Tx", "A PDU was accepted by TCP.", |a| &mut a.tx);
-        client_server_attrs!(Self, Ipv4Address::LOOPBACK)(t)
+        payload_size_attr!(Self)(client_server_attrs!(Self, Ipv4Address::LOOPBACK)(t))
     }
 }
 register_type!(TcpStubClientApplication);
