@@ -1,6 +1,7 @@
 //! `simple_wifi.json` against the reference's outputs of the same file
 //! (`../shared/iodsim-reference-results/simple_wifi`): the routing tables byte for byte, the
-//! RSSI the ZSP reports, and the frames of the ZSP's radiotap capture counted by kind.
+//! RSSI the ZSP reports, the element structure of `summary.xml`, the first telemetry line of
+//! the ASCII trace, and the frames of the ZSP's radiotap capture counted by kind.
 //!
 //! Tolerances: beacons and the other management frames must match exactly (AP beacons every
 //! 102.4 ms, one association per drone); UDP data frames within 2 % (the reference's shared
@@ -25,6 +26,38 @@ fn count(file: &Path, filter: &str) -> usize {
         .expect("tshark runs");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8_lossy(&out.stdout).lines().count()
+}
+
+/// Every (element path, attribute names) of an XML document, e.g. `simulation/ZSPs/ZSP/NetDevices`.
+fn element_paths(xml: &str) -> std::collections::BTreeSet<(String, Vec<String>)> {
+    let mut out = std::collections::BTreeSet::new();
+    let mut stack: Vec<String> = Vec::new();
+    let mut rest = xml;
+    while let Some(open) = rest.find('<') {
+        let close = rest[open..].find('>').map(|c| open + c).expect("tags close");
+        let tag = &rest[open + 1..close];
+        rest = &rest[close + 1..];
+        if tag.starts_with('?') || tag.starts_with('!') {
+            continue;
+        }
+        if let Some(name) = tag.strip_prefix('/') {
+            assert_eq!(stack.pop().as_deref(), Some(name.trim()), "balanced tags");
+            continue;
+        }
+        let self_closing = tag.ends_with('/');
+        let tag = tag.trim_end_matches('/');
+        let mut parts = tag.split_whitespace();
+        let name = parts.next().unwrap_or_default().to_string();
+        let mut attrs: Vec<String> =
+            parts.filter_map(|p| p.split_once('=').map(|(k, _)| k.to_string())).collect();
+        attrs.sort();
+        let path = stack.iter().chain(std::iter::once(&name)).cloned().collect::<Vec<_>>().join("/");
+        out.insert((path, attrs));
+        if !self_closing {
+            stack.push(name);
+        }
+    }
+    out
 }
 
 #[test]
@@ -55,6 +88,16 @@ fn simple_wifi_matches_the_reference_routing_and_frame_counts() {
         let (a, b) = (first(&ours, "zsp0", 1.0), first(&theirs, "ZSP", 1.0 / std::f64::consts::LN_10));
         assert!((a - b).abs() < 0.01, "RSSI from {mac}: {a} dBm here, {b} dBm in the reference");
     }
+    // summary.xml: the same elements at the same places with the same attributes.
+    let ours = std::fs::read_to_string(summary.results.join("summary.xml")).unwrap();
+    let theirs = std::fs::read_to_string(reference.join("summary.xml")).unwrap();
+    let (a, b) = (element_paths(&ours), element_paths(&theirs));
+    let missing: Vec<_> = b.difference(&a).collect();
+    let extra: Vec<_> = a.difference(&b).collect();
+    assert!(
+        missing.is_empty() && extra.is_empty(),
+        "summary.xml structure: missing {missing:?}, extra {extra:?}"
+    );
     // The Wi-Fi ASCII trace: the drone's first telemetry transmission is the reference's line.
     let ours = std::fs::read_to_string(summary.results.join("wifi-phy-0-drones-host-0-0.log")).unwrap();
     let gz = reference.join("raw/wifi-phy-0-drones-host-0-0.log.gz");
