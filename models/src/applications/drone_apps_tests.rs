@@ -453,3 +453,94 @@ fn iod_udp_echo_client_sends_seq_ts_datagrams_and_times_the_echoes() {
     let sizes = sizes.borrow();
     assert!(sizes.iter().enumerate().all(|(i, &(len, seq))| len == 200 && seq == i as u32), "{sizes:?}");
 }
+
+/// A host behind a NAT relay and a server that has no route to the host's network: UDP echoes
+/// and a TCP transfer work only through the translation.
+#[test]
+fn nat_relay_translates_udp_and_tcp_both_ways() {
+    use crate::internet::{add_route, ipv4_of, Route};
+    use crate::network::Ipv4Mask;
+    let mut sim = Simulation::new();
+    let host = Node::create(&mut sim).unwrap().id();
+    let relay = Node::create(&mut sim).unwrap().id();
+    let server = Node::create(&mut sim).unwrap().id();
+    let (inside, _) = install_csma(&mut sim, &[host, relay], &[], &[("DataRate", "100Mbps".into())]).unwrap();
+    let (outside, _) =
+        install_csma(&mut sim, &[server, relay], &[], &[("DataRate", "100Mbps".into())]).unwrap();
+    for n in [host, relay, server] {
+        install_internet_stack(&mut sim, n).unwrap();
+    }
+    let a_in =
+        assign_addresses(&mut sim, &inside, "10.1.0.0".parse().unwrap(), "/24".parse().unwrap()).unwrap();
+    let a_out =
+        assign_addresses(&mut sim, &outside, "200.0.0.0".parse().unwrap(), "/8".parse().unwrap()).unwrap();
+    // The host routes everything through the relay; the server knows nothing of 10.1.0.0/24.
+    let ip = ipv4_of(&sim, host).unwrap();
+    let route = Route {
+        destination: Ipv4Address::ANY,
+        mask: Ipv4Mask::default(),
+        gateway: a_in[1],
+        interface: 1,
+        metric: 0,
+    };
+    add_route(&mut sim, ip, route).unwrap();
+    // Relay devices: 0 inside, 1 outside (both CSMA), 2 loopback (the stack came after them).
+    let nat = sim
+        .create_by_name(
+            "ns3::NatApplication",
+            &[("InternalNetDeviceId", 0u32.into()), ("ExternalNetDeviceId", 1u32.into())],
+        )
+        .unwrap();
+    install_application(&mut sim, relay, nat).unwrap();
+    let echo = sim.create_by_name("ns3::UdpEchoServer", &[("Port", 9u32.into())]).unwrap();
+    install_application(&mut sim, server, echo).unwrap();
+    let server_addr = a_out[0].to_string();
+    let client = sim
+        .create_by_name(
+            "ns3::UdpEchoClientApplication",
+            &[
+                ("RemoteAddress", AttrInput::Str(&server_addr)),
+                ("RemotePort", 9u32.into()),
+                ("PacketSize", 100u32.into()),
+                ("StartTime", "1s".into()),
+                ("StopTime", "1.95s".into()),
+                ("Interval", "100ms".into()),
+            ],
+        )
+        .unwrap();
+    install_application(&mut sim, host, client).unwrap();
+    let sink_at = format!("0.0.0.0:{}", 5000);
+    let sink = sim
+        .create_by_name(
+            "ns3::PacketSink",
+            &[("Local", AttrInput::Str(&sink_at)), ("Protocol", "ns3::TcpSocketFactory".into())],
+        )
+        .unwrap();
+    install_application(&mut sim, server, sink).unwrap();
+    let remote = format!("{}:5000", a_out[0]);
+    let bulk = sim
+        .create_by_name(
+            "ns3::BulkSendApplication",
+            &[
+                ("Remote", AttrInput::Str(&remote)),
+                ("MaxBytes", 20_000u32.into()),
+                ("StartTime", "2s".into()),
+            ],
+        )
+        .unwrap();
+    install_application(&mut sim, host, bulk).unwrap();
+    sim.stop_at(Time::from_secs(5)).unwrap();
+    sim.run().unwrap();
+    let c = sim.get::<crate::applications::UdpEchoClientApplication>(client).unwrap();
+    assert_eq!((c.sent(), c.echoes()), (10, 10), "every echo came back through the NAT");
+    assert_eq!(
+        sim.get::<crate::applications::PacketSink>(sink).unwrap().total_rx(),
+        20_000,
+        "the TCP transfer went through"
+    );
+    let relay_ip = ipv4_of(&sim, relay).unwrap();
+    let table =
+        sim.get::<crate::internet::Ipv4L3Protocol>(relay_ip).unwrap().nat().unwrap().mappings().to_vec();
+    assert_eq!(table.len(), 2, "one mapping for the UDP client, one for the TCP connection: {table:?}");
+    assert!(table.iter().all(|m| m.internal == a_in[0]));
+}

@@ -11,6 +11,7 @@ mod drone_client;
 mod drone_server;
 mod echo;
 mod iod_echo;
+mod nat_app;
 mod onoff;
 mod sink;
 mod tcp_apps;
@@ -25,6 +26,7 @@ pub use drone_client::{
 pub use drone_server::{ClientRecord, DroneServerApplication};
 pub use echo::{UdpEchoClient, UdpEchoServer};
 pub use iod_echo::{UdpEchoClientApplication, SEQ_TS_HEADER};
+pub use nat_app::NatApplication;
 pub use onoff::OnOffApplication;
 pub use sink::{PacketSink, SinkProtocol};
 pub use tcp_apps::{

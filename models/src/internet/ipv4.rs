@@ -144,6 +144,7 @@ pub struct Ipv4L3Protocol {
     transports: Vec<L4Handler>,
     reassembly: Vec<Reassembly>,
     pub(crate) udp: udp::UdpDemux,
+    nat: Option<super::nat::Nat>,
     tx: TracedCallback<(Packet, u32)>,
     rx: TracedCallback<(Packet, u32)>,
     drop: TracedCallback<(Ipv4Header, Packet, DropReason, u32)>,
@@ -164,6 +165,7 @@ impl Default for Ipv4L3Protocol {
             arp_config: ArpConfig::default(),
             transports: Vec::new(),
             reassembly: Vec::new(),
+            nat: None,
             udp: udp::UdpDemux::default(),
             tx: TracedCallback::default(),
             rx: TracedCallback::default(),
@@ -648,6 +650,16 @@ fn receive(sim: &mut Simulation, ip: ObjectId, rx: Received) {
     if packet.len() > h.payload_size as usize {
         packet.remove_at_end(packet.len() - h.payload_size as usize);
     }
+    // A reply to a translated connection: back to its internal host.
+    let external_address = p.address(i).map(|a| a.local);
+    if let Some(nat) = p.nat.as_mut().filter(|n| n.external == i && external_address == Some(h.destination)) {
+        let unfragmented = !h.more_fragments && h.fragment_offset == 0;
+        let mut h2 = h.clone();
+        if unfragmented && nat.inbound(&mut h2, &mut packet) {
+            forward(sim, ip, h2, packet, i);
+            return;
+        }
+    }
     if p.accepts(h.destination, i) {
         let (h, packet) = if h.more_fragments || h.fragment_offset > 0 {
             match reassemble(p, &h, packet, now) {
@@ -668,7 +680,7 @@ fn receive(sim: &mut Simulation, ip: ObjectId, rx: Received) {
     forward(sim, ip, h, packet, i);
 }
 
-fn forward(sim: &mut Simulation, ip: ObjectId, mut h: Ipv4Header, packet: Packet, i: u32) {
+fn forward(sim: &mut Simulation, ip: ObjectId, mut h: Ipv4Header, mut packet: Packet, i: u32) {
     let now = sim.now();
     let Ok(p) = sim.get_mut::<Ipv4L3Protocol>(ip) else { return };
     if h.ttl <= 1 {
@@ -682,6 +694,15 @@ fn forward(sim: &mut Simulation, ip: ObjectId, mut h: Ipv4Header, packet: Packet
         icmp_error(sim, ip, &h, &packet, Icmpv4Header::DEST_UNREACH, 0);
         return;
     };
+    // Out of the NAT's external interface from its internal one: translated.
+    if let Some(external) =
+        p.nat.as_ref().filter(|n| n.internal == i && n.external == route.interface).map(|n| n.external)
+    {
+        let address = p.address(external).map_or(Ipv4Address::ANY, |a| a.local);
+        if let Some(nat) = p.nat.as_mut() {
+            nat.outbound(&mut h, &mut packet, address);
+        }
+    }
     p.unicast_forward.fire_with(now, || (h.clone(), packet.clone(), route.interface));
     let next_hop = if route.gateway.is_any() { h.destination } else { route.gateway };
     let mut out = packet;
@@ -703,6 +724,41 @@ fn local_deliver(sim: &mut Simulation, ip: ObjectId, d: Delivery) {
                 None => icmp_error(sim, ip, &d.header, &d.packet, Icmpv4Header::DEST_UNREACH, 2),
             }
         }
+    }
+}
+
+/// Installs port-based NAT between two interfaces of a node's IPv4 stack (see [`super::nat`]).
+pub fn set_nat(sim: &mut Simulation, ip: ObjectId, nat: super::nat::Nat) -> Result<(), ObjectError> {
+    sim.get_mut::<Ipv4L3Protocol>(ip)?.nat = Some(nat);
+    Ok(())
+}
+
+/// Makes interface `i` carry the node's default route: default routes through other interfaces
+/// are removed; if none goes through `i`, an on-link one is added.
+pub fn route_default_through(sim: &mut Simulation, ip: ObjectId, i: u32) -> Result<(), ObjectError> {
+    let p = sim.get_mut::<Ipv4L3Protocol>(ip)?;
+    p.routes.retain(|r| r.mask.prefix_len() != 0 || r.interface == i);
+    if !p.routes.iter().any(|r| r.mask.prefix_len() == 0) {
+        p.routes.push(Route {
+            destination: Ipv4Address::ANY,
+            mask: Ipv4Mask::default(),
+            gateway: Ipv4Address::ANY,
+            interface: i,
+            metric: 0,
+        });
+    }
+    Ok(())
+}
+
+/// The interface of `device` on the stack `ip`.
+pub fn interface_of(sim: &Simulation, ip: ObjectId, device: ObjectId) -> Option<u32> {
+    sim.get::<Ipv4L3Protocol>(ip).ok()?.interface_of_device(device)
+}
+
+impl Ipv4L3Protocol {
+    /// The NAT table, if the node translates.
+    pub fn nat(&self) -> Option<&super::nat::Nat> {
+        self.nat.as_ref()
     }
 }
 

@@ -32,6 +32,7 @@
 mod arp;
 mod ipv4;
 mod loopback;
+pub mod nat;
 mod tcp;
 #[cfg(test)]
 mod tcp_tests;
@@ -41,10 +42,12 @@ mod udp;
 
 pub use arp::{ArpCache, ArpConfig};
 pub use ipv4::{
-    add_address, add_interface, add_route, install_internet_stack, ipv4_of, ping, register_transport, send,
-    Delivery, DropReason, InterfaceAddress, Ipv4Interface, Ipv4L3Protocol, Route, SendError,
+    add_address, add_interface, add_route, install_internet_stack, interface_of, ipv4_of, ping,
+    register_transport, route_default_through, send, set_nat, Delivery, DropReason, InterfaceAddress,
+    Ipv4Interface, Ipv4L3Protocol, Route, SendError,
 };
 pub use loopback::LoopbackNetDevice;
+pub use nat::{Nat, NatMapping};
 pub use tcp::{
     install_tcp, packet_of, payload_of, tcp_of, AcceptCallback, CloseCallback, ErrorCallback, SentCallback,
     SocketCallback, TcpClose, TcpFailure, TcpL4Protocol, TcpSocket, TcpSocketError, TcpSocketParams,

@@ -15,7 +15,6 @@ const PLANNED: &[(&str, &str)] = &[
     ("Lte", "LTE"),
     ("Epc", "LTE"),
     ("Spectrum", "spectrum channels (LTE)"),
-    ("NatApplication", "the NAT relay application (it arrives with LTE)"),
     ("RandomUdpApplication", "ns3::RandomUdpApplication (the reference's cannot run either)"),
     ("Tcp", "TCP"),
     ("Antenna", "radio antennas"),
