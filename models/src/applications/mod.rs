@@ -30,8 +30,8 @@ pub use nat_app::NatApplication;
 pub use onoff::OnOffApplication;
 pub use sink::{PacketSink, SinkProtocol};
 pub use tcp_apps::{
-    parse_tcp_pdu, tcp_pdu, TcpEchoServerApplication, TcpStorageClientApplication, TcpStubClientApplication,
-    TCP_PDU_HEADER,
+    parse_tcp_pdu, tcp_pdu, TcpClientServerApplication, TcpEchoServerApplication, TcpEndpoint,
+    TcpStorageClientApplication, TcpStubClientApplication, TCP_PDU_HEADER,
 };
 
 use crate::node::Node;

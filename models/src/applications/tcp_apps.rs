@@ -7,9 +7,9 @@
 //! 0, 1, 2, … (an odd last byte is 0, where the reference leaves uninitialised memory).
 //!
 //! Where the reference does not do what its names say (spec §7), these do:
-//! - the echo server echoes what it receives (the reference only logs it), and it listens on
-//!   every address unless `Address` is set (the reference's default 127.0.0.1 accepts only
-//!   loopback connections, so the shipped `test_periphstream-*` streams could never connect);
+//! - the echo server echoes what it receives (the reference only logs it), and at the default
+//!   `Address` 127.0.0.1 it listens on every address (the reference then accepts only loopback
+//!   connections, so the shipped `test_periphstream-*` streams could never connect);
 //! - the stub client starts (the reference never schedules it), connects with retries every
 //!   0.5 s and sends `PayloadSize` bytes every 1/`TxFrequency` s;
 //! - the storage client frees the storage when TCP *acknowledges* the data, not when the socket
@@ -22,7 +22,8 @@ use crate::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
 use crate::peripherals::StoragePeripheral;
 use iodsim_core::registry::TypeBuilder;
 use iodsim_core::{
-    register_type, AttrKind, Object, ObjectId, ObjectType, Simulation, Time, TracedCallback, Unit,
+    register_interface, register_type, AttrKind, Object, ObjectId, ObjectType, Simulation, Time,
+    TracedCallback, Unit,
 };
 use std::collections::VecDeque;
 
@@ -51,28 +52,63 @@ pub fn parse_tcp_pdu(bytes: &[u8]) -> Option<(u32, Time)> {
     Some((seq, Time::from_nanos(t as i64)))
 }
 
-macro_rules! client_server_attrs {
-    ($t:ty, $addr_default:expr) => {
-        |t: TypeBuilder<$t>| {
-            t.attr(
-                "Address",
-                "Remote address for clients; listening address for servers.",
-                AttrKind::Custom(&IPV4_ADDRESS),
-                $addr_default,
-                |a| a.address,
-                |a, v| a.address = v,
-            )
-            .attr(
-                "Port",
-                "Remote port for clients; listening port for servers.",
-                AttrKind::uint16(Unit::Dimensionless),
-                4242u16,
-                |a| a.port,
-                |a, v| a.port = v,
-            )
-            .trace("ConnectionEstablished", "A connection was established (the socket).", |a| {
-                &mut a.established
-            })
+/// What the TCP applications share (ns-3's `ns3::TcpClientServerApplication`): the address and
+/// port (remote for clients, listening for servers) and the `ConnectionEstablished` trace.
+#[derive(Debug)]
+pub struct TcpEndpoint {
+    /// Remote address (clients) or listening address (servers).
+    pub address: Ipv4Address,
+    /// Remote or listening port.
+    pub port: u16,
+    established: TracedCallback<ObjectId>,
+}
+
+impl Default for TcpEndpoint {
+    fn default() -> Self {
+        TcpEndpoint { address: Ipv4Address::LOOPBACK, port: 4242, established: TracedCallback::default() }
+    }
+}
+
+/// `ns3::TcpClientServerApplication`: the base of the TCP applications.
+pub trait TcpClientServerApplication: Application {
+    /// The shared part.
+    fn endpoint(&self) -> &TcpEndpoint;
+    /// The shared part, mutably.
+    fn endpoint_mut(&mut self) -> &mut TcpEndpoint;
+}
+
+fn describe_tcp_client_server(
+    t: TypeBuilder<dyn TcpClientServerApplication>,
+) -> TypeBuilder<dyn TcpClientServerApplication> {
+    t.help("A TCP application with an address and a port: the base of the IoD TCP clients and servers.")
+        .group("Applications")
+        .parent::<dyn Application>()
+        .attr(
+            "Address",
+            "Remote address for clients; listening address for servers (a server at the default 127.0.0.1 listens on every address).",
+            AttrKind::Custom(&IPV4_ADDRESS),
+            Ipv4Address::LOOPBACK,
+            |a| a.endpoint().address,
+            |a, v| a.endpoint_mut().address = v,
+        )
+        .attr("Port", "Remote port for clients; listening port for servers.", AttrKind::uint16(Unit::Dimensionless), 4242u16, |a| a.endpoint().port, |a, v| a.endpoint_mut().port = v)
+        .trace("ConnectionEstablished", "A connection was established (the socket).", |a| &mut a.endpoint_mut().established)
+}
+register_interface!(
+    dyn TcpClientServerApplication,
+    "ns3::TcpClientServerApplication",
+    describe_tcp_client_server
+);
+
+macro_rules! tcp_client_server {
+    ($t:ty) => {
+        impl TcpClientServerApplication for $t {
+            fn endpoint(&self) -> &TcpEndpoint {
+                &self.ep
+            }
+            fn endpoint_mut(&mut self) -> &mut TcpEndpoint {
+                &mut self.ep
+            }
         }
     };
 }
@@ -98,29 +134,13 @@ macro_rules! payload_size_attr {
 
 /// `ns3::TcpEchoServerApplication`: accepts every connection on `Address:Port` and echoes what
 /// it receives.
-#[derive(Debug)]
+#[derive(Debug, Default)]
 pub struct TcpEchoServerApplication {
     app: AppCore,
-    address: Ipv4Address,
-    port: u16,
+    ep: TcpEndpoint,
     socket: Option<ObjectId>,
-    established: TracedCallback<ObjectId>,
     rx: TracedCallback<(Packet, InetSocketAddress)>,
     received_bytes: u64,
-}
-
-impl Default for TcpEchoServerApplication {
-    fn default() -> Self {
-        TcpEchoServerApplication {
-            app: AppCore::default(),
-            address: Ipv4Address::ANY,
-            port: 4242,
-            socket: None,
-            established: TracedCallback::default(),
-            rx: TracedCallback::default(),
-            received_bytes: 0,
-        }
-    }
 }
 
 impl Object for TcpEchoServerApplication {}
@@ -128,16 +148,18 @@ impl Object for TcpEchoServerApplication {}
 impl ObjectType for TcpEchoServerApplication {
     const NAME: &'static str = "ns3::TcpEchoServerApplication";
     fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
-        let t = t
-            .help("Accepts TCP connections on Address:Port (default: every address) and echoes what it receives.")
-            .group("Applications")
-            .parent::<dyn Application>()
-            .implements::<dyn Application>(|a| a, |a| a)
-            .trace("Rx", "Bytes were received (the packet, the sender).", |a| &mut a.rx);
-        client_server_attrs!(Self, Ipv4Address::ANY)(t)
+        t.help(
+            "Accepts TCP connections on Address:Port (default: every address) and echoes what it receives.",
+        )
+        .group("Applications")
+        .parent::<dyn TcpClientServerApplication>()
+        .implements::<dyn Application>(|a| a, |a| a)
+        .implements::<dyn TcpClientServerApplication>(|a| a, |a| a)
+        .trace("Rx", "Bytes were received (the packet, the sender).", |a| &mut a.rx)
     }
 }
 register_type!(TcpEchoServerApplication);
+tcp_client_server!(TcpEchoServerApplication);
 
 impl Application for TcpEchoServerApplication {
     fn app(&self) -> &AppCore {
@@ -148,7 +170,10 @@ impl Application for TcpEchoServerApplication {
     }
     fn start(&mut self, me: ObjectId, sim: &mut Simulation) {
         let Some(node) = self.app.node else { return };
-        let local = InetSocketAddress::new(self.address, self.port);
+        // At the default loopback address a server on a drone network could serve nobody.
+        let address =
+            if self.ep.address == Ipv4Address::LOOPBACK { Ipv4Address::ANY } else { self.ep.address };
+        let local = InetSocketAddress::new(address, self.ep.port);
         let result = (|| -> Result<ObjectId, TcpSocketError> {
             let sock = TcpSocket::create(sim, node)?;
             TcpSocket::bind(sim, sock, local)?;
@@ -180,7 +205,7 @@ impl TcpEchoServerApplication {
     fn on_accept(sim: &mut Simulation, me: ObjectId, sock: ObjectId, _from: InetSocketAddress) {
         let now = sim.now();
         if let Ok(a) = sim.get_mut::<TcpEchoServerApplication>(me) {
-            a.established.fire(now, &sock);
+            a.ep.established.fire(now, &sock);
         }
     }
 
@@ -315,11 +340,9 @@ fn send_pdu(
 #[derive(Debug)]
 pub struct TcpStorageClientApplication {
     app: AppCore,
-    address: Ipv4Address,
-    port: u16,
+    ep: TcpEndpoint,
     payload_size: u16,
     link: ClientLink,
-    established: TracedCallback<ObjectId>,
     tx: TracedCallback<Packet>,
     freed_bits: u64,
 }
@@ -328,11 +351,9 @@ impl Default for TcpStorageClientApplication {
     fn default() -> Self {
         TcpStorageClientApplication {
             app: AppCore::default(),
-            address: Ipv4Address::LOOPBACK,
-            port: 4242,
+            ep: TcpEndpoint::default(),
             payload_size: 65_470,
             link: ClientLink::default(),
-            established: TracedCallback::default(),
             tx: TracedCallback::default(),
             freed_bits: 0,
         }
@@ -347,13 +368,15 @@ impl ObjectType for TcpStorageClientApplication {
         let t = t
             .help("Sends the drone's stored data over TCP and frees the storage as it is acknowledged.")
             .group("Applications")
-            .parent::<dyn Application>()
+            .parent::<dyn TcpClientServerApplication>()
             .implements::<dyn Application>(|a| a, |a| a)
+            .implements::<dyn TcpClientServerApplication>(|a| a, |a| a)
             .trace("Tx", "A PDU was accepted by TCP.", |a| &mut a.tx);
-        payload_size_attr!(Self)(client_server_attrs!(Self, Ipv4Address::LOOPBACK)(t))
+        payload_size_attr!(Self)(t)
     }
 }
 register_type!(TcpStorageClientApplication);
+tcp_client_server!(TcpStorageClientApplication);
 
 /// How often the storage client looks at the storage (the reference sends 0.1 s after each
 /// change of its free space).
@@ -367,7 +390,7 @@ impl Application for TcpStorageClientApplication {
         &mut self.app
     }
     fn start(&mut self, me: ObjectId, sim: &mut Simulation) {
-        let remote = InetSocketAddress::new(self.address, self.port);
+        let remote = InetSocketAddress::new(self.ep.address, self.ep.port);
         let cb = Callbacks { connected: Self::on_connected, sent: Self::on_sent, error: Self::on_error };
         self.link.socket = connect_link(sim, (me, self.app.node), remote, cb);
     }
@@ -398,7 +421,7 @@ impl TcpStorageClientApplication {
         let now = sim.now();
         if let Ok(a) = sim.get_mut::<TcpStorageClientApplication>(me) {
             a.link.connected = true;
-            a.established.fire(now, &sock);
+            a.ep.established.fire(now, &sock);
         }
         Self::poll(sim, me, 0);
     }
@@ -455,12 +478,10 @@ impl TcpStorageClientApplication {
 #[derive(Debug)]
 pub struct TcpStubClientApplication {
     app: AppCore,
-    address: Ipv4Address,
-    port: u16,
+    ep: TcpEndpoint,
     payload_size: u16,
     tx_frequency: f64,
     link: ClientLink,
-    established: TracedCallback<ObjectId>,
     tx: TracedCallback<Packet>,
 }
 
@@ -468,12 +489,10 @@ impl Default for TcpStubClientApplication {
     fn default() -> Self {
         TcpStubClientApplication {
             app: AppCore::default(),
-            address: Ipv4Address::LOOPBACK,
-            port: 4242,
+            ep: TcpEndpoint::default(),
             payload_size: 65_470,
             tx_frequency: 1.0,
             link: ClientLink::default(),
-            established: TracedCallback::default(),
             tx: TracedCallback::default(),
         }
     }
@@ -487,8 +506,9 @@ impl ObjectType for TcpStubClientApplication {
         let t = t
             .help("Sends PayloadSize bytes over TCP TxFrequency times per second.")
             .group("Applications")
-            .parent::<dyn Application>()
+            .parent::<dyn TcpClientServerApplication>()
             .implements::<dyn Application>(|a| a, |a| a)
+            .implements::<dyn TcpClientServerApplication>(|a| a, |a| a)
             .attr(
                 "TxFrequency",
                 "PDUs per second.",
@@ -498,10 +518,11 @@ impl ObjectType for TcpStubClientApplication {
                 |a, v| a.tx_frequency = v,
             )
             .trace("Tx", "A PDU was accepted by TCP.", |a| &mut a.tx);
-        payload_size_attr!(Self)(client_server_attrs!(Self, Ipv4Address::LOOPBACK)(t))
+        payload_size_attr!(Self)(t)
     }
 }
 register_type!(TcpStubClientApplication);
+tcp_client_server!(TcpStubClientApplication);
 
 /// How long the stub client waits before trying to connect again.
 const CONNECT_RETRY: Time = Time::from_millis(500);
@@ -543,7 +564,7 @@ impl TcpStubClientApplication {
             return;
         }
         let Ok(a) = sim.get::<TcpStubClientApplication>(me) else { return };
-        let (remote, node) = (InetSocketAddress::new(a.address, a.port), a.app.node);
+        let (remote, node) = (InetSocketAddress::new(a.ep.address, a.ep.port), a.app.node);
         let cb = Callbacks { connected: Self::on_connected, sent: |_, _, _, _| {}, error: Self::on_error };
         let sock = connect_link(sim, (me, node), remote, cb);
         match sock {
@@ -562,7 +583,7 @@ impl TcpStubClientApplication {
         let now = sim.now();
         if let Ok(a) = sim.get_mut::<TcpStubClientApplication>(me) {
             a.link.connected = true;
-            a.established.fire(now, &sock);
+            a.ep.established.fire(now, &sock);
         }
         Self::send_next(sim, me, 0);
     }
