@@ -293,6 +293,15 @@ fn the_wifi_scenario_files_run_unmodified_and_telemetry_flows() {
             .filter(|e| e.file_name().to_string_lossy().ends_with(".partial"))
             .collect();
         assert!(leftovers.is_empty(), "{name}: unfinished files {leftovers:?}");
+        if name == "test_periphstream-wifi.json" {
+            let csv = std::fs::read_to_string(summary.results.join("app_packets.csv")).unwrap();
+            let sent = csv.lines().filter(|l| l.contains("TcpStubClientApplication,Tx,")).count();
+            let echoed = csv.lines().filter(|l| l.contains("TcpEchoServerApplication,Rx,")).count();
+            assert!(
+                sent >= 97 && echoed >= 97,
+                "{name}: {sent} PDUs sent, {echoed} received in app_packets.csv"
+            );
+        }
         assert_eq!(telemetry.borrow().len(), clients.len(), "{name}: the probe ran");
         for &(start, connected, updates, acks) in telemetry.borrow().iter() {
             let connected = connected.unwrap_or_else(|| panic!("{name}: a drone never connected"));

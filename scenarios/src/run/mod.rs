@@ -81,6 +81,7 @@ pub fn run(mut s: Scenario, options: &RunOptions) -> std::io::Result<RunSummary>
     let net = net.borrow();
     write_atomic(&dir, "transfers.csv", report::transfers_csv(&net, &names).as_bytes())?;
     write_atomic(&dir, "rssi.csv", report::rssi_csv(&s.sim, &net, &names).as_bytes())?;
+    write_atomic(&dir, "app_packets.csv", report::app_packets_csv(&net).as_bytes())?;
     if s.log_on_file {
         let facts =
             report::RunFacts { scenario: &s.name, executed_at: &stamp, real_seconds: wall_seconds as u64 };

@@ -67,11 +67,108 @@ pub struct EntityRecord {
     pub rssi: Vec<(ObjectId, Vec<Rssi>)>,
 }
 
+/// One packet of a non-telemetry IoD application (UDP echo client, TCP clients and server).
+#[derive(Clone, Debug)]
+pub struct AppPacket {
+    /// ns-3 node id of the entity.
+    pub node_id: u32,
+    /// Index of the application on its node.
+    pub app: usize,
+    /// Its registered type.
+    pub type_name: &'static str,
+    /// Sent (true) or received.
+    pub tx: bool,
+    /// Sequence number from the 12-byte header, where the packet starts with one.
+    pub seq: Option<u32>,
+    /// Bytes.
+    pub bytes: usize,
+    /// When.
+    pub time: Time,
+    /// Delay from the header's creation time (round trip for echoes), where known.
+    pub delay: Option<Time>,
+}
+
 /// The records of every entity, by node id.
 #[derive(Debug, Default)]
 pub struct NetRecorder {
     /// Per entity node, in the order given to [`NetRecorder::attach`].
     pub entities: Vec<(ObjectId, EntityRecord)>,
+    /// Packets of the UDP echo and TCP applications, in time order.
+    pub app_packets: Vec<AppPacket>,
+}
+
+/// The (sequence number, creation time) of a packet starting with the 12-byte header.
+fn seq_ts(p: &Packet) -> Option<(u32, Time)> {
+    let mut head = [0u8; 12];
+    let bytes = p.to_bytes();
+    head.copy_from_slice(bytes.get(..12)?);
+    iodsim_models::applications::parse_tcp_pdu(&head)
+}
+
+/// Connects to the Tx/Rx traces of the non-telemetry IoD applications of `node`.
+fn attach_apps(sim: &mut Simulation, rec: &Rc<RefCell<NetRecorder>>, node: ObjectId, node_id: u32) {
+    let apps: Vec<ObjectId> = sim.get_as::<Node>(node).map(|n| n.applications().to_vec()).unwrap_or_default();
+    for (k, app) in apps.into_iter().enumerate() {
+        let Ok(t) = sim.type_of(app) else { continue };
+        let type_name = t.name;
+        let base = format!("/NodeList/{node_id}/ApplicationList/{k}/${type_name}");
+        let push =
+            move |rec: &Rc<RefCell<NetRecorder>>, tx: bool, time: Time, p: &Packet, rtt: Option<Time>| {
+                let header = seq_ts(p);
+                let delay =
+                    rtt.or_else(|| (!tx).then_some(()).and(header.map(|(_, created)| time - created)));
+                rec.borrow_mut().app_packets.push(AppPacket {
+                    node_id,
+                    app: k,
+                    type_name,
+                    tx,
+                    seq: header.map(|(s, _)| s),
+                    bytes: p.len(),
+                    time,
+                    delay,
+                });
+            };
+        match type_name {
+            "ns3::UdpEchoClientApplication" => {
+                let r = rec.clone();
+                let _ = sim.config().connect_without_context(&format!("{base}/Tx"), move |t, p: &Packet| {
+                    push(&r, true, t, p, None)
+                });
+                let r = rec.clone();
+                let _ = sim
+                    .config()
+                    .connect_without_context(&format!("{base}/Rx"), move |t, (p, rtt): &(Packet, Time)| {
+                        push(&r, false, t, p, Some(*rtt))
+                    });
+            }
+            "ns3::TcpStorageClientApplication" | "ns3::TcpStubClientApplication" => {
+                let r = rec.clone();
+                let _ = sim.config().connect_without_context(&format!("{base}/Tx"), move |t, p: &Packet| {
+                    push(&r, true, t, p, None)
+                });
+            }
+            "ns3::TcpEchoServerApplication" => {
+                // Stream chunks: bytes only (a chunk need not start at a PDU).
+                let r = rec.clone();
+                let _ = sim.config().connect_without_context(
+                    &format!("{base}/Rx"),
+                    move |t, (p, _): &(Packet, iodsim_models::network::InetSocketAddress)| {
+                        r.borrow_mut().app_packets.push(AppPacket {
+                            node_id,
+                            app: k,
+                            type_name,
+                            tx: false,
+                            seq: None,
+                            bytes: p.len(),
+                            time: t,
+                            delay: None,
+                        });
+                    },
+                );
+            }
+            _ => {}
+        }
+    }
 }
 
 /// The telemetry fields of a UDP payload, if it is a JSON object with a `cmd`.
@@ -122,9 +219,11 @@ impl NetRecorder {
     pub fn attach(sim: &mut Simulation, entities: &[ObjectId]) -> Rc<RefCell<NetRecorder>> {
         let rec = Rc::new(RefCell::new(NetRecorder {
             entities: entities.iter().map(|&n| (n, EntityRecord::default())).collect(),
+            app_packets: Vec::new(),
         }));
         for (k, &node) in entities.iter().enumerate() {
             let Ok(node_id) = sim.get_as::<Node>(node).map(Node::id) else { continue };
+            attach_apps(sim, &rec, node, node_id);
             if ipv4_of(sim, node).is_ok() {
                 let locals: Vec<(u32, Ipv4Address)> = interfaces(sim, node)
                     .into_iter()

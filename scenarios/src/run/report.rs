@@ -395,6 +395,27 @@ pub fn transfers_csv(net: &NetRecorder, names: &[(ObjectId, String)]) -> String 
     out
 }
 
+/// `app_packets.csv`: the packets of the UDP echo and TCP applications, with the sequence number
+/// and delay (round trip for echoes) their 12-byte header gives.
+pub fn app_packets_csv(net: &NetRecorder) -> String {
+    let mut out = String::from("node,application,type,direction,seq,bytes,t_s,delay_s\n");
+    for p in &net.app_packets {
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{:.9},{}",
+            p.node_id,
+            p.app,
+            p.type_name,
+            if p.tx { "Tx" } else { "Rx" },
+            p.seq.map_or(String::new(), |s| s.to_string()),
+            p.bytes,
+            p.time.as_secs_f64(),
+            p.delay.map_or(String::new(), |d| format!("{:.9}", d.as_secs_f64()))
+        );
+    }
+    out
+}
+
 /// `rssi.csv`: every RSSI sample of every Wi-Fi device (dBm).
 pub fn rssi_csv(sim: &Simulation, net: &NetRecorder, names: &[(ObjectId, String)]) -> String {
     let mut out = String::from("entity,node,device,t_s,from,rssi_dbm\n");
