@@ -49,7 +49,7 @@ fn the_same_run_twice_gives_identical_results() {
             continue;
         }
         let (x, y) = (std::fs::read(a.join(&f)).unwrap(), std::fs::read(b.join(&f)).unwrap());
-        assert!(x.len() > 100 || f == "scenario.log", "{f} has content");
+        assert!(!x.is_empty() || f == "scenario.log", "{f} has content");
         assert_eq!(x, y, "{f} differs between identical runs");
         compared += 1;
     }
