@@ -529,8 +529,27 @@ fn nat_relay_translates_udp_and_tcp_both_ways() {
         )
         .unwrap();
     install_application(&mut sim, host, bulk).unwrap();
+    let translated = Rc::new(RefCell::new((0, 0)));
+    for (trace, out) in [("NatTx", true), ("NatRx", false)] {
+        let t = translated.clone();
+        sim.config()
+            .connect_without_context(
+                &format!("/NodeList/1/$ns3::Ipv4L3Protocol/{trace}"),
+                move |_, _: &(crate::network::headers::Ipv4Header, Packet)| {
+                    let mut t = t.borrow_mut();
+                    if out {
+                        t.0 += 1;
+                    } else {
+                        t.1 += 1;
+                    }
+                },
+            )
+            .unwrap();
+    }
     sim.stop_at(Time::from_secs(5)).unwrap();
     sim.run().unwrap();
+    let (out, back) = *translated.borrow();
+    assert!(out >= 10 && back >= 10, "{out} packets translated out, {back} back");
     let c = sim.get::<crate::applications::UdpEchoClientApplication>(client).unwrap();
     assert_eq!((c.sent(), c.echoes()), (10, 10), "every echo came back through the NAT");
     assert_eq!(

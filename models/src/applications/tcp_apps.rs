@@ -140,6 +140,7 @@ pub struct TcpEchoServerApplication {
     ep: TcpEndpoint,
     socket: Option<ObjectId>,
     rx: TracedCallback<(Packet, InetSocketAddress)>,
+    tx: TracedCallback<(Packet, InetSocketAddress)>,
     received_bytes: u64,
 }
 
@@ -221,8 +222,15 @@ impl TcpEchoServerApplication {
                 a.rx.fire_with(now, || (p.clone(), from));
             }
             tracing::debug!(target: "iodsim::applications", "Rx Packet (Size={},Sender={from})", p.len());
-            if let Err(e) = TcpSocket::send(sim, sock, p) {
-                tracing::warn!(target: "iodsim::applications", "TcpEchoServerApplication {me}: echo to {from}: {e}");
+            match TcpSocket::send(sim, sock, p.clone()) {
+                Ok(_) => {
+                    if let Ok(a) = sim.get_mut::<TcpEchoServerApplication>(me) {
+                        a.tx.fire_with(now, || (p, from));
+                    }
+                }
+                Err(e) => {
+                    tracing::warn!(target: "iodsim::applications", "TcpEchoServerApplication {me}: echo to {from}: {e}")
+                }
             }
         }
     }
@@ -263,6 +271,7 @@ fn connect_link(
     let _ = TcpSocket::set_connect_callback(sim, sock, me, f.connected);
     let _ = TcpSocket::set_sent_callback(sim, sock, me, f.sent);
     let _ = TcpSocket::set_error_callback(sim, sock, me, f.error);
+    let _ = TcpSocket::set_recv_callback(sim, sock, me, f.received);
     match TcpSocket::connect(sim, sock, remote) {
         Ok(()) => Some(sock),
         Err(e) => {
@@ -277,6 +286,22 @@ struct Callbacks {
     connected: fn(&mut Simulation, ObjectId, ObjectId),
     sent: fn(&mut Simulation, ObjectId, ObjectId, u64),
     error: fn(&mut Simulation, ObjectId, ObjectId, TcpFailure),
+    received: fn(&mut Simulation, ObjectId, ObjectId),
+}
+
+/// Everything readable on `sock` (what an echo server sends back), as one packet.
+fn read_all(sim: &mut Simulation, sock: ObjectId) -> Option<Packet> {
+    let mut all: Option<Packet> = None;
+    while let Ok(p) = TcpSocket::recv(sim, sock, usize::MAX) {
+        if p.is_empty() {
+            break;
+        }
+        match all.as_mut() {
+            Some(a) => a.append(&p),
+            None => all = Some(p),
+        }
+    }
+    all
 }
 
 impl ClientLink {
@@ -344,6 +369,7 @@ pub struct TcpStorageClientApplication {
     payload_size: u16,
     link: ClientLink,
     tx: TracedCallback<Packet>,
+    rx: TracedCallback<Packet>,
     freed_bits: u64,
 }
 
@@ -355,6 +381,7 @@ impl Default for TcpStorageClientApplication {
             payload_size: 65_470,
             link: ClientLink::default(),
             tx: TracedCallback::default(),
+            rx: TracedCallback::default(),
             freed_bits: 0,
         }
     }
@@ -371,7 +398,8 @@ impl ObjectType for TcpStorageClientApplication {
             .parent::<dyn TcpClientServerApplication>()
             .implements::<dyn Application>(|a| a, |a| a)
             .implements::<dyn TcpClientServerApplication>(|a| a, |a| a)
-            .trace("Tx", "A PDU was accepted by TCP.", |a| &mut a.tx);
+            .trace("Tx", "A PDU was accepted by TCP.", |a| &mut a.tx)
+            .trace("Rx", "Bytes came back from the server (its echo).", |a| &mut a.rx);
         payload_size_attr!(Self)(t)
     }
 }
@@ -391,7 +419,12 @@ impl Application for TcpStorageClientApplication {
     }
     fn start(&mut self, me: ObjectId, sim: &mut Simulation) {
         let remote = InetSocketAddress::new(self.ep.address, self.ep.port);
-        let cb = Callbacks { connected: Self::on_connected, sent: Self::on_sent, error: Self::on_error };
+        let cb = Callbacks {
+            connected: Self::on_connected,
+            sent: Self::on_sent,
+            error: Self::on_error,
+            received: Self::on_data,
+        };
         self.link.socket = connect_link(sim, (me, self.app.node), remote, cb);
     }
     fn stop(&mut self, _me: ObjectId, sim: &mut Simulation) {
@@ -465,6 +498,14 @@ impl TcpStorageClientApplication {
         }
     }
 
+    fn on_data(sim: &mut Simulation, me: ObjectId, sock: ObjectId) {
+        let Some(p) = read_all(sim, sock) else { return };
+        let now = sim.now();
+        if let Ok(a) = sim.get_mut::<TcpStorageClientApplication>(me) {
+            a.rx.fire(now, &p);
+        }
+    }
+
     fn on_error(sim: &mut Simulation, me: ObjectId, _sock: ObjectId, why: TcpFailure) {
         tracing::warn!(target: "iodsim::applications", "TcpStorageClientApplication {me}: {why}");
         if let Ok(a) = sim.get_mut::<TcpStorageClientApplication>(me) {
@@ -483,6 +524,7 @@ pub struct TcpStubClientApplication {
     tx_frequency: f64,
     link: ClientLink,
     tx: TracedCallback<Packet>,
+    rx: TracedCallback<Packet>,
 }
 
 impl Default for TcpStubClientApplication {
@@ -494,6 +536,7 @@ impl Default for TcpStubClientApplication {
             tx_frequency: 1.0,
             link: ClientLink::default(),
             tx: TracedCallback::default(),
+            rx: TracedCallback::default(),
         }
     }
 }
@@ -517,7 +560,8 @@ impl ObjectType for TcpStubClientApplication {
                 |a| a.tx_frequency,
                 |a, v| a.tx_frequency = v,
             )
-            .trace("Tx", "A PDU was accepted by TCP.", |a| &mut a.tx);
+            .trace("Tx", "A PDU was accepted by TCP.", |a| &mut a.tx)
+            .trace("Rx", "Bytes came back from the server (its echo).", |a| &mut a.rx);
         payload_size_attr!(Self)(t)
     }
 }
@@ -565,7 +609,12 @@ impl TcpStubClientApplication {
         }
         let Ok(a) = sim.get::<TcpStubClientApplication>(me) else { return };
         let (remote, node) = (InetSocketAddress::new(a.ep.address, a.ep.port), a.app.node);
-        let cb = Callbacks { connected: Self::on_connected, sent: |_, _, _, _| {}, error: Self::on_error };
+        let cb = Callbacks {
+            connected: Self::on_connected,
+            sent: |_, _, _, _| {},
+            error: Self::on_error,
+            received: Self::on_data,
+        };
         let sock = connect_link(sim, (me, node), remote, cb);
         match sock {
             Some(s) => {
@@ -606,6 +655,14 @@ impl TcpStubClientApplication {
         if frequency > 0.0 {
             sim.schedule_call(Time::from_secs_f64(1.0 / frequency), Self::send_next, me, 0)
                 .expect("a positive delay");
+        }
+    }
+
+    fn on_data(sim: &mut Simulation, me: ObjectId, sock: ObjectId) {
+        let Some(p) = read_all(sim, sock) else { return };
+        let now = sim.now();
+        if let Ok(a) = sim.get_mut::<TcpStubClientApplication>(me) {
+            a.rx.fire(now, &p);
         }
     }
 

@@ -145,6 +145,8 @@ pub struct Ipv4L3Protocol {
     reassembly: Vec<Reassembly>,
     pub(crate) udp: udp::UdpDemux,
     nat: Option<super::nat::Nat>,
+    nat_out: TracedCallback<(Ipv4Header, Packet)>,
+    nat_in: TracedCallback<(Ipv4Header, Packet)>,
     tx: TracedCallback<(Packet, u32)>,
     rx: TracedCallback<(Packet, u32)>,
     drop: TracedCallback<(Ipv4Header, Packet, DropReason, u32)>,
@@ -166,6 +168,8 @@ impl Default for Ipv4L3Protocol {
             transports: Vec::new(),
             reassembly: Vec::new(),
             nat: None,
+            nat_out: TracedCallback::default(),
+            nat_in: TracedCallback::default(),
             udp: udp::UdpDemux::default(),
             tx: TracedCallback::default(),
             rx: TracedCallback::default(),
@@ -207,6 +211,14 @@ impl ObjectType for Ipv4L3Protocol {
                 &mut p.rx
             })
             .trace("Drop", "A packet was dropped: (header, payload, reason, interface).", |p| &mut p.drop)
+            .trace("NatTx", "A packet left through the NAT, translated: (header, transport packet).", |p| {
+                &mut p.nat_out
+            })
+            .trace(
+                "NatRx",
+                "A packet came back through the NAT, translated: (header, transport packet).",
+                |p| &mut p.nat_in,
+            )
             .trace("UnicastForward", "A packet was forwarded: (header, payload, interface).", |p| {
                 &mut p.unicast_forward
             })
@@ -656,6 +668,7 @@ fn receive(sim: &mut Simulation, ip: ObjectId, rx: Received) {
         let unfragmented = !h.more_fragments && h.fragment_offset == 0;
         let mut h2 = h.clone();
         if unfragmented && nat.inbound(&mut h2, &mut packet) {
+            p.nat_in.fire_with(now, || (h2.clone(), packet.clone()));
             forward(sim, ip, h2, packet, i);
             return;
         }
@@ -699,8 +712,8 @@ fn forward(sim: &mut Simulation, ip: ObjectId, mut h: Ipv4Header, mut packet: Pa
         p.nat.as_ref().filter(|n| n.internal == i && n.external == route.interface).map(|n| n.external)
     {
         let address = p.address(external).map_or(Ipv4Address::ANY, |a| a.local);
-        if let Some(nat) = p.nat.as_mut() {
-            nat.outbound(&mut h, &mut packet, address);
+        if p.nat.as_mut().is_some_and(|nat| nat.outbound(&mut h, &mut packet, address)) {
+            p.nat_out.fire_with(now, || (h.clone(), packet.clone()));
         }
     }
     p.unicast_forward.fire_with(now, || (h.clone(), packet.clone(), route.interface));

@@ -146,6 +146,11 @@ fn attach_apps(sim: &mut Simulation, rec: &Rc<RefCell<NetRecorder>>, node: Objec
                 let _ = sim.config().connect_without_context(&format!("{base}/Tx"), move |t, p: &Packet| {
                     push(&r, true, t, p, None)
                 });
+                // The echo: a round trip when the chunk starts with a PDU header.
+                let r = rec.clone();
+                let _ = sim.config().connect_without_context(&format!("{base}/Rx"), move |t, p: &Packet| {
+                    push(&r, false, t, p, None)
+                });
             }
             "ns3::TcpEchoServerApplication" => {
                 // Stream chunks: bytes only (a chunk need not start at a PDU).
