@@ -910,7 +910,7 @@ fn transmit_current(sim: &mut Simulation, mac: ObjectId) {
     let Ok(duration) = phy::send(sim, phy, psdu, tx_used) else {
         // A mode the PHY cannot send: the frame is dropped (the scenario check reports such
         // modes before a run).
-        finish_exchange(sim, mac, false);
+        finish_exchange(sim, mac);
         return;
     };
     let now = sim.now();
@@ -943,7 +943,7 @@ fn response_timeout(sim: &mut Simulation, mac: ObjectId, _: u64) {
     m.timeout_event = None;
     let Some(ex) = &m.current else { return };
     if ex.waiting == Waiting::TxEnd {
-        finish_exchange(sim, mac, true);
+        finish_exchange(sim, mac);
         return;
     }
     // A response that has started is waited for.
@@ -978,7 +978,7 @@ fn attempt_failed(sim: &mut Simulation, mac: ObjectId) {
         let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
         m.burst.clear();
         m.mac_tx_drop.fire(now, &ex.mpdu.body);
-        finish_exchange(sim, mac, false);
+        finish_exchange(sim, mac);
         return;
     }
     let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
@@ -990,8 +990,9 @@ fn attempt_failed(sim: &mut Simulation, mac: ObjectId) {
     redraw(sim, mac);
 }
 
-/// The exchange is over: reset (success or drop) the window, post-backoff, next frame.
-fn finish_exchange(sim: &mut Simulation, mac: ObjectId, _success: bool) {
+/// The exchange is over (acknowledged, sent to a group, or dropped): reset the window,
+/// post-backoff, next frame.
+fn finish_exchange(sim: &mut Simulation, mac: ObjectId) {
     let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
     m.current = None;
     m.cw = m.timing.cw_min;
@@ -1197,7 +1198,7 @@ fn ack_received(sim: &mut Simulation, mac: ObjectId, ok: &RxOk) {
         sim.schedule(sifs, move |s| transmit_current(s, mac)).expect("SIFS >= 0");
         return;
     }
-    finish_exchange(sim, mac, true);
+    finish_exchange(sim, mac);
 }
 
 fn cts_received(sim: &mut Simulation, mac: ObjectId) {

@@ -224,7 +224,7 @@ fn a_station_reassociates_after_losing_beacons() {
     let sta = node_at(&mut sim, 5.0, 0.0);
     let ch = channel_with(&mut sim, "ns3::LogDistancePropagationLossModel", &[]);
     let standard: WifiPhyStandard = "802.11a".parse().unwrap();
-    let ap_dev = install_wifi(&mut sim, &[ap], ch, &WifiConfig::new(standard, "ns3::ApWifiMac")).unwrap()[0];
+    install_wifi(&mut sim, &[ap], ch, &WifiConfig::new(standard, "ns3::ApWifiMac")).unwrap();
     install_wifi(&mut sim, &[sta], ch, &WifiConfig::new(standard, "ns3::StaWifiMac")).unwrap();
     let events = Rc::new(RefCell::new(Vec::new()));
     for (trace, tag) in [("Assoc", "assoc"), ("DeAssoc", "deassoc")] {
@@ -250,7 +250,6 @@ fn a_station_reassociates_after_losing_beacons() {
         s.get_as_mut::<dyn MobilityModel>(mobility).unwrap().set_position(now, Vector::new(0.0, 0.0, 0.0));
     })
     .unwrap();
-    let _ = ap_dev;
     sim.stop_at(Time::from_secs(5)).unwrap();
     sim.run().unwrap();
     let ev = events.borrow();
