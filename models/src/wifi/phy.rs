@@ -643,7 +643,7 @@ pub enum WifiPhyError {
     Mode(String),
     /// The channel refused (not attached, no models, a link that cannot be evaluated).
     Medium(String),
-    /// The transmit power levels are inconsistent.
+    /// The transmit power levels or the antenna configuration are inconsistent.
     Power(String),
 }
 
@@ -784,6 +784,12 @@ pub fn configure(
     channel: ObjectId,
 ) -> Result<OperatingChannel, WifiPhyError> {
     let p = sim.get_mut::<YansWifiPhy>(phy).map_err(|e| WifiPhyError::Medium(e.to_string()))?;
+    if p.max_tx_streams > p.antennas || p.max_rx_streams > p.antennas {
+        return Err(WifiPhyError::Power(format!(
+            "MaxSupportedTxSpatialStreams ({}) and MaxSupportedRxSpatialStreams ({}) cannot exceed Antennas ({})",
+            p.max_tx_streams, p.max_rx_streams, p.antennas
+        )));
+    }
     if p.tx_power_end < p.tx_power_start {
         return Err(WifiPhyError::Power(format!(
             "TxPowerEnd ({} dBm) is below TxPowerStart ({} dBm); the power levels run from TxPowerStart up to TxPowerEnd",

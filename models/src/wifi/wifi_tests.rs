@@ -348,6 +348,10 @@ fn bad_modes_and_channel_settings_are_refused_with_the_accepted_values() {
         .create_by_name("ns3::YansWifiPhy", &[("ChannelSettings", "{36, 20, BAND_9GHZ, 0}".into())])
         .unwrap_err();
     assert!(e.to_string().contains("BAND_9GHZ"), "{e}");
+    let cfg = WifiConfig::new("802.11n-5GHz".parse().unwrap(), "ns3::AdhocWifiMac")
+        .phy_attr("MaxSupportedTxSpatialStreams", AttrValue::Uint(2));
+    let e = install_wifi(&mut sim, &[a], ch, &cfg).unwrap_err().to_string();
+    assert!(e.contains("cannot exceed Antennas (1)"), "{e}");
 }
 
 #[test]
