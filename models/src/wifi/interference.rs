@@ -69,9 +69,9 @@ pub fn noise_floor_w(width_hz: f64, noise_figure_db: f64) -> f64 {
 /// Probability that the part of a signal within `[from, to)` is received, given its `chunks`
 /// (in time order, as [`InterferenceHelper::sinr_chunks`] gives them): the product over the
 /// chunks' overlaps with the window of `chunk_success(sinr, overlap)`, each clamped to [0, 1].
-pub fn window_success<F>(chunks: &[SinrChunk], from: Time, to: Time, chunk_success: F) -> f64
+pub fn window_success<F>(chunks: &[SinrChunk], from: Time, to: Time, mut chunk_success: F) -> f64
 where
-    F: Fn(f64, Time) -> f64,
+    F: FnMut(f64, Time) -> f64,
 {
     chunks
         .iter()

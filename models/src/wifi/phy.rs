@@ -336,6 +336,37 @@ impl ObjectType for SimpleFrameCaptureModel {
 }
 register_type!(SimpleFrameCaptureModel);
 
+/// The last chunk success rates computed, by (TX parameters, SINR, bits): a static link sends
+/// the same frames at the same SINR again and again, and the error model is the costliest part
+/// of a reception. Direct-mapped; a slot holds the whole key, so a hit is always the value the
+/// model would compute.
+#[derive(Debug, Default)]
+struct ChunkMemo {
+    slots: Vec<Option<(TxParams, u64, u64, f64)>>,
+}
+
+impl ChunkMemo {
+    const SLOTS: usize = 256;
+
+    fn get_or(&mut self, params: TxParams, sinr: f64, nbits: u64, compute: impl FnOnce() -> f64) -> f64 {
+        if self.slots.is_empty() {
+            self.slots = vec![None; Self::SLOTS];
+        }
+        let bits = sinr.to_bits();
+        let rate = u64::from(params.width_mhz) << 48 ^ u64::from(params.gi_ns) << 32 ^ u64::from(params.nss);
+        let h = (bits ^ nbits.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ rate).wrapping_mul(0xff51_afd7_ed55_8ccd);
+        let slot = (h >> 56) as usize % Self::SLOTS;
+        if let Some((p, b, n, v)) = self.slots[slot] {
+            if p == params && b == bits && n == nbits {
+                return v;
+            }
+        }
+        let v = compute();
+        self.slots[slot] = Some((params, bits, nbits, v));
+        v
+    }
+}
+
 /// The reception the PHY is locked on to.
 #[derive(Clone, Debug)]
 struct Reception {
@@ -385,6 +416,8 @@ pub struct YansWifiPhy {
     notified_busy_until: Time,
     /// Reused buffers of the SINR chunk computation (cut instants, chunks).
     scratch: (Vec<Time>, Vec<SinrChunk>),
+    /// Recent chunk success rates.
+    memo: ChunkMemo,
     // Traces.
     phy_tx_begin: TracedCallback<(Packet, f64)>,
     phy_rx_begin: TracedCallback<(Packet, f64)>,
@@ -427,6 +460,7 @@ impl Default for YansWifiPhy {
             rx: None,
             notified_busy_until: Time::ZERO,
             scratch: (Vec::new(), Vec::new()),
+            memo: ChunkMemo::default(),
             phy_tx_begin: TracedCallback::default(),
             phy_rx_begin: TracedCallback::default(),
             phy_rx_end: TracedCallback::default(),
@@ -969,20 +1003,19 @@ fn success_probability(
     p: &YansWifiPhy,
     rx: &Reception,
     chunks: &[SinrChunk],
+    memo: &mut ChunkMemo,
 ) -> (f64, f64) {
     let tx = &rx.ppdu.tx;
     let model = p.error_rate_model.and_then(|m| sim.get_as::<dyn ErrorRateModel>(m).ok());
-    let chunk = |mode: WifiMode, tx: &TxVector| {
+    let chunk = |mode: WifiMode, tx: &TxVector, memo: &mut ChunkMemo, sinr: f64, d: Time| -> f64 {
         let params = TxParams { mode, width_mhz: tx.width_mhz, gi_ns: tx.gi_ns, nss: tx.nss };
         let rate =
             if mode == tx.mode { tx.data_rate() } else { mode.data_rate(20, 800, 1) }.unwrap_or(1) as f64;
-        move |sinr: f64, d: Time| -> f64 {
-            let nbits = (d.as_secs_f64() * rate).round() as u64;
-            match model {
-                Some(m) => m.chunk_success_rate(&params, sinr, nbits),
-                None => super::error_rate::nist_success_rate(&params, sinr, nbits),
-            }
-        }
+        let nbits = (d.as_secs_f64() * rate).round() as u64;
+        memo.get_or(params, sinr, nbits, || match model {
+            Some(m) => m.chunk_success_rate(&params, sinr, nbits),
+            None => super::error_rate::nist_success_rate(&params, sinr, nbits),
+        })
     };
     let (training, header_len) = match tx.mode.modulation_class() {
         ModulationClass::Dsss | ModulationClass::HrDsss if tx.short_preamble => (72, 24),
@@ -1000,8 +1033,9 @@ fn success_probability(
     let header_from = rx.start + us(training);
     let header_to = (header_from + us(header_len)).min(rx.end);
     let payload_from = (rx.start + preamble_and_header(tx)).min(rx.end);
-    let header = window_success(chunks, header_from, header_to, chunk(header_mode(tx), tx));
-    let payload = window_success(chunks, payload_from, rx.end, chunk(tx.mode, tx));
+    let hmode = header_mode(tx);
+    let header = window_success(chunks, header_from, header_to, |sinr, d| chunk(hmode, tx, memo, sinr, d));
+    let payload = window_success(chunks, payload_from, rx.end, |sinr, d| chunk(tx.mode, tx, memo, sinr, d));
     (header, payload)
 }
 
@@ -1011,12 +1045,15 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let Ok(p) = sim.get_mut::<YansWifiPhy>(phy) else { return };
     let Some(rx) = p.rx.clone() else { return };
     let (mut cuts, mut chunks) = std::mem::take(&mut p.scratch);
+    let mut memo = std::mem::take(&mut p.memo);
     let p = sim.get::<YansWifiPhy>(phy).expect("looked up above");
     if p.interference.sinr_chunks_into(rx.signal, &mut cuts, &mut chunks).is_err() {
         chunks.clear();
     }
-    let (header, payload) = if rx.decodable { success_probability(sim, p, &rx, &chunks) } else { (0.0, 0.0) };
+    let (header, payload) =
+        if rx.decodable { success_probability(sim, p, &rx, &chunks, &mut memo) } else { (0.0, 0.0) };
     let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
+    p.memo = memo;
     p.rx = None;
     let u = p.draw.as_mut().map_or(0.5, RandomVariable::value);
     let listener = p.listener;
