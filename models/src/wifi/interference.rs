@@ -185,6 +185,8 @@ pub struct InterferenceHelper {
     next_id: u64,
     width_hz: f64,
     noise_figure_db: f64,
+    /// `noise_floor_w(width_hz, noise_figure_db)`, kept with them (it is read for every chunk).
+    noise_w: f64,
 }
 
 impl InterferenceHelper {
@@ -195,6 +197,7 @@ impl InterferenceHelper {
             next_id: 0,
             width_hz,
             noise_figure_db: DEFAULT_NOISE_FIGURE_DB,
+            noise_w: noise_floor_w(width_hz, DEFAULT_NOISE_FIGURE_DB),
         }
     }
 
@@ -205,6 +208,7 @@ impl InterferenceHelper {
     /// Sets the channel width (Hz), e.g. after a channel switch.
     pub fn set_channel_width_hz(&mut self, width_hz: f64) {
         self.width_hz = width_hz;
+        self.noise_w = noise_floor_w(self.width_hz, self.noise_figure_db);
     }
     /// The receiver noise figure (dB).
     pub fn noise_figure_db(&self) -> f64 {
@@ -213,10 +217,11 @@ impl InterferenceHelper {
     /// Sets the receiver noise figure (dB).
     pub fn set_noise_figure_db(&mut self, nf_db: f64) {
         self.noise_figure_db = nf_db;
+        self.noise_w = noise_floor_w(self.width_hz, self.noise_figure_db);
     }
     /// The noise floor `k·T·B·NF` (W) of this receiver.
     pub fn noise_floor_w(&self) -> f64 {
-        noise_floor_w(self.width_hz, self.noise_figure_db)
+        self.noise_w
     }
 
     /// Records a signal on `[start, end)` at `power_w` and returns its id; a malformed signal
@@ -377,24 +382,29 @@ impl InterferenceHelper {
         self.power_at_w(t, None) > dbm_to_w(threshold_dbm)
     }
 
-    /// Energy detection: if the medium is busy at `t` for `threshold_dbm`, the first instant
-    /// after `t` at which the total power no longer exceeds it, given the signals recorded
-    /// now; `None` if it is idle at `t` (ns-3's `GetEnergyDuration`, as an instant).
-    pub fn busy_until(&self, t: Time, threshold_dbm: f64) -> Option<Time> {
-        if !self.is_busy(t, threshold_dbm) {
+    /// [`InterferenceHelper::busy_until`] with the threshold in watts (a PHY keeps it so).
+    pub fn busy_until_w(&self, t: Time, threshold_w: f64) -> Option<Time> {
+        if self.power_at_w(t, None) <= threshold_w {
             return None;
         }
-        // The power can only fall where a signal ends: walk the ends after `t` in time order
-        // (without collecting them; a receiver hears few signals at once). It is zero after the
-        // last end, so the walk always finds an instant.
         let mut cur = t;
         loop {
             let next = self.signals.iter().map(|s| s.end).filter(|&e| e > cur).min()?;
-            if !self.is_busy(next, threshold_dbm) {
+            if self.power_at_w(next, None) <= threshold_w {
                 return Some(next);
             }
             cur = next;
         }
+    }
+
+    /// Energy detection: if the medium is busy at `t` for `threshold_dbm`, the first instant
+    /// after `t` at which the total power no longer exceeds it, given the signals recorded
+    /// now; `None` if it is idle at `t` (ns-3's `GetEnergyDuration`, as an instant).
+    pub fn busy_until(&self, t: Time, threshold_dbm: f64) -> Option<Time> {
+        // The power can only fall where a signal ends: the walk looks at the ends after `t` in
+        // time order (a receiver hears few signals at once). It is zero after the last end, so
+        // the walk always finds an instant.
+        self.busy_until_w(t, dbm_to_w(threshold_dbm))
     }
 
     /// How long the medium stays busy from `t` for `threshold_dbm` (zero when idle).

@@ -391,6 +391,9 @@ pub struct YansWifiPhy {
     rx_sensitivity: f64,
     cca_ed_threshold: f64,
     cca_sensitivity: f64,
+    /// The two thresholds in watts (set with them; read for every busy check).
+    cca_ed_w: f64,
+    cca_sensitivity_w: f64,
     rx_noise_figure: f64,
     antennas: u8,
     max_tx_streams: u8,
@@ -438,6 +441,8 @@ impl Default for YansWifiPhy {
             rx_sensitivity: -101.0,
             cca_ed_threshold: -62.0,
             cca_sensitivity: -82.0,
+            cca_ed_w: dbm_to_w(-62.0),
+            cca_sensitivity_w: dbm_to_w(-82.0),
             rx_noise_figure: 7.0,
             antennas: 1,
             max_tx_streams: 1,
@@ -538,7 +543,7 @@ impl ObjectType for YansWifiPhy {
                 dbm(),
                 -62.0,
                 |p| p.cca_ed_threshold,
-                |p, v| p.cca_ed_threshold = v,
+                |p, v| (p.cca_ed_threshold, p.cca_ed_w) = (v, dbm_to_w(v)),
             )
             .attr(
                 "CcaSensitivity",
@@ -546,7 +551,7 @@ impl ObjectType for YansWifiPhy {
                 dbm(),
                 -82.0,
                 |p| p.cca_sensitivity,
-                |p, v| p.cca_sensitivity = v,
+                |p, v| (p.cca_sensitivity, p.cca_sensitivity_w) = (v, dbm_to_w(v)),
             )
             .attr(
                 "RxNoiseFigure",
@@ -774,12 +779,12 @@ impl YansWifiPhy {
         if let Some(rx) = &self.rx {
             t = t.max(rx.end);
         }
-        let sensitivity_w = dbm_to_w(self.cca_sensitivity);
+        let sensitivity_w = self.cca_sensitivity_w;
         for s in self.interference.signals().iter().filter(|s| s.is_on_at(now) && s.power_w >= sensitivity_w)
         {
             t = t.max(s.end);
         }
-        if let Some(u) = self.interference.busy_until(now, self.cca_ed_threshold) {
+        if let Some(u) = self.interference.busy_until_w(now, self.cca_ed_w) {
             t = t.max(u);
         }
         t
@@ -934,15 +939,16 @@ pub fn send(sim: &mut Simulation, phy: ObjectId, psdu: Packet, tx: TxVector) -> 
 fn receive(sim: &mut Simulation, phy: ObjectId, arrival: RxArrival) {
     let now = sim.now();
     let Ok(ppdu) = arrival.payload.clone().downcast::<WifiPpdu>() else { return };
+    let power_w = dbm_to_w(arrival.rx_power_dbm);
     let (capture, detection_ok) = {
         let Ok(p) = sim.get::<YansWifiPhy>(phy) else { return };
         let capture = p.frame_capture.and_then(|m| sim.get::<SimpleFrameCaptureModel>(m).ok().copied());
         let noise = p.interference.noise_floor_w() + p.interference.power_at_w(now, None);
-        let sinr_db = ratio_to_db(dbm_to_w(arrival.rx_power_dbm) / noise);
+        let sinr_db = ratio_to_db(power_w / noise);
         (capture, p.detected(sim, sinr_db, arrival.rx_power_dbm))
     };
     let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
-    let Ok(signal) = p.interference.add(now, now + arrival.duration, dbm_to_w(arrival.rx_power_dbm)) else {
+    let Ok(signal) = p.interference.add(now, now + arrival.duration, power_w) else {
         return;
     };
     let drop = |p: &mut YansWifiPhy, reason| p.phy_rx_drop.fire_with(now, || (ppdu.psdu.clone(), reason));
