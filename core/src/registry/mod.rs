@@ -361,6 +361,13 @@ static REGISTRY: Lazy<Registry> = Lazy::new(|| match Registry::build() {
     }
 });
 
+/// Name equality with the common case first: a facet's `NAME` and its record's name are usually
+/// the same string constant, so the pointers match and no bytes are compared.
+#[inline]
+fn same_name(a: &str, b: &str) -> bool {
+    (a.as_ptr() == b.as_ptr() && a.len() == b.len()) || a == b
+}
+
 /// The process-wide registry, built on first use.
 ///
 /// # Panics
@@ -589,7 +596,7 @@ impl Registry {
     ) -> Option<&'a dyn Object> {
         let mut obj = o;
         for t in self.ancestors(concrete) {
-            if t.name == target {
+            if same_name(t.name, target) {
                 return Some(obj);
             }
             if let Some(e) = &t.embed {
@@ -608,7 +615,7 @@ impl Registry {
     ) -> Option<&'a mut dyn Object> {
         let mut obj = o;
         for t in self.ancestors(concrete) {
-            if t.name == target {
+            if same_name(t.name, target) {
                 return Some(obj);
             }
             if let Some(e) = &t.embed {
