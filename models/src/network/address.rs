@@ -163,9 +163,15 @@ impl Mac48Address {
 }
 
 impl fmt::Display for Mac48Address {
+    /// `aa:bb:cc:dd:ee:ff` (built by hand: traces print millions of addresses).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let b = self.0;
-        write!(f, "{:02x}:{:02x}:{:02x}:{:02x}:{:02x}:{:02x}", b[0], b[1], b[2], b[3], b[4], b[5])
+        const HEX: &[u8; 16] = b"0123456789abcdef";
+        let mut out = [b':'; 17];
+        for (i, b) in self.0.iter().enumerate() {
+            out[3 * i] = HEX[usize::from(b >> 4)];
+            out[3 * i + 1] = HEX[usize::from(b & 0x0f)];
+        }
+        f.write_str(std::str::from_utf8(&out).expect("ASCII"))
     }
 }
 
@@ -264,9 +270,28 @@ impl From<[u8; 4]> for Ipv4Address {
 }
 
 impl fmt::Display for Ipv4Address {
+    /// Dotted decimal (built by hand: traces and reports print millions of addresses); padding
+    /// and alignment requests are honoured.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let [a, b, c, d] = self.octets();
-        write!(f, "{a}.{b}.{c}.{d}")
+        let mut out = [0u8; 15];
+        let mut n = 0;
+        for (i, part) in self.octets().into_iter().enumerate() {
+            if i > 0 {
+                out[n] = b'.';
+                n += 1;
+            }
+            if part >= 100 {
+                out[n] = b'0' + part / 100;
+                n += 1;
+            }
+            if part >= 10 {
+                out[n] = b'0' + part / 10 % 10;
+                n += 1;
+            }
+            out[n] = b'0' + part % 10;
+            n += 1;
+        }
+        f.pad(std::str::from_utf8(&out[..n]).expect("ASCII"))
     }
 }
 
@@ -548,6 +573,17 @@ mod tests {
     use iodsim_core::attribute::AttrKind;
     use iodsim_core::{register_type, Object, ObjectType, TypeBuilder};
     use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn addresses_print_as_the_formatter_would(v in any::<u32>(), m in any::<[u8; 6]>()) {
+            let [a, b, c, d] = v.to_be_bytes();
+            prop_assert_eq!(Ipv4Address(v).to_string(), format!("{a}.{b}.{c}.{d}"));
+            let expected = format!("{:02x}:{:02x}:{:02x}:{:02x}:{:02x}:{:02x}", m[0], m[1], m[2], m[3], m[4], m[5]);
+            prop_assert_eq!(Mac48Address(m).to_string(), expected);
+            prop_assert_eq!(format!("{:<16}|", Ipv4Address(v)), format!("{:<16}|", format!("{a}.{b}.{c}.{d}")));
+        }
+    }
 
     #[test]
     fn mac_allocation_is_per_simulation() {
