@@ -329,28 +329,51 @@ impl fmt::Display for WifiMacHeader {
 
 /// ns-3's print of a management body: the header class and its SSID, rates and status.
 pub fn mgmt_body_text(kind: FrameKind, body: &MgmtBody) -> String {
-    let rates: Vec<String> = body
-        .rates
-        .iter()
-        .map(|r| format!("{}{}mbs", if r & 0x80 != 0 { "*" } else { "" }, u32::from(r & 0x7f) / 2))
-        .collect();
-    let rates = format!("rates=[{}]", rates.join(" "));
-    let ssid = body.ssid.as_deref().unwrap_or("");
-    let (class, fields) = match kind {
-        FrameKind::Beacon | FrameKind::ProbeResponse => {
-            ("MgtProbeResponseHeader", format!("ssid={ssid} , {rates} "))
-        }
-        FrameKind::ProbeRequest => ("MgtProbeRequestHeader", format!("ssid={ssid} , {rates} ")),
-        FrameKind::AssocRequest | FrameKind::ReassocRequest => {
-            ("MgtAssocRequestHeader", format!("ssid={ssid} , {rates} "))
-        }
+    use std::fmt::Write as _;
+    let class = match kind {
+        FrameKind::Beacon | FrameKind::ProbeResponse => "MgtProbeResponseHeader",
+        FrameKind::ProbeRequest => "MgtProbeRequestHeader",
+        FrameKind::AssocRequest | FrameKind::ReassocRequest => "MgtAssocRequestHeader",
+        FrameKind::AssocResponse | FrameKind::ReassocResponse => "MgtAssocResponseHeader",
+        _ => "MgtDisassociationHeader",
+    };
+    let mut out = String::with_capacity(128);
+    out.push_str("ns3::");
+    out.push_str(class);
+    out.push_str(" (");
+    match kind {
         FrameKind::AssocResponse | FrameKind::ReassocResponse => {
             let status = if body.status == 0 { "success" } else { "failure" };
-            ("MgtAssocResponseHeader", format!("status code={status}, aid={}, {rates} ", body.aid))
+            let _ = write!(out, "status code={status}, aid={}, ", body.aid);
         }
-        _ => ("MgtDisassociationHeader", format!("reason={}", body.reason)),
-    };
-    format!("ns3::{class} ({fields})")
+        FrameKind::Disassociation => {
+            let _ = write!(out, "reason={})", body.reason);
+            return out;
+        }
+        _ => {
+            out.push_str("ssid=");
+            out.push_str(body.ssid.as_deref().unwrap_or(""));
+            out.push_str(" , ");
+        }
+    }
+    // Rates in Mb/s, basic ones starred: `rates=[*1mbs *2mbs 5mbs 11mbs]`.
+    out.push_str("rates=[");
+    for (i, r) in body.rates.iter().enumerate() {
+        if i > 0 {
+            out.push(' ');
+        }
+        if r & 0x80 != 0 {
+            out.push('*');
+        }
+        let mbps = (r & 0x7f) / 2;
+        if mbps >= 10 {
+            out.push(char::from(b'0' + mbps / 10));
+        }
+        out.push(char::from(b'0' + mbps % 10));
+        out.push_str("mbs");
+    }
+    out.push_str("] )");
+    out
 }
 
 /// ns-3's `Packet::Print` of a PSDU, as the Wi-Fi ASCII traces write it: the MAC header, then
@@ -753,6 +776,23 @@ mod tests {
         assert!(
             MgmtBody::parse(FrameKind::ProbeRequest, &[0, 9, b'a']).is_err(),
             "element overruns the body"
+        );
+    }
+
+    #[test]
+    fn management_bodies_print_as_ns3() {
+        let mut b = MgmtBody::new(FrameKind::Beacon);
+        b.ssid = Some("wifi-default".into());
+        b.rates = vec![0x82, 0x84, 0x0b, 0x16, 0x8c, 108];
+        assert_eq!(
+            mgmt_body_text(FrameKind::Beacon, &b),
+            "ns3::MgtProbeResponseHeader (ssid=wifi-default , rates=[*1mbs *2mbs 5mbs 11mbs *6mbs 54mbs] )"
+        );
+        let mut r = MgmtBody::new(FrameKind::AssocResponse);
+        (r.status, r.aid, r.rates) = (0, 2, vec![0x82]);
+        assert_eq!(
+            mgmt_body_text(FrameKind::AssocResponse, &r),
+            "ns3::MgtAssocResponseHeader (status code=success, aid=2, rates=[*1mbs] )"
         );
     }
 
