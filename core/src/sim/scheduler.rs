@@ -192,7 +192,8 @@ impl<A> Scheduler<A> {
 /// nanoseconds, holding its keys in a list sorted smallest first. A pop looks at the bucket of
 /// the current day; when the ring has been walked once without finding a key of the current
 /// year, the minimum is found directly. The ring is resized (and the day length re-estimated
-/// from the spacing of the earliest keys) when the number of keys leaves
+/// from the spacing of the earliest keys, found by a selection, and the keys re-inserted in
+/// linear time) when the number of keys leaves
 /// [buckets / 2, 2 buckets]. Lists are threaded through one node pool, so a key costs no
 /// allocation of its own.
 struct CalendarQueue {
@@ -247,9 +248,24 @@ impl CalendarQueue {
         self.heads.len() - 1
     }
 
-    /// Links `key` into its bucket's sorted list.
+    /// Links `key` into its bucket's sorted list; counts insertions that walk a long list.
     #[inline]
     fn link(&mut self, key: Key) {
+        let steps = self.insert_sorted(key);
+        // A day far longer than the spacing of a burst (timers 1 ms apart, then 200 frame events
+        // within 300 µs) piles the burst into one bucket, and every out-of-order insertion walks
+        // it: re-estimate the day length from the events now pending.
+        if steps > CROWDED_STEPS {
+            self.crowded += 1;
+            if self.crowded > 8 {
+                self.resize(self.heads.len());
+            }
+        }
+    }
+
+    /// Inserts `key` in order into its bucket; returns how many keys it walked past.
+    #[inline]
+    fn insert_sorted(&mut self, key: Key) -> u32 {
         let node = match self.free.pop() {
             Some(i) => {
                 self.nodes[i as usize] = CalNode { key, next: NIL };
@@ -270,7 +286,7 @@ impl CalendarQueue {
                 self.nodes[tail as usize].next = node;
             }
             self.tails[b] = node;
-            return;
+            return 0;
         }
         let mut prev = NIL;
         let mut cur = self.heads[b];
@@ -286,15 +302,7 @@ impl CalendarQueue {
         } else {
             self.nodes[prev as usize].next = node;
         }
-        // A day far longer than the spacing of a burst (timers 1 ms apart, then 200 frame events
-        // within 300 µs) piles the burst into one bucket, and every out-of-order insertion walks
-        // it: re-estimate the day length from the events now pending.
-        if steps > CROWDED_STEPS {
-            self.crowded += 1;
-            if self.crowded > 8 {
-                self.resize(self.heads.len());
-            }
-        }
+        steps
     }
 
     #[inline]
@@ -381,24 +389,20 @@ impl CalendarQueue {
     /// earliest keys (simultaneous keys say nothing about the spacing; the old length stays if
     /// all of them are simultaneous).
     fn resize(&mut self, n: usize) {
-        let mut keys: Vec<Key> = self.keys().collect();
-        keys.sort_unstable_by_key(Key::order);
+        let keys: Vec<Key> = self.keys().collect();
         // The gaps between the first 25 distinct instants (a burst of simultaneous keys says
         // nothing about the spacing), without the gaps over twice their mean (Brown's
         // trimming: one long silence must not set the day length of the bursts around it).
-        let mut gaps: Vec<u64> = Vec::with_capacity(24);
-        let mut last = None;
-        for k in &keys {
-            if let Some(prev) = last {
-                if k.time > prev {
-                    gaps.push(k.time - prev);
-                    if gaps.len() == 24 {
-                        break;
-                    }
-                }
-            }
-            last = Some(k.time);
+        // Only the earliest keys are sorted (a selection, not a sort of every key).
+        let mut times: Vec<u64> = keys.iter().map(|k| k.time).collect();
+        let sample = times.len().min(256);
+        if sample > 0 && sample < times.len() {
+            times.select_nth_unstable(sample - 1);
         }
+        times.truncate(sample);
+        times.sort_unstable();
+        times.dedup();
+        let gaps: Vec<u64> = times.windows(2).take(24).map(|w| w[1] - w[0]).collect();
         if !gaps.is_empty() {
             let mean = gaps.iter().sum::<u64>() / gaps.len() as u64;
             let kept: Vec<u64> = gaps.iter().copied().filter(|&g| g <= 2 * mean).collect();
@@ -411,18 +415,13 @@ impl CalendarQueue {
         self.tails = vec![NIL; n.next_power_of_two()];
         self.nodes.clear();
         self.free.clear();
-        self.day = keys.first().map_or(0, |k| k.time / self.width);
-        let mask = self.mask();
-        // Largest first, each at the head of its list: every list ends up sorted.
-        for k in keys.into_iter().rev() {
-            let b = ((k.time / self.width) as usize) & mask;
-            self.nodes.push(CalNode { key: k, next: self.heads[b] });
-            let node = (self.nodes.len() - 1) as u32;
-            if self.heads[b] == NIL {
-                self.tails[b] = node;
-            }
-            self.heads[b] = node;
+        self.day = times.first().map_or(0, |t| t / self.width);
+        // Each key into its bucket's sorted list; with about one key per bucket the insertions
+        // are short, so the rebuild is linear (the crowding count is not kept for them).
+        for k in keys {
+            self.insert_sorted(k);
         }
+        self.crowded = 0;
     }
 
     /// The smallest key satisfying `live`, without moving anything.
