@@ -923,6 +923,9 @@ pub fn send(sim: &mut Simulation, phy: ObjectId, psdu: Packet, tx: TxVector) -> 
         signal_dbm: None,
         noise_dbm: None,
     });
+    let device = p.device;
+    device_traces(sim, device, now, &psdu, DeviceEvent::Tx);
+    let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
     let ppdu = WifiPpdu { psdu, tx, frequency_mhz, band, standard: p.standard.standard() };
     let signal = TxSignal {
         tx_power_dbm: power_dbm,
@@ -933,6 +936,37 @@ pub fn send(sim: &mut Simulation, phy: ObjectId, psdu: Packet, tx: TxVector) -> 
     };
     channel::transmit(sim, channel, phy, signal).map_err(|e| WifiPhyError::Medium(e.to_string()))?;
     Ok(duration)
+}
+
+/// What the device-level traces of the `ns3::NetDevice` interface hear from the PHY.
+#[derive(Clone, Copy)]
+enum DeviceEvent {
+    Tx,
+    RxEnd,
+    RxDrop,
+}
+
+/// Fires the device's `PhyTxBegin`, `PhyRxEnd`, `PhyRxDrop`, `Sniffer` and `PromiscSniffer`
+/// with the PSDU (the same sources as on wired devices; the PHY has the richer ones).
+fn device_traces(sim: &mut Simulation, device: Option<ObjectId>, now: Time, psdu: &Packet, e: DeviceEvent) {
+    let Some(core) =
+        device.and_then(|d| sim.get_as_mut::<dyn crate::link::NetDevice>(d).ok()).map(|d| d.core_mut())
+    else {
+        return;
+    };
+    match e {
+        DeviceEvent::Tx => {
+            core.phy_tx_begin.fire(now, psdu);
+            core.sniffer.fire(now, psdu);
+            core.promisc_sniffer.fire(now, psdu);
+        }
+        DeviceEvent::RxEnd => {
+            core.phy_rx_end.fire(now, psdu);
+            core.sniffer.fire(now, psdu);
+            core.promisc_sniffer.fire(now, psdu);
+        }
+        DeviceEvent::RxDrop => core.rx_drop.fire(now, psdu),
+    }
 }
 
 /// The channel's delivery function: a signal reaches the PHY.
@@ -1075,7 +1109,9 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
     };
     if let Some(reason) = reason {
         p.scratch = (cuts, chunks);
-        p.phy_rx_drop.fire(now, &(psdu, reason));
+        let device = p.device;
+        p.phy_rx_drop.fire(now, &(psdu.clone(), reason));
+        device_traces(sim, device, now, &psdu, DeviceEvent::RxDrop);
         notify(sim, listener, PhyEvent::RxFailed);
         notify_busy(sim, phy);
         return;
@@ -1100,6 +1136,8 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
         signal_dbm: Some(rx.rx_power_dbm),
         noise_dbm: Some(w_to_dbm(noise_w)),
     });
+    let device = p.device;
+    device_traces(sim, device, now, &psdu, DeviceEvent::RxEnd);
     let ok = RxOk { psdu, tx, snr: signal_w / noise_w, rx_power_dbm: rx.rx_power_dbm };
     notify(sim, listener, PhyEvent::RxOk(ok));
     notify_busy(sim, phy);

@@ -120,6 +120,20 @@ fn received_power_and_noise_follow_friis_and_ktb() {
     let counter = counter_on(&mut sim, b);
     let to = address_of(&sim, devs[1]);
     traffic(&mut sim, devs[0], to, 500, Time::from_millis(10), Time::from_millis(1), Time::from_millis(100));
+    // The device-level traces of the NetDevice interface hear the PHY too.
+    let device_events = Rc::new(RefCell::new((0, 0)));
+    let d2 = device_events.clone();
+    sim.config()
+        .connect_without_context("/NodeList/1/DeviceList/0/PhyRxEnd", move |_, _: &Packet| {
+            d2.borrow_mut().0 += 1
+        })
+        .unwrap();
+    let d3 = device_events.clone();
+    sim.config()
+        .connect_without_context("/NodeList/0/DeviceList/0/Sniffer", move |_, _: &Packet| {
+            d3.borrow_mut().1 += 1
+        })
+        .unwrap();
     sim.stop_at(Time::from_secs(1)).unwrap();
     sim.run().unwrap();
     // Friis at 50 m, 5180 MHz: 20·log10(4π·50·f/c).
@@ -135,6 +149,11 @@ fn received_power_and_noise_follow_friis_and_ktb() {
         assert_eq!(f, 5180);
     }
     assert_eq!(sim.get::<Counter>(counter).unwrap().frames, 10);
+    assert_eq!(
+        *device_events.borrow(),
+        (10, 20),
+        "B's PhyRxEnd: 10 data frames; A's Sniffer: 10 sent, 10 ACKs"
+    );
 }
 
 #[test]
