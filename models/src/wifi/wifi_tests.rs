@@ -349,6 +349,47 @@ fn ideal_manager_slows_down_with_distance() {
 }
 
 #[test]
+fn minstrel_settles_on_the_fastest_mode_that_gets_through() {
+    let run_at = |d: f64| {
+        let mut sim = Simulation::new();
+        let a = node_at(&mut sim, 0.0, 0.0);
+        let b = node_at(&mut sim, d, 0.0);
+        let ch = channel_with(&mut sim, "ns3::LogDistancePropagationLossModel", &[]);
+        let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac")
+            .manager("ns3::MinstrelWifiManager", vec![]);
+        let devs = install_wifi(&mut sim, &[a, b], ch, &cfg).unwrap();
+        let changes = Rc::new(RefCell::new(0u32));
+        let c2 = changes.clone();
+        sim.config()
+            .connect_without_context(
+                "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/RemoteStationManager/$ns3::MinstrelWifiManager/Rate",
+                move |_, _: &(u64, u64)| *c2.borrow_mut() += 1,
+            )
+            .unwrap();
+        let counter = counter_on(&mut sim, b);
+        let to = address_of(&sim, devs[1]);
+        traffic(&mut sim, devs[0], to, 1000, Time::from_millis(5), Time::ZERO, Time::from_secs(3));
+        sim.stop_at(Time::from_secs(3)).unwrap();
+        sim.run().unwrap();
+        let got = sim.get::<Counter>(counter).unwrap().frames;
+        let dev = sim.get::<WifiNetDevice>(devs[0]).unwrap();
+        let manager = dev.manager().unwrap();
+        let best = sim.get::<MinstrelWifiManager>(manager).unwrap().best_rate(to).unwrap();
+        let changes = *changes.borrow();
+        (best, got, changes)
+    };
+    let (near, near_got, near_changes) = run_at(5.0);
+    assert_eq!(near, 54_000_000, "at 5 m every mode gets through");
+    assert!(near_changes >= 1, "the Rate trace fired");
+    // At 40 m (15.3 dB SNR, see the Ideal test) the 54 and 48 Mb/s modes fail; Minstrel learns
+    // that from its samples and settles below them, where Ideal's SNR table also lands.
+    let (mid, mid_got, _) = run_at(40.0);
+    assert!((6_000_000..48_000_000).contains(&mid), "at 40 m: {mid}");
+    // 600 frames offered; retries recover most of the sampled failures.
+    assert!(near_got >= 595 && mid_got >= 580, "frames delivered: {near_got}, {mid_got}");
+}
+
+#[test]
 fn bad_modes_and_channel_settings_are_refused_with_the_accepted_values() {
     let mut sim = Simulation::new();
     let a = node_at(&mut sim, 0.0, 0.0);
