@@ -50,15 +50,25 @@ fn hold_closure(sim: &mut Simulation, state: u64, extra: u64) {
     sim.schedule(delay(s), move |sim| hold_closure(sim, s, black_box(extra))).unwrap();
 }
 
+/// Runs one workload unless the command line names others (`cargo bench --bench scheduler --
+/// "up front"` runs the workloads whose names contain "up front").
 fn measure(name: &str, setup: impl FnOnce(&mut Simulation)) {
+    let filters: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    if !filters.is_empty() && !filters.iter().any(|f| name.contains(f.as_str())) {
+        return;
+    }
     let mut sim = Simulation::new();
     // Scheduling counts: a queue can defer its sorting work from insertion to removal.
     let start = Instant::now();
     setup(&mut sim);
+    let scheduled = start.elapsed().as_secs_f64();
     sim.run().unwrap();
     let secs = start.elapsed().as_secs_f64();
     let events = sim.events_executed();
-    println!("{name:<44} {events:>10} events {secs:>7.3} s {:>7.2} M events/s", events as f64 / secs / 1e6);
+    println!(
+        "{name:<48} {events:>10} events {secs:>7.3} s {:>7.2} M events/s  (initial scheduling {scheduled:.3} s)",
+        events as f64 / secs / 1e6
+    );
 }
 
 fn peak_rss_kib() -> u64 {

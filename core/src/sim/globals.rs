@@ -35,7 +35,7 @@ pub fn global_infos() -> Vec<GlobalInfo> {
         },
         GlobalInfo {
             name: "SchedulerType",
-            help: "The scheduler implementation; iodsim has one (a calendar queue with FIFO ties) and accepts the ns-3 names for it.",
+            help: "The scheduler implementation; iodsim has one (a ladder queue with FIFO ties) and accepts the ns-3 names for it.",
             kind: AttrKind::Enum(&[
                 "ns3::MapScheduler",
                 "ns3::HeapScheduler",

@@ -276,7 +276,7 @@ impl Simulation {
     /// Cancels a pending event; false if it already ran or was cancelled. (ns-3's `Cancel` and
     /// `Remove` are the same operation here.)
     pub fn cancel(&mut self, id: EventId) -> bool {
-        self.queue.cancel(id).is_some()
+        self.queue.cancel(id)
     }
 
     /// Whether the event is still waiting to run.

@@ -1,32 +1,41 @@
-//! The event queue: a calendar queue of small keys, plus a slab holding the pending actions.
+//! The event queue: a ladder queue whose entries carry their actions.
 //!
 //! IMPORTANT: the ordering contract of the whole simulator lives here. Events run in
 //! non-decreasing time; events with equal times run in the order they were scheduled (FIFO by a
-//! sequence number that grows with every `insert`). Cancelling is lazy: the slab slot is emptied
-//! at once (so the action and what it captured are dropped), and the heap entry is skipped when
-//! it surfaces. The scheduler is generic over the action type so that its contract can be tested
-//! on its own.
+//! sequence number that grows with every `insert`). Cancelling is lazy: the event's sequence
+//! number goes into a set, and the entry (with its action) is dropped when it surfaces.
 //!
 //! Why this shape (measured by the `scheduler` bench binary, against ns-3's schedulers on the
-//! same workloads): the keys live in a calendar queue, a ring of buckets each covering a "day"
-//! of simulated time whose length follows the spacing of the pending events, so insertion and
-//! removal cost O(1) on average instead of the O(log n) of a heap; a burst of simultaneous
-//! events (many nodes with the same timer) appends in O(1). Keys are 24 bytes and compare as
-//! one 128-bit integer; the actions stay in the slab and never move while they wait. A binary
-//! heap, a 4-ary heap and a radix heap were measured and were slower on the steady-state
-//! workload (re-measured with the Wi-Fi bench, 2026-12-15: a 4-ary heap ran the hold model at
-//! 9.5 M events/s against 18.6 M, and the Wi-Fi and UDP benches within 3 % of this queue).
-//! Bursts of nearly simultaneous events spaced by long silences (a Wi-Fi frame reaching 100
-//! receivers, then nothing for a millisecond) are the calendar queue's weak case: the day length
-//! is estimated from distinct instants with Brown's trimming of long gaps, and re-estimated when
-//! insertions keep walking long bucket lists.
+//! same workloads). A ladder queue (Tang, Goh and Thng, 2005) keeps three tiers:
+//!
+//! - **top**: an unsorted list of the far-future entries, appended in O(1);
+//! - **rungs**: when the nearer tiers run dry, top is spread over a rung of buckets sized from
+//!   its entry count and time span; a bucket too crowded to sort cheaply is spread again over a
+//!   finer rung below (up to [`MAX_RUNGS`]). An insertion lands in the bucket of its time on the
+//!   outermost rung that has not passed it, in O(1);
+//! - **bottom**: the next bucket, sorted, popped from the front in O(1).
+//!
+//! Each entry moves a bounded number of times, so insertion and removal are O(1) amortized, and
+//! the tiers are read and written sequentially: a million events scheduled up front are
+//! appended to top and sorted by two linear passes, not inserted one by one into a structure
+//! they overflow. The entries hold the actions themselves (no side slab), so running an event
+//! reads one cache line it was written to, and a burst of simultaneous events (many nodes with
+//! the same timer) is one already-sorted bucket. Against the calendar queue with a side slab
+//! that this replaced (2026-12-15, same machine): the 10k-pending hold model 18.5 → 29 M
+//! events/s, 1 M events scheduled up front 4.1 → 11 M events/s (the calendar resized itself 19
+//! times on the way), 10k aligned timers 48 → 45 M events/s. Rungs of at most [`MAX_BUCKETS`]
+//! buckets keep a spread's writes in a few hundred streams that stay in cache; a wider first
+//! rung was measured slower on the hold model and no faster up front. What remains of the up
+//! front case is memory traffic: 48-byte entries written to top, then to their buckets, about
+//! a third of it in page faults of the fresh memory.
 
+use crate::registry::FastHash;
 use crate::time::Time;
+use std::collections::{HashSet, VecDeque};
 
 /// Identifies one scheduled event; returned by every `schedule*` call and used to cancel it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct EventId {
-    slot: u32,
     seq: u64,
     time: Time,
 }
@@ -40,46 +49,93 @@ impl EventId {
     pub fn seq(&self) -> u64 {
         self.seq
     }
+    /// `time << 64 | seq` with the time biased to unsigned: the queue's order.
+    fn order(&self) -> u128 {
+        (biased(self.time) as u128) << 64 | self.seq as u128
+    }
 }
 
-/// Queue entry: time and sequence (compared as one 128-bit integer), and the slab slot.
-/// Stored as two words rather than a `u128` so that an entry is 24 bytes, not 32.
-#[derive(Clone, Copy)]
-struct Key {
-    /// `time + 2^63`, so that unsigned order is time order.
+/// `time + 2^63`, so that unsigned order is time order.
+#[inline]
+fn biased(time: Time) -> u64 {
+    (time.as_nanos() as u64) ^ (1 << 63)
+}
+
+/// One pending event.
+struct Entry<A> {
+    /// Biased time (see [`biased`]).
     time: u64,
     seq: u64,
-    slot: u32,
+    context: u32,
+    action: A,
 }
 
-impl Key {
-    fn new(time: Time, seq: u64, slot: u32) -> Key {
-        Key { time: (time.as_nanos() as u64) ^ (1 << 63), seq, slot }
-    }
-    /// `time << 64 | seq`: orders by time, then insertion.
+impl<A> Entry<A> {
     #[inline]
     fn order(&self) -> u128 {
         (self.time as u128) << 64 | self.seq as u128
     }
-    fn time(&self) -> Time {
-        Time::from_nanos((self.time ^ (1 << 63)) as i64)
-    }
-    fn seq(&self) -> u64 {
-        self.seq
-    }
 }
 
-struct Slot<A> {
-    seq: u64,
-    context: u32,
-    action: Option<A>,
+/// A bucket with more entries than this is spread over a finer rung instead of being sorted.
+const SPREAD_ABOVE: usize = 48;
+/// Rungs are built with about this many entries per bucket.
+const ENTRIES_PER_BUCKET: usize = 8;
+/// The most buckets one rung has.
+const MAX_BUCKETS: usize = 512;
+/// The most rungs below top; deeper buckets are sorted however crowded they are.
+const MAX_RUNGS: usize = 8;
+
+/// Buckets of equal power-of-two width covering `[start, start + count << shift)`.
+struct Rung<A> {
+    buckets: Vec<Vec<Entry<A>>>,
+    /// Buckets in use (`buckets` keeps spare ones, with their capacity, for later rungs).
+    count: usize,
+    start: u64,
+    shift: u32,
+    /// The next bucket to hand out; the ones before it are gone.
+    current: usize,
+}
+
+impl<A> Rung<A> {
+    fn empty() -> Rung<A> {
+        Rung { buckets: Vec::new(), count: 0, start: 0, shift: 0, current: 0 }
+    }
+    /// Start of the first bucket not yet handed out: every later time belongs to this rung.
+    #[inline]
+    fn current_start(&self) -> u64 {
+        self.start.saturating_add((self.current as u64) << self.shift)
+    }
+    #[inline]
+    fn index(&self, time: u64) -> usize {
+        (((time - self.start) >> self.shift) as usize).min(self.count - 1)
+    }
 }
 
 /// A pending-event set with FIFO tie-breaking and lazy cancellation.
 pub struct Scheduler<A> {
-    heap: CalendarQueue,
-    slots: Vec<Slot<A>>,
-    free: Vec<u32>,
+    /// The next entries, sorted.
+    bottom: VecDeque<Entry<A>>,
+    /// In use: `rungs[..depth]`, outermost first.
+    rungs: Vec<Rung<A>>,
+    depth: usize,
+    /// Entries at or after `top_start`, unsorted, with their time range.
+    top: Vec<Entry<A>>,
+    top_start: u64,
+    top_min: u64,
+    top_max: u64,
+    /// Scratch: entries per bucket while a rung is built.
+    counts: Vec<u32>,
+    /// Sequence numbers of cancelled entries not yet older than the last event run.
+    cancelled: HashSet<u64, FastHash>,
+    /// Cancelled entries taken off the queue after the last event run (order, sequence): they
+    /// leave `cancelled` once an event at or after them runs.
+    surfaced: Vec<(u128, u64)>,
+    /// Order of the last event run: every earlier entry is gone, and every later insertion is
+    /// later than it.
+    last_popped: Option<u128>,
+    /// Events inserted before the last `clear` are not pending.
+    first_live_seq: u64,
     next_seq: u64,
     pending: usize,
 }
@@ -97,9 +153,18 @@ pub struct Due<A> {
 impl<A> Default for Scheduler<A> {
     fn default() -> Self {
         Scheduler {
-            heap: CalendarQueue::default(),
-            slots: Vec::new(),
-            free: Vec::new(),
+            bottom: VecDeque::new(),
+            rungs: Vec::new(),
+            depth: 0,
+            top: Vec::new(),
+            top_start: 0,
+            top_min: u64::MAX,
+            top_max: 0,
+            counts: Vec::new(),
+            cancelled: HashSet::default(),
+            surfaced: Vec::new(),
+            last_popped: None,
+            first_live_seq: 0,
             next_seq: 0,
             pending: 0,
         }
@@ -112,60 +177,86 @@ impl<A> Scheduler<A> {
     pub fn insert(&mut self, time: Time, context: u32, action: A) -> EventId {
         let seq = self.next_seq;
         self.next_seq += 1;
-        let slot = match self.free.pop() {
-            Some(i) => {
-                self.slots[i as usize] = Slot { seq, context, action: Some(action) };
-                i
-            }
-            None => {
-                self.slots.push(Slot { seq, context, action: Some(action) });
-                u32::try_from(self.slots.len() - 1).expect("more than 2^32 pending events")
-            }
-        };
-        self.heap.push(Key::new(time, seq, slot));
         self.pending += 1;
-        EventId { slot, seq, time }
+        let t = biased(time);
+        let entry = Entry { time: t, seq, context, action };
+        if t >= self.top_start {
+            self.top_min = self.top_min.min(t);
+            self.top_max = self.top_max.max(t);
+            self.top.push(entry);
+        } else if let Some(rung) = self.rungs[..self.depth].iter_mut().find(|r| t >= r.current_start()) {
+            let b = rung.index(t);
+            rung.buckets[b].push(entry);
+        } else {
+            // Before every rung's next bucket: among the sorted entries (usually at the end).
+            let order = entry.order();
+            if self.bottom.back().map_or(true, |last| last.order() < order) {
+                self.bottom.push_back(entry);
+            } else {
+                let at = self.bottom.partition_point(|e| e.order() < order);
+                self.bottom.insert(at, entry);
+            }
+        }
+        EventId { seq, time }
     }
 
-    /// Cancels a pending event and returns its action; `None` if it already ran or was cancelled.
-    pub fn cancel(&mut self, id: EventId) -> Option<A> {
-        let slot = self.slots.get_mut(id.slot as usize)?;
-        if slot.seq != id.seq {
-            return None;
+    /// Cancels a pending event (its action is dropped when the entry surfaces); false if it
+    /// already ran or was cancelled.
+    pub fn cancel(&mut self, id: EventId) -> bool {
+        if !self.is_pending(id) {
+            return false;
         }
-        let action = slot.action.take()?;
+        self.cancelled.insert(id.seq);
         self.pending -= 1;
-        Some(action)
+        true
     }
 
     /// Whether the event is still waiting to run.
     pub fn is_pending(&self, id: EventId) -> bool {
-        self.slots.get(id.slot as usize).is_some_and(|s| s.seq == id.seq && s.action.is_some())
+        id.seq >= self.first_live_seq
+            && id.seq < self.next_seq
+            && !matches!(self.last_popped, Some(last) if id.order() <= last)
+            && !self.cancelled.contains(&id.seq)
     }
 
-    /// The time of the earliest pending event. Does not change the queue (it scans the
-    /// buckets; the run loop never needs it).
+    /// The time of the earliest pending event. Does not change the queue (it may scan every
+    /// entry; the run loop never needs it).
     pub fn peek_time(&self) -> Option<Time> {
-        self.heap.min_by(|k| self.slots[k.slot as usize].action.is_some()).map(|k| k.time())
+        let live = |e: &&Entry<A>| !self.cancelled.contains(&e.seq);
+        let sorted = self.bottom.iter().find(live);
+        let rest = self.rungs[..self.depth]
+            .iter()
+            .flat_map(|r| r.buckets[r.current..r.count].iter().flatten())
+            .chain(&self.top)
+            .filter(live);
+        sorted.into_iter().chain(rest).map(|e| e.order()).min().map(|o| unbiased((o >> 64) as u64))
     }
 
     /// Removes and returns the earliest pending event.
     #[inline]
     pub fn pop(&mut self) -> Option<Due<A>> {
         loop {
-            let key = self.heap.pop()?;
-            let slot = &mut self.slots[key.slot as usize];
-            let action = slot.action.take();
-            let context = slot.context;
-            self.free.push(key.slot);
-            if let Some(action) = action {
-                self.pending -= 1;
-                return Some(Due {
-                    id: EventId { slot: key.slot, seq: key.seq(), time: key.time() },
-                    context,
-                    action,
-                });
+            let Some(entry) = self.bottom.pop_front() else {
+                if self.refill() {
+                    continue;
+                }
+                return None;
+            };
+            let order = entry.order();
+            if !self.cancelled.is_empty() && self.cancelled.contains(&entry.seq) {
+                self.surfaced.push((order, entry.seq));
+                continue;
             }
+            self.last_popped = Some(order);
+            if !self.surfaced.is_empty() {
+                self.forget_surfaced(order);
+            }
+            self.pending -= 1;
+            return Some(Due {
+                id: EventId { seq: entry.seq, time: unbiased(entry.time) },
+                context: entry.context,
+                action: entry.action,
+            });
         }
     }
 
@@ -181,257 +272,116 @@ impl<A> Scheduler<A> {
 
     /// Drops every pending event.
     pub fn clear(&mut self) {
-        self.heap.clear();
-        self.slots.clear();
-        self.free.clear();
+        self.bottom.clear();
+        for rung in &mut self.rungs[..self.depth] {
+            rung.buckets[..rung.count].iter_mut().for_each(Vec::clear);
+        }
+        self.depth = 0;
+        self.top.clear();
+        self.top_start = 0;
+        self.top_min = u64::MAX;
+        self.top_max = 0;
+        self.cancelled.clear();
+        self.surfaced.clear();
+        self.last_popped = None;
+        self.first_live_seq = self.next_seq;
         self.pending = 0;
     }
+
+    /// Cancelled entries at or before `order` are older than the event now running: their ids
+    /// are no longer pending by order alone.
+    #[cold]
+    fn forget_surfaced(&mut self, order: u128) {
+        let cancelled = &mut self.cancelled;
+        self.surfaced.retain(|&(o, seq)| {
+            let keep = o > order;
+            if !keep {
+                cancelled.remove(&seq);
+            }
+            keep
+        });
+    }
+
+    /// Moves the next bucket into the (empty) bottom, spreading crowded buckets over finer
+    /// rungs and top over a new rung as needed; false if nothing is left.
+    fn refill(&mut self) -> bool {
+        loop {
+            if self.depth == 0 {
+                if self.top.is_empty() {
+                    // Empty: every insertion goes to top until the next rung is built.
+                    self.top_start = 0;
+                    return false;
+                }
+                let entries = std::mem::take(&mut self.top);
+                let (start, end) = (self.top_min, self.top_max.saturating_add(1));
+                self.top = self.push_rung(entries, start, end);
+                let rung = &self.rungs[0];
+                self.top_start = rung.start.saturating_add((rung.count as u64) << rung.shift);
+                (self.top_min, self.top_max) = (u64::MAX, 0);
+                continue;
+            }
+            let d = self.depth - 1;
+            let rung = &mut self.rungs[d];
+            while rung.current < rung.count && rung.buckets[rung.current].is_empty() {
+                rung.current += 1;
+            }
+            if rung.current == rung.count {
+                self.depth -= 1;
+                continue;
+            }
+            let b = rung.current;
+            rung.current += 1;
+            if rung.buckets[b].len() > SPREAD_ABOVE && rung.shift > 0 && self.depth < MAX_RUNGS {
+                let entries = std::mem::take(&mut rung.buckets[b]);
+                let start = entries.iter().map(|e| e.time).min().unwrap_or(rung.start);
+                let end = rung.current_start();
+                let emptied = self.push_rung(entries, start, end);
+                self.rungs[d].buckets[b] = emptied;
+                continue;
+            }
+            let spare = Vec::from(std::mem::take(&mut self.bottom));
+            let mut next = std::mem::replace(&mut rung.buckets[b], spare);
+            next.sort_unstable_by_key(Entry::order);
+            self.bottom = VecDeque::from(next);
+            return true;
+        }
+    }
+
+    /// Spreads `entries` (times in `[start, end)`) over a new innermost rung; returns their
+    /// vector, emptied, for reuse.
+    fn push_rung(&mut self, mut entries: Vec<Entry<A>>, start: u64, end: u64) -> Vec<Entry<A>> {
+        let wanted = (entries.len() / ENTRIES_PER_BUCKET).clamp(1, MAX_BUCKETS).next_power_of_two();
+        let span = (end - start).max(1);
+        let shift = span.div_ceil(wanted as u64).next_power_of_two().trailing_zeros();
+        let count = (((span - 1) >> shift) + 1) as usize;
+        if self.rungs.len() == self.depth {
+            self.rungs.push(Rung::empty());
+        }
+        let rung = &mut self.rungs[self.depth];
+        if rung.buckets.len() < count {
+            rung.buckets.resize_with(count, Vec::new);
+        }
+        (rung.count, rung.start, rung.shift, rung.current) = (count, start, shift, 0);
+        // Count first, so that each bucket grows once.
+        self.counts.clear();
+        self.counts.resize(count, 0);
+        for e in &entries {
+            self.counts[rung.index(e.time)] += 1;
+        }
+        for (bucket, &n) in rung.buckets.iter_mut().zip(&self.counts) {
+            bucket.reserve(n as usize);
+        }
+        for e in entries.drain(..) {
+            let b = rung.index(e.time);
+            rung.buckets[b].push(e);
+        }
+        self.depth += 1;
+        entries
+    }
 }
 
-/// A calendar queue (R. Brown, 1988) of keys: a ring of buckets, each a "day" of `width`
-/// nanoseconds, holding its keys in a list sorted smallest first. A pop looks at the bucket of
-/// the current day; when the ring has been walked once without finding a key of the current
-/// year, the minimum is found directly. The ring is resized (and the day length re-estimated
-/// from the spacing of the earliest keys, found by a selection, and the keys re-inserted in
-/// linear time) when the number of keys leaves
-/// [buckets / 2, 2 buckets]. Lists are threaded through one node pool, so a key costs no
-/// allocation of its own.
-struct CalendarQueue {
-    /// First node of each bucket's list, or `NIL`.
-    heads: Vec<u32>,
-    /// Last node of each bucket's list: keys mostly arrive in increasing order within a bucket
-    /// (bursts at one instant always do), and append in O(1).
-    tails: Vec<u32>,
-    /// Pops that had to search for the minimum since the last resize.
-    misses: u32,
-    /// Insertions that walked a long bucket list since the last resize.
-    crowded: u32,
-    nodes: Vec<CalNode>,
-    free: Vec<u32>,
-    /// Day length (ns), at least 1.
-    width: u64,
-    /// Absolute day number (time / width) being served.
-    day: u64,
-    len: usize,
-}
-
-const NIL: u32 = u32::MAX;
-
-/// A sorted insertion that walks more than this many keys of one bucket counts as crowded.
-const CROWDED_STEPS: u32 = 16;
-
-#[derive(Clone, Copy)]
-struct CalNode {
-    key: Key,
-    next: u32,
-}
-
-impl Default for CalendarQueue {
-    fn default() -> Self {
-        CalendarQueue {
-            heads: vec![NIL; 2],
-            tails: vec![NIL; 2],
-            misses: 0,
-            crowded: 0,
-            nodes: Vec::new(),
-            free: Vec::new(),
-            width: 1 << 20,
-            day: 0,
-            len: 0,
-        }
-    }
-}
-
-impl CalendarQueue {
-    #[inline]
-    fn mask(&self) -> usize {
-        self.heads.len() - 1
-    }
-
-    /// Links `key` into its bucket's sorted list; counts insertions that walk a long list.
-    #[inline]
-    fn link(&mut self, key: Key) {
-        let steps = self.insert_sorted(key);
-        // A day far longer than the spacing of a burst (timers 1 ms apart, then 200 frame events
-        // within 300 µs) piles the burst into one bucket, and every out-of-order insertion walks
-        // it: re-estimate the day length from the events now pending.
-        if steps > CROWDED_STEPS {
-            self.crowded += 1;
-            if self.crowded > 8 {
-                self.resize(self.heads.len());
-            }
-        }
-    }
-
-    /// Inserts `key` in order into its bucket; returns how many keys it walked past.
-    #[inline]
-    fn insert_sorted(&mut self, key: Key) -> u32 {
-        let node = match self.free.pop() {
-            Some(i) => {
-                self.nodes[i as usize] = CalNode { key, next: NIL };
-                i
-            }
-            None => {
-                self.nodes.push(CalNode { key, next: NIL });
-                (self.nodes.len() - 1) as u32
-            }
-        };
-        let b = ((key.time / self.width) as usize) & self.mask();
-        let order = key.order();
-        let tail = self.tails[b];
-        if tail == NIL || self.nodes[tail as usize].key.order() < order {
-            if tail == NIL {
-                self.heads[b] = node;
-            } else {
-                self.nodes[tail as usize].next = node;
-            }
-            self.tails[b] = node;
-            return 0;
-        }
-        let mut prev = NIL;
-        let mut cur = self.heads[b];
-        let mut steps = 0u32;
-        while cur != NIL && self.nodes[cur as usize].key.order() < order {
-            prev = cur;
-            cur = self.nodes[cur as usize].next;
-            steps += 1;
-        }
-        self.nodes[node as usize].next = cur;
-        if prev == NIL {
-            self.heads[b] = node;
-        } else {
-            self.nodes[prev as usize].next = node;
-        }
-        steps
-    }
-
-    #[inline]
-    fn push(&mut self, key: Key) {
-        let day = key.time / self.width;
-        if day < self.day || self.len == 0 {
-            self.day = day;
-        }
-        self.link(key);
-        self.len += 1;
-        if self.len > 2 * self.heads.len() {
-            self.resize(self.heads.len() * 2);
-        }
-    }
-
-    #[inline]
-    fn unlink_head(&mut self, b: usize) -> Key {
-        let node = self.heads[b];
-        let n = self.nodes[node as usize];
-        self.heads[b] = n.next;
-        if n.next == NIL {
-            self.tails[b] = NIL;
-        }
-        self.free.push(node);
-        self.len -= 1;
-        n.key
-    }
-
-    #[inline]
-    fn pop(&mut self) -> Option<Key> {
-        if self.len == 0 {
-            return None;
-        }
-        let mask = self.mask();
-        for _ in 0..self.heads.len() {
-            let b = (self.day as usize) & mask;
-            let head = self.heads[b];
-            if head != NIL && self.nodes[head as usize].key.time / self.width == self.day {
-                let k = self.unlink_head(b);
-                self.shrink_if_sparse();
-                return Some(k);
-            }
-            self.day += 1;
-        }
-        // A sparse stretch: jump to the day of the smallest key.
-        let (b, min) = self
-            .heads
-            .iter()
-            .enumerate()
-            .filter(|(_, &h)| h != NIL)
-            .map(|(b, &h)| (b, self.nodes[h as usize].key))
-            .min_by_key(|(_, k)| k.order())
-            .expect("len > 0");
-        self.day = min.time / self.width;
-        let k = self.unlink_head(b);
-        self.misses += 1;
-        if self.misses > 8 {
-            // The day length no longer fits the spacing of the events: estimate it again.
-            self.resize(self.heads.len());
-        } else {
-            self.shrink_if_sparse();
-        }
-        Some(k)
-    }
-
-    #[inline]
-    fn shrink_if_sparse(&mut self) {
-        if self.heads.len() > 2 && self.len < self.heads.len() / 2 {
-            self.resize(self.heads.len() / 2);
-        }
-    }
-
-    fn keys(&self) -> impl Iterator<Item = Key> + '_ {
-        self.heads.iter().flat_map(move |&h| {
-            std::iter::successors((h != NIL).then_some(h), move |&i| {
-                let n = self.nodes[i as usize].next;
-                (n != NIL).then_some(n)
-            })
-            .map(move |i| self.nodes[i as usize].key)
-        })
-    }
-
-    /// Rebuilds with `n` buckets and a day length equal to the mean non-zero gap between the
-    /// earliest keys (simultaneous keys say nothing about the spacing; the old length stays if
-    /// all of them are simultaneous).
-    fn resize(&mut self, n: usize) {
-        let keys: Vec<Key> = self.keys().collect();
-        // The gaps between the first 25 distinct instants (a burst of simultaneous keys says
-        // nothing about the spacing), without the gaps over twice their mean (Brown's
-        // trimming: one long silence must not set the day length of the bursts around it).
-        // Only the earliest keys are sorted (a selection, not a sort of every key).
-        let mut times: Vec<u64> = keys.iter().map(|k| k.time).collect();
-        let sample = times.len().min(256);
-        if sample > 0 && sample < times.len() {
-            times.select_nth_unstable(sample - 1);
-        }
-        times.truncate(sample);
-        times.sort_unstable();
-        times.dedup();
-        let gaps: Vec<u64> = times.windows(2).take(24).map(|w| w[1] - w[0]).collect();
-        if !gaps.is_empty() {
-            let mean = gaps.iter().sum::<u64>() / gaps.len() as u64;
-            let kept: Vec<u64> = gaps.iter().copied().filter(|&g| g <= 2 * mean).collect();
-            let trimmed = if kept.is_empty() { mean } else { kept.iter().sum::<u64>() / kept.len() as u64 };
-            self.width = trimmed.max(1);
-        }
-        self.misses = 0;
-        self.crowded = 0;
-        self.heads = vec![NIL; n.next_power_of_two()];
-        self.tails = vec![NIL; n.next_power_of_two()];
-        self.nodes.clear();
-        self.free.clear();
-        self.day = times.first().map_or(0, |t| t / self.width);
-        // Each key into its bucket's sorted list; with about one key per bucket the insertions
-        // are short, so the rebuild is linear (the crowding count is not kept for them).
-        for k in keys {
-            self.insert_sorted(k);
-        }
-        self.crowded = 0;
-    }
-
-    /// The smallest key satisfying `live`, without moving anything.
-    fn min_by(&self, live: impl Fn(&Key) -> bool) -> Option<Key> {
-        self.keys().filter(|k| live(k)).min_by_key(|k| k.order())
-    }
-
-    fn clear(&mut self) {
-        *self = CalendarQueue::default();
-    }
+fn unbiased(time: u64) -> Time {
+    Time::from_nanos((time ^ (1 << 63)) as i64)
 }
 
 #[cfg(test)]
@@ -440,12 +390,11 @@ mod tests {
     use proptest::prelude::*;
 
     #[test]
-    fn keys_order_by_time_then_sequence_including_negative_times() {
-        let k = |t: i64, s: u64| Key::new(Time::from_nanos(t), s, 0);
-        assert!(k(-5, 9).order() < k(0, 0).order());
-        assert!(k(3, 1).order() < k(3, 2).order() && k(3, 2).order() < k(4, 0).order());
-        assert_eq!(k(-7, 3).time(), Time::from_nanos(-7));
-        assert_eq!(k(i64::MAX, u64::MAX).seq(), u64::MAX);
+    fn ids_order_by_time_then_sequence_including_negative_times() {
+        let id = |t: i64, seq: u64| EventId { seq, time: Time::from_nanos(t) };
+        assert!(id(-5, 9).order() < id(0, 0).order());
+        assert!(id(3, 1).order() < id(3, 2).order() && id(3, 2).order() < id(4, 0).order());
+        assert_eq!(unbiased(biased(Time::from_nanos(-7))), Time::from_nanos(-7));
     }
 
     #[test]
@@ -464,21 +413,54 @@ mod tests {
         let mut s = Scheduler::default();
         let a = s.insert(Time::from_secs(1), 0, 'a');
         let b = s.insert(Time::from_secs(1), 0, 'b');
-        assert_eq!(s.cancel(a), Some('a'));
-        assert_eq!(s.cancel(a), None);
+        assert!(s.cancel(a));
+        assert!(!s.cancel(a));
         assert!(!s.is_pending(a) && s.is_pending(b));
         assert_eq!(s.len(), 1);
         assert_eq!(s.pop().unwrap().action, 'b');
-        // b's slot is now free; an old id must not cancel the event reusing it.
+        // b ran: its id must not cancel anything any more.
         let c = s.insert(Time::from_secs(2), 0, 'c');
-        assert_eq!(s.cancel(b), None);
+        assert!(!s.cancel(b));
         assert!(!s.is_pending(b) && s.is_pending(c));
         assert_eq!(s.peek_time(), Some(Time::from_secs(2)));
+    }
+
+    #[test]
+    fn a_million_events_come_out_sorted_and_clear_forgets_them() {
+        let mut s = Scheduler::default();
+        let mut x = 7u64;
+        let mut ids = Vec::new();
+        for i in 0..1_000_000u32 {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            // Every 64th event shares an instant with a burst of others.
+            let t = if i % 64 == 0 { 500_000_000 } else { (x >> 34) as i64 };
+            ids.push(s.insert(Time::from_nanos(t), 0, i));
+        }
+        let mut last = (i64::MIN, 0u64);
+        let mut n = 0;
+        while let Some(d) = s.pop() {
+            let key = (d.id.time().as_nanos(), d.id.seq());
+            assert!(key > last, "{key:?} after {last:?}");
+            last = key;
+            n += 1;
+            if n == 10 {
+                assert!(!s.is_pending(d.id) && s.is_pending(ids[0]) == (ids[0].time() > d.id.time()));
+            }
+        }
+        assert_eq!(n, 1_000_000);
+        let a = s.insert(Time::from_secs(9), 0, 0);
+        s.clear();
+        assert!(!s.is_pending(a) && s.is_empty() && s.pop().is_none());
+        let b = s.insert(Time::from_secs(1), 0, 1);
+        assert!(s.is_pending(b));
+        assert_eq!(s.pop().map(|d| d.action), Some(1));
     }
 
     #[derive(Clone, Debug)]
     enum Op {
         Insert(i64),
+        /// Many insertions at once (crowded buckets, finer rungs), spread over `[0, span)`.
+        Burst(u16, i64),
         Cancel(usize),
         Pop,
     }
@@ -488,6 +470,7 @@ mod tests {
             4 => (0i64..20).prop_map(Op::Insert),
             // Sparse, far-apart times: the calendar's search and re-estimation paths.
             1 => (0i64..2_000_000_000).prop_map(Op::Insert),
+            1 => (1u16..120, prop_oneof![Just(1i64), 1i64..100, 1i64..1_000_000]).prop_map(|(n, span)| Op::Burst(n, span)),
             1 => any::<usize>().prop_map(Op::Cancel),
             2 => Just(Op::Pop),
         ]
@@ -508,11 +491,19 @@ mod tests {
                         model.push((now + dt, id.seq(), true));
                         ids.push(id);
                     }
+                    Op::Burst(n, span) => {
+                        for k in 0..i64::from(n) {
+                            let dt = (k * 7919) % span;
+                            let id = s.insert(Time::from_nanos(now + dt), 0, ids.len() as u64);
+                            model.push((now + dt, id.seq(), true));
+                            ids.push(id);
+                        }
+                    }
                     Op::Cancel(i) if !ids.is_empty() => {
                         let i = i % ids.len();
                         let live = model[i].2;
                         prop_assert_eq!(s.is_pending(ids[i]), live);
-                        prop_assert_eq!(s.cancel(ids[i]).is_some(), live);
+                        prop_assert_eq!(s.cancel(ids[i]), live);
                         model[i].2 = false;
                     }
                     Op::Cancel(_) => {}
