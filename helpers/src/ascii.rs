@@ -76,7 +76,7 @@ impl TextFile {
             return Err(io("write a line", e));
         }
         let file = out.into_inner().map_err(|e| io("flush the file", e.into_error()))?;
-        file.sync_data().map_err(|e| io("sync the file", e))?;
+        // Renamed, not synced: see `AtomicFile::commit` in iodsim-scenarios.
         drop(file);
         std::fs::rename(&self.partial, &self.path).map_err(|e| io("rename the file to its final name", e))?;
         Ok(Some(self.path.clone()))

@@ -241,7 +241,7 @@ impl PcapWriter {
         let mut w = inner.into_writer();
         w.flush().map_err(|e| io("flush the file", e))?;
         let file = w.into_inner().map_err(|e| io("flush the file", e.into_error()))?;
-        file.sync_data().map_err(|e| io("sync the file", e))?;
+        // Renamed, not synced: whole or absent after an interruption, like every results file.
         drop(file);
         std::fs::rename(&self.partial, &self.path).map_err(|e| io("rename the file to its final name", e))
     }

@@ -49,10 +49,12 @@ impl AtomicFile {
         Ok(AtomicFile { temp, target: dir.join(name), out })
     }
 
-    /// Flushes, syncs and renames the file into place.
+    /// Flushes and renames the file into place. Not synced to disk: the rename makes the
+    /// file appear whole or not at all to anyone who interrupts the run (a signal, a panic, a
+    /// job limit); surviving an operating-system crash would need an fsync per file, which
+    /// cost paper_s1 a quarter of its wall time (the kernel's write-back, charged to the caller).
     pub fn commit(mut self) -> io::Result<PathBuf> {
         self.out.flush()?;
-        self.out.get_ref().sync_all()?;
         fs::rename(&self.temp, &self.target)?;
         Ok(self.target)
     }
