@@ -94,6 +94,16 @@ impl DroneFlight {
         self.state(now).1
     }
 
+    /// A speed bound valid from now on: the planned trajectory's (positions cannot be set
+    /// once it is planned); none before planning or in compat mode, whose lazy evaluation
+    /// depends on the query instants.
+    pub fn speed_bound(&self) -> Option<f64> {
+        if self.reference_compat {
+            return None;
+        }
+        self.trajectory.as_ref().map(Trajectory::max_speed).filter(|v| v.is_finite())
+    }
+
     pub fn next_course_change(&self, from: Time) -> Option<Time> {
         self.changes.get(self.changes.partition_point(|t| *t < from)).copied()
     }
@@ -209,6 +219,9 @@ macro_rules! impl_flight_model {
             }
             fn course_change(&mut self) -> &mut iodsim_core::TracedCallback<$crate::mobility::CourseChange> {
                 &mut self.flight.course_change
+            }
+            fn speed_bound(&self) -> Option<f64> {
+                self.flight.speed_bound()
             }
         }
 

@@ -94,6 +94,12 @@ pub trait MobilityModel: Object {
     fn set_position(&mut self, now: Time, position: Vector);
     /// The `CourseChange` trace source.
     fn course_change(&mut self) -> &mut TracedCallback<CourseChange>;
+    /// An upper bound (m/s) of the speed at every instant from now on, when the model can
+    /// promise one: a drone following its planned flight. `None` (the default) for models whose
+    /// position can be set at will. Pollers use it to skip checks that cannot see a change.
+    fn speed_bound(&self) -> Option<f64> {
+        None
+    }
 
     /// Distance (m) between this node and `other` at `now` (ns-3 `GetDistanceFrom`).
     fn distance_from(&self, now: Time, other: &dyn MobilityModel) -> f64 {

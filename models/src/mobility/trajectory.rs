@@ -33,6 +33,11 @@ pub trait Motion: std::fmt::Debug {
     fn distance(&self, tau: f64) -> f64;
     /// Speed (m/s) at `tau` in `[0, duration]`.
     fn speed(&self, tau: f64) -> f64;
+    /// An upper bound (m/s) of the rate of change of [`Motion::distance`] over
+    /// `[0, duration]`; infinite when the motion cannot promise one.
+    fn max_speed(&self) -> f64 {
+        f64::INFINITY
+    }
     /// Instants (s, strictly inside `(0, duration)`) where the acceleration changes, for
     /// `CourseChange`.
     fn phase_changes(&self) -> Vec<f64> {
@@ -224,6 +229,19 @@ impl Trajectory {
         self.final_position
     }
 
+    /// An upper bound (m/s) of the speed over the whole trajectory (infinite if a motion
+    /// gives none). Positions are interpolated along the sampled curve, so the drone never
+    /// moves farther than this times the time elapsed.
+    pub fn max_speed(&self) -> f64 {
+        self.windows
+            .iter()
+            .map(|w| match &w.flight {
+                Flight::Rest(_) => 0.0,
+                Flight::Curve { motion, .. } => motion.max_speed(),
+            })
+            .fold(0.0, f64::max)
+    }
+
     /// The instants where the motion changes: the start of every non-empty flight, every
     /// acceleration change inside a curve flight, and the end of the last flight. Sorted,
     /// without duplicates.
@@ -284,6 +302,9 @@ impl Trapezoid {
 impl Motion for Trapezoid {
     fn duration(&self) -> f64 {
         self.total
+    }
+    fn max_speed(&self) -> f64 {
+        self.peak_speed
     }
     fn distance(&self, tau: f64) -> f64 {
         let a = self.acceleration;
@@ -409,6 +430,10 @@ impl Motion for SpeedPolynomial {
     }
     fn speed(&self, tau: f64) -> f64 {
         horner(&self.speed, tau.clamp(0.0, self.total)).max(0.0)
+    }
+    /// `Σ |c_k| T^k` bounds the polynomial on `[0, T]`: exact for a constant speed.
+    fn max_speed(&self) -> f64 {
+        self.speed.iter().fold(0.0, |acc, c| acc * self.total + c.abs())
     }
 }
 

@@ -4,7 +4,7 @@ use super::input::InputPeripheral;
 use super::peripheral::{set_state, DronePeripheral, PeripheralState};
 use super::storage::StoragePeripheral;
 use crate::mobility::MobilityModel;
-use crate::world::{region_status, RegionStatus, INTEREST_REGION_LIST};
+use crate::world::{region_clearance, region_status, RegionStatus, INTEREST_REGION_LIST};
 use iodsim_core::attribute::{AttrKind, ObjectFactory};
 use iodsim_core::object::AggregateError;
 use iodsim_core::registry::{FactoryError, TypeBuilder};
@@ -13,6 +13,12 @@ use std::fmt;
 
 /// The peripherals of one drone, aggregated to it. Every `RoICheckInterval` it compares the
 /// drone's position with the regions of interest of each peripheral that lists some.
+///
+/// Checks that cannot see a change are skipped: when the drone's mobility model bounds its
+/// speed (a drone following its plan), the next check is the last instant of the
+/// `RoICheckInterval` grid before the drone could have reached the nearest region boundary.
+/// The switching instants are those of checking at every grid instant, with a fraction of
+/// the events (paper_s1: 15,300 checks become a few hundred).
 #[derive(Debug)]
 pub struct DronePeripheralContainer {
     peripherals: Vec<ObjectId>,
@@ -58,18 +64,27 @@ impl DronePeripheralContainer {
 
     fn check_regions(sim: &mut Simulation, me: ObjectId, _: u64) {
         let Ok(c) = sim.get::<DronePeripheralContainer>(me) else { return };
-        let (drone, list, interval) = (c.drone, c.peripherals.clone(), c.roi_check_interval);
+        let (drone, interval, count) = (c.drone, c.roi_check_interval, c.peripherals.len());
         let now = sim.now();
-        let position = drone
+        let mobility = drone
             .and_then(|d| sim.find_aggregate::<dyn MobilityModel>(d))
             .and_then(|m| sim.get_as::<dyn MobilityModel>(m).ok())
-            .map(|m| m.position(now));
-        if let Some(p) = position {
-            for id in list {
+            .map(|m| (m.position(now), m.speed_bound()));
+        let mut clearance = f64::INFINITY;
+        let mut watched = false;
+        if let Some((p, _)) = mobility {
+            for i in 0..count {
+                let Some(id) =
+                    sim.get::<DronePeripheralContainer>(me).ok().and_then(|c| c.peripherals.get(i).copied())
+                else {
+                    break;
+                };
                 let Ok(base) = sim.get_as::<DronePeripheral>(id) else { continue };
                 if base.roi_trigger().is_empty() {
                     continue;
                 }
+                watched = true;
+                clearance = clearance.min(region_clearance(sim, Some(base.roi_trigger()), &p));
                 let next = match region_status(sim, Some(base.roi_trigger()), &p) {
                     RegionStatus::NoRegions | RegionStatus::Inside(_) => PeripheralState::On,
                     RegionStatus::Outside if base.state() == PeripheralState::On => PeripheralState::Idle,
@@ -78,9 +93,28 @@ impl DronePeripheralContainer {
                 let _ = set_state(sim, id, next);
             }
         }
-        let _ = sim.schedule_call(interval, Self::check_regions, me, 0);
+        let speed = mobility.and_then(|(_, v)| v);
+        let steps = if watched { grid_steps_before_change(clearance, speed, interval) } else { 1 };
+        let _ = sim.schedule_call(interval * steps, Self::check_regions, me, 0);
     }
 }
+
+/// How many `interval`s the next region check can wait: the whole intervals a drone at most
+/// `speed` m/s needs to move `clearance` m (at least 1, at most [`MAX_SKIPPED_CHECKS`]); 1 when
+/// the speed is unknown.
+fn grid_steps_before_change(clearance: f64, speed: Option<f64>, interval: Time) -> i64 {
+    let Some(speed) = speed.filter(|v| *v >= 0.0) else { return 1 };
+    // A hair less than the exact quotient, so that rounding never skips the crossing instant.
+    let steps = clearance / speed / interval.as_secs_f64() * (1.0 - 1e-9);
+    if steps.is_nan() {
+        return 1;
+    }
+    (steps.floor() as i64).clamp(1, MAX_SKIPPED_CHECKS)
+}
+
+/// The longest wait between two region checks, in `RoICheckInterval`s (also the wait of a
+/// drone at rest for good).
+const MAX_SKIPPED_CHECKS: i64 = 1000;
 
 /// Why a drone's peripherals could not be installed.
 #[derive(Clone, Debug, PartialEq)]
@@ -292,6 +326,59 @@ mod tests {
         let path =
             sim.config().get("/DroneList/0/$ns3::DronePeripheralContainer/PeripheralList/1/State").unwrap();
         assert_eq!(path[0].1.to_string(), "IDLE");
+    }
+
+    #[test]
+    fn region_checks_skip_only_what_cannot_change() {
+        // 10 m/s along x from x = 0; the region spans x in [33.333, 61.111]. Checking every
+        // 10 ms switches ON at 3.34 s and IDLE at 6.12 s: the skipping checker must agree, with
+        // a fraction of the 1,000 checks.
+        let mut sim = Simulation::new();
+        InterestRegion::create(&mut sim, BoxValue::from_array([33.333, 61.111, -10.0, 10.0, -10.0, 10.0]))
+            .unwrap();
+        let drone = Drone::create(&mut sim).unwrap().id();
+        let plan = json!([{"position": [0, 0, 0], "interest": 0}, {"position": [100, 0, 0], "interest": 0}]);
+        let m = sim
+            .create_by_name(
+                "ns3::ParametricSpeedDroneMobilityModel",
+                &[
+                    ("FlightPlan", iodsim_core::AttrInput::Json(&plan)),
+                    ("SpeedCoefficients", iodsim_core::AttrInput::Json(&json!([10.0]))),
+                ],
+            )
+            .unwrap();
+        sim.aggregate(drone, m).unwrap();
+        let camera = recipe(
+            &sim,
+            json!({"name": "ns3::DronePeripheral", "attributes": [
+                {"name": "PowerConsumption", "value": [0, 1.0, 12.0]}, {"name": "RoITrigger", "value": [0]}]}),
+        );
+        install_peripherals(&mut sim, drone, &[camera]).unwrap();
+        let changes = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+        let c2 = changes.clone();
+        sim.config()
+            .connect_without_context(
+                "/DroneList/0/$ns3::DronePeripheralContainer/PeripheralList/0/StateChanged",
+                move |t, (_, new): &(PeripheralState, PeripheralState)| {
+                    c2.borrow_mut().push((t.as_millis(), *new))
+                },
+            )
+            .unwrap();
+        sim.stop_at(Time::from_secs(10)).unwrap();
+        sim.run().unwrap();
+        assert_eq!(*changes.borrow(), [(3340, PeripheralState::On), (6120, PeripheralState::Idle)]);
+        assert!(sim.events_executed() < 100, "{} events", sim.events_executed());
+        assert_eq!(
+            grid_steps_before_change(1.0, Some(10.0), Time::from_millis(10)),
+            9,
+            "0.1 s to go, minus a hair"
+        );
+        assert_eq!(grid_steps_before_change(1.0, None, Time::from_millis(10)), 1);
+        assert_eq!(
+            grid_steps_before_change(f64::INFINITY, Some(0.0), Time::from_millis(10)),
+            MAX_SKIPPED_CHECKS
+        );
+        assert_eq!(grid_steps_before_change(0.0, Some(0.0), Time::from_millis(10)), 1);
     }
 
     #[test]

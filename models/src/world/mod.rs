@@ -11,4 +11,4 @@ pub use building::{
     locate, Building, BuildingType, ExternalWallsType, Location, MobilityBuildingInfo, WorldError,
     BUILDING_LIST,
 };
-pub use region::{region_status, InterestRegion, RegionStatus, INTEREST_REGION_LIST};
+pub use region::{region_clearance, region_status, InterestRegion, RegionStatus, INTEREST_REGION_LIST};

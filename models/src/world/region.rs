@@ -53,6 +53,18 @@ impl InterestRegion {
     pub fn contains(&self, p: &Vector) -> bool {
         self.bounds.contains(p)
     }
+
+    /// How far (m) `p` is from the boundary: to the nearest face from inside, to the box from
+    /// outside. A point must move at least this far to enter or leave.
+    pub fn clearance(&self, p: &Vector) -> f64 {
+        let b = &self.bounds;
+        let axes = [(p.x, b.x_min, b.x_max), (p.y, b.y_min, b.y_max), (p.z, b.z_min, b.z_max)];
+        if self.contains(p) {
+            axes.iter().map(|&(v, lo, hi)| (v - lo).min(hi - v)).fold(f64::INFINITY, f64::min)
+        } else {
+            axes.iter().map(|&(v, lo, hi)| (lo - v).max(v - hi).max(0.0).powi(2)).sum::<f64>().sqrt()
+        }
+    }
 }
 
 /// Where a position is with respect to a list of region indices.
@@ -84,6 +96,22 @@ pub fn region_status(sim: &Simulation, indices: Option<&[u32]>, p: &Vector) -> R
     found.map_or(RegionStatus::Outside, RegionStatus::Inside)
 }
 
+/// How far (m) `p` must move before [`region_status`] over the same `indices` can change: the
+/// smallest clearance of the listed regions (infinite if none exists).
+pub fn region_clearance(sim: &Simulation, indices: Option<&[u32]>, p: &Vector) -> f64 {
+    let regions = sim.root(INTEREST_REGION_LIST);
+    let clearance = |i: usize| {
+        regions
+            .get(i)
+            .and_then(|id| sim.get::<InterestRegion>(*id).ok())
+            .map_or(f64::INFINITY, |r| r.clearance(p))
+    };
+    match indices {
+        Some(list) => list.iter().map(|&i| clearance(i as usize)).fold(f64::INFINITY, f64::min),
+        None => (0..regions.len()).map(clearance).fold(f64::INFINITY, f64::min),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -99,6 +127,13 @@ mod tests {
         assert_eq!(region_status(&sim, Some(&[1, 0]), &p), RegionStatus::Inside(1));
         assert_eq!(region_status(&sim, Some(&[1]), &Vector::new(1.0, 1.0, 1.0)), RegionStatus::Outside);
         assert_eq!(region_status(&sim, Some(&[7]), &p), RegionStatus::Outside);
+        // On both top faces: no clearance. From (1, 1, 1): 1 m inside region 0, and
+        // sqrt(4² + 4²) m outside region 1.
+        assert_eq!(region_clearance(&sim, None, &p), 0.0);
+        let q = Vector::new(1.0, 1.0, 1.0);
+        assert_eq!(region_clearance(&sim, Some(&[0]), &q), 1.0);
+        assert!((region_clearance(&sim, Some(&[1]), &q) - 32f64.sqrt()).abs() < 1e-12);
+        assert_eq!(region_clearance(&sim, Some(&[7]), &q), f64::INFINITY);
         let coords = sim.config().get("/InterestRegionList/1/Coordinates").unwrap();
         assert_eq!(coords[0].1.to_string(), "5.0|20.0|5.0|20.0|0.0|10.0");
     }
