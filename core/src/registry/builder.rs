@@ -20,6 +20,11 @@ pub trait Facet: 'static {
     fn view<'a>(o: &'a dyn Object, reg: &Registry) -> Option<&'a Self>;
     /// The mutable `Self` view of an object.
     fn view_mut<'a>(o: &'a mut dyn Object, reg: &Registry) -> Option<&'a mut Self>;
+    /// The `Self` view of an object of concrete type `t`, through embedded parents: the path
+    /// every typed access of the simulation takes.
+    fn view_in<'a>(o: &'a dyn Object, t: &TypeInfo, reg: &Registry) -> Option<&'a Self>;
+    /// Mutable form of [`Facet::view_in`].
+    fn view_mut_in<'a>(o: &'a mut dyn Object, t: &TypeInfo, reg: &Registry) -> Option<&'a mut Self>;
 }
 
 impl<T: ObjectType> Facet for T {
@@ -29,6 +34,16 @@ impl<T: ObjectType> Facet for T {
     }
     fn view_mut<'a>(o: &'a mut dyn Object, _: &Registry) -> Option<&'a mut T> {
         o.downcast_mut::<T>()
+    }
+    fn view_in<'a>(o: &'a dyn Object, t: &TypeInfo, reg: &Registry) -> Option<&'a T> {
+        // The object itself (one type comparison), else the embedded parent of that name.
+        o.downcast_ref::<T>().or_else(|| reg.project(o, t, T::NAME)?.downcast_ref::<T>())
+    }
+    fn view_mut_in<'a>(o: &'a mut dyn Object, t: &TypeInfo, reg: &Registry) -> Option<&'a mut T> {
+        if o.as_any().is::<T>() {
+            return o.downcast_mut::<T>();
+        }
+        reg.project_mut(o, t, T::NAME)?.downcast_mut::<T>()
     }
 }
 
@@ -424,6 +439,20 @@ macro_rules! register_interface {
                 reg: &$crate::registry::Registry,
             ) -> Option<&'a mut Self> {
                 reg.cast_mut::<Self>(o)
+            }
+            fn view_in<'a>(
+                o: &'a dyn $crate::Object,
+                t: &$crate::registry::TypeInfo,
+                reg: &$crate::registry::Registry,
+            ) -> Option<&'a Self> {
+                reg.cast_in::<Self>(o, t)
+            }
+            fn view_mut_in<'a>(
+                o: &'a mut dyn $crate::Object,
+                t: &$crate::registry::TypeInfo,
+                reg: &$crate::registry::Registry,
+            ) -> Option<&'a mut Self> {
+                reg.cast_mut_in::<Self>(o, t)
             }
         }
         $crate::inventory::submit! {

@@ -628,27 +628,45 @@ impl Registry {
     /// Views an object as interface `I`: through the caster of its concrete type or of an
     /// embedded parent.
     pub fn cast<'a, I: ?Sized + 'static>(&self, o: &'a dyn Object) -> Option<&'a I> {
-        let mut obj = o;
-        let mut t = self.info_of(o)?;
+        self.cast_in(o, self.info_of(o)?)
+    }
+
+    /// [`Registry::cast`] of an object whose concrete type `t` the caller knows (the object
+    /// store keeps it): no lookup by Rust type. A wrong `t` finds nothing (the casters check
+    /// the type), never a wrong object.
+    pub fn cast_in<'a, I: ?Sized + 'static>(&self, o: &'a dyn Object, t: &TypeInfo) -> Option<&'a I> {
+        let (mut obj, mut t) = (o, t);
         loop {
             if let Some(c) = t.caster::<I>() {
                 return (c.get)(obj);
             }
             let e = t.embed.as_ref()?;
             obj = (e.get)(obj)?;
-            t = self.info_of(obj)?;
+            t = &self.types[t.parent_index?];
         }
     }
 
     /// Mutable form of [`Registry::cast`].
     pub fn cast_mut<'a, I: ?Sized + 'static>(&self, o: &'a mut dyn Object) -> Option<&'a mut I> {
         let t = self.info_of(o)?;
-        if let Some(c) = t.caster::<I>() {
-            return (c.get_mut)(o);
+        self.cast_mut_in(o, t)
+    }
+
+    /// Mutable form of [`Registry::cast_in`].
+    pub fn cast_mut_in<'a, I: ?Sized + 'static>(
+        &self,
+        o: &'a mut dyn Object,
+        t: &TypeInfo,
+    ) -> Option<&'a mut I> {
+        let (mut obj, mut t) = (o, t);
+        loop {
+            if let Some(c) = t.caster::<I>() {
+                return (c.get_mut)(obj);
+            }
+            let e = t.embed.as_ref()?;
+            obj = (e.get_mut)(obj)?;
+            t = &self.types[t.parent_index?];
         }
-        let e = t.embed.as_ref()?;
-        let inner = (e.get_mut)(o)?;
-        self.cast_mut::<I>(inner)
     }
 
     /// Reads an attribute of an object of concrete type `concrete` at time `now`.

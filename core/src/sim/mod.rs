@@ -494,21 +494,20 @@ impl Simulation {
         let reg = registry();
         let t = self.objects.type_info(id)?;
         let o = self.objects.get(id)?;
-        let o = reg.project(o, t, F::NAME).unwrap_or(o);
-        F::view(o, reg).ok_or_else(|| self.wrong_type::<F>(id))
+        F::view_in(o, t, reg).ok_or_else(|| self.wrong_type::<F>(id))
     }
 
     /// Exclusive access through an interface or embedded parent `F`.
     pub fn get_as_mut<F: ?Sized + Facet>(&mut self, id: ObjectId) -> Result<&mut F, ObjectError> {
         let reg = registry();
         let t = self.objects.type_info(id)?;
-        let err = self.wrong_type::<F>(id);
+        let found = t.name;
         let o = self.objects.get_mut(id)?;
-        let o = match reg.project(o, t, F::NAME) {
-            Some(_) => reg.project_mut(o, t, F::NAME).expect("projection exists"),
-            None => o,
-        };
-        F::view_mut(o, reg).ok_or(err)
+        F::view_mut_in(o, t, reg).ok_or(ObjectError::WrongType {
+            id,
+            expected: std::any::type_name::<F>(),
+            found,
+        })
     }
 
     /// Lends the object out and calls `f` with it and the rest of the simulation; see the
@@ -539,11 +538,7 @@ impl Simulation {
         let reg = registry();
         let t = self.objects.type_info(id)?;
         let mut obj = self.objects.take(id)?;
-        let projected = match reg.project(obj.as_ref(), t, F::NAME) {
-            Some(_) => reg.project_mut(obj.as_mut(), t, F::NAME).expect("projection exists"),
-            None => obj.as_mut(),
-        };
-        let Some(view) = F::view_mut(projected, reg) else {
+        let Some(view) = F::view_mut_in(obj.as_mut(), t, reg) else {
             self.objects.put_back(id, obj);
             return Err(self.wrong_type::<F>(id));
         };
