@@ -178,11 +178,21 @@ fn attach_apps(sim: &mut Simulation, rec: &Rc<RefCell<NetRecorder>>, node: Objec
 
 /// The telemetry fields of a UDP payload, if it is a JSON object with a `cmd`.
 fn telemetry(bytes: &[u8]) -> Option<(&'static str, u64, String)> {
-    let v: serde_json::Value = serde_json::from_slice(bytes).ok()?;
-    let o = v.as_object()?;
-    let cmd = o.get("cmd")?.as_str()?;
-    let kind = MessageType::from_cmd(cmd).map_or("UNKNOWN", MessageType::as_str);
-    let sn = o.get("sn").and_then(serde_json::Value::as_u64).unwrap_or(0);
+    /// The two fields read; the others are skipped unparsed (a `Value` tree of every payload
+    /// was most of the recorder's cost).
+    #[derive(serde::Deserialize)]
+    struct Fields<'a> {
+        #[serde(borrow)]
+        cmd: Option<std::borrow::Cow<'a, str>>,
+        sn: Option<serde_json::Value>,
+    }
+    // An object, not an array (which serde would also read into the struct).
+    if bytes.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
+        return None;
+    }
+    let f: Fields<'_> = serde_json::from_slice(bytes).ok()?;
+    let kind = MessageType::from_cmd(&f.cmd?).map_or("UNKNOWN", MessageType::as_str);
+    let sn = f.sn.as_ref().and_then(serde_json::Value::as_u64).unwrap_or(0);
     Some((kind, sn, String::from_utf8_lossy(bytes).into_owned()))
 }
 

@@ -175,51 +175,27 @@ impl InternetChecksum {
     }
 }
 
-const CRC32_TABLE: [u32; 256] = {
-    let mut t = [0u32; 256];
-    let mut i = 0;
-    while i < 256 {
-        let mut c = i as u32;
-        let mut k = 0;
-        while k < 8 {
-            c = if c & 1 != 0 { 0xedb8_8320 ^ (c >> 1) } else { c >> 1 };
-            k += 1;
-        }
-        t[i] = c;
-        i += 1;
-    }
-    t
-};
-
 /// The IEEE 802.3 CRC-32 (the Ethernet FCS), fed incrementally.
-#[derive(Clone, Copy, Debug)]
-pub struct Crc32(u32);
-
-impl Default for Crc32 {
-    fn default() -> Self {
-        Crc32(0xffff_ffff)
-    }
-}
+#[derive(Clone, Debug, Default)]
+pub struct Crc32(crc32fast::Hasher);
 
 impl Crc32 {
     /// Adds bytes.
     pub fn add_bytes(&mut self, b: &[u8]) {
-        for &x in b {
-            self.0 = CRC32_TABLE[((self.0 ^ u32::from(x)) & 0xff) as usize] ^ (self.0 >> 8);
-        }
+        self.0.update(b);
     }
     /// Adds `n` zero bytes.
     pub fn add_zeros(&mut self, mut n: usize) {
-        const Z: [u8; 64] = [0; 64];
+        const Z: [u8; 256] = [0; 256];
         while n > 0 {
             let k = n.min(Z.len());
-            self.add_bytes(&Z[..k]);
+            self.0.update(&Z[..k]);
             n -= k;
         }
     }
     /// The CRC value.
     pub fn finish(&self) -> u32 {
-        !self.0
+        self.0.clone().finalize()
     }
 }
 
