@@ -29,7 +29,7 @@ use crate::capture::{self, describe_device, DeviceKind, TraceError, TraceFile};
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::link::PacketType;
 use iodsim_models::network::ascii::{
-    ascii_trace_line, packet_summary, seconds_text, AsciiEvent, FirstHeader,
+    ascii_trace_line, packet_summary, push_seconds_text, AsciiEvent, FirstHeader,
 };
 use iodsim_models::network::headers::EthernetHeader;
 use iodsim_models::network::{Mac48Address, Packet};
@@ -39,6 +39,10 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
+
+/// Bytes buffered per trace file: a trace line is ~300 bytes, and a write call per 8 KiB (the
+/// default) was a measurable share of a traced run.
+pub(crate) const TRACE_BUFFER: usize = 1 << 16;
 
 /// One text file completed by renaming from `<name>.partial`.
 struct TextFile {
@@ -58,12 +62,12 @@ impl TextFile {
             action: "create the file",
             source,
         })?;
-        Ok(TextFile { path, partial, out: Some(BufWriter::new(file)), failed: None })
+        Ok(TextFile { path, partial, out: Some(BufWriter::with_capacity(TRACE_BUFFER, file)), failed: None })
     }
 
     fn line(&mut self, line: &str) {
         let (Some(out), None) = (self.out.as_mut(), self.failed.as_ref()) else { return };
-        if let Err(e) = writeln!(out, "{line}") {
+        if let Err(e) = out.write_all(line.as_bytes()).and_then(|()| out.write_all(b"\n")) {
             tracing::warn!(target: "iodsim::helpers", "trace {}: {e}; later lines are not written", self.partial.display());
             self.failed = Some(e);
         }
@@ -287,13 +291,12 @@ pub fn enable_wifi_ascii(
             move |t, m: &MonitorInfo| {
                 use std::fmt::Write as _;
                 let Ok(mut w) = state.try_borrow_mut() else { return };
-                let (time, mode) = (seconds_text(t), m.tx.mode);
+                let mode = m.tx.mode;
                 line.clear();
-                let _ = if tx {
-                    write!(line, "t {time} {context} {mode} ")
-                } else {
-                    write!(line, "r {time} {mode} {context} ")
-                };
+                line.push_str(if tx { "t " } else { "r " });
+                push_seconds_text(&mut line, t);
+                let _ =
+                    if tx { write!(line, " {context} {mode} ") } else { write!(line, " {mode} {context} ") };
                 psdu_text_into(&mut line, &m.packet);
                 w.file.line(&line);
             },

@@ -54,14 +54,33 @@ pub fn ascii_trace_line(event: AsciiEvent, time: Time, context: &str, summary: &
 
 /// Seconds as C++ prints a `double` by default (`%g`, six significant digits).
 pub fn seconds_text(time: Time) -> String {
-    seconds_fast(time.as_nanos()).unwrap_or_else(|| format_g6(time.as_secs_f64()))
+    let mut out = String::new();
+    push_seconds_text(&mut out, time);
+    out
+}
+
+/// [`seconds_text`] appended to `out` (the per-line form of the trace writers).
+pub fn push_seconds_text(out: &mut String, time: Time) {
+    match seconds_fast(time.as_nanos()) {
+        Some((int, frac, width)) => {
+            use std::fmt::Write as _;
+            let _ = write!(out, "{int}");
+            if width > 0 {
+                let _ = write!(out, ".{frac:0width$}");
+            }
+        }
+        None => out.push_str(&format_g6(time.as_secs_f64())),
+    }
 }
 
 /// `%g` of `ns` nanoseconds in seconds from the integer, for 10⁻⁴ s ≤ t < 10⁶ s (every trace
 /// time in practice): rounded to six significant digits, trailing zeros dropped. `None` where
 /// the float formatter must decide (a tie in the rounding, a carry into a seventh digit, or out
 /// of range), so the text is always the one `format_g6` gives.
-fn seconds_fast(ns: i64) -> Option<String> {
+///
+/// The result is the integer part, the fraction without its trailing zeros, and how many
+/// digits that fraction prints with (0: none).
+fn seconds_fast(ns: i64) -> Option<(i64, i64, usize)> {
     if !(100_000..1_000_000_000_000_000).contains(&ns) {
         return None;
     }
@@ -82,39 +101,69 @@ fn seconds_fast(ns: i64) -> Option<String> {
     let scale = 10i64.pow(decimals);
     let (int, frac) = (rounded / scale, rounded % scale);
     if decimals == 0 || frac == 0 {
-        return Some(int.to_string());
+        return Some((int, 0, 0));
     }
-    let mut frac = format!("{frac:0width$}", width = decimals as usize);
-    while frac.ends_with('0') {
-        frac.pop();
+    let (mut frac, mut width) = (frac, decimals as usize);
+    while frac % 10 == 0 {
+        frac /= 10;
+        width -= 1;
     }
-    Some(format!("{int}.{frac}"))
+    Some((int, frac, width))
 }
 
-fn format_g6(v: f64) -> String {
+/// `%g` (C's and C++'s default stream format of a `double`: six significant digits, the style
+/// chosen by the exponent, trailing zeros dropped). One exact formatting gives the digits of
+/// both styles; whole numbers below 10⁶ print without any.
+pub fn format_g6(v: f64) -> String {
+    if !v.is_finite() {
+        let text = if v.is_nan() {
+            "nan"
+        } else if v > 0.0 {
+            "inf"
+        } else {
+            "-inf"
+        };
+        return text.into();
+    }
     if v == 0.0 {
         return "0".into();
     }
-    if !v.is_finite() {
-        return format!("{v}");
+    if v.fract() == 0.0 && v.abs() < 1e6 {
+        return (v as i64).to_string();
     }
-    const P: i32 = 6;
-    let sci = format!("{:.*e}", (P - 1) as usize, v);
-    let (mantissa, exp) = sci.split_once('e').expect("exponent form");
+    let sci = format!("{:.5e}", v.abs());
+    let (mantissa, exp) = sci.split_once('e').expect("scientific format has an exponent");
     let exp: i32 = exp.parse().expect("integer exponent");
-    let trim = |s: &str| -> String {
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_owned()
-        } else {
-            s.to_owned()
+    let digits: Vec<u8> = mantissa.bytes().filter(u8::is_ascii_digit).collect();
+    let mut out = String::with_capacity(16);
+    if v < 0.0 {
+        out.push('-');
+    }
+    let push_trimmed = |out: &mut String, int: &[u8], frac: &[u8]| {
+        out.extend(int.iter().map(|&d| d as char));
+        let frac = &frac[..frac.iter().rposition(|&d| d != b'0').map_or(0, |i| i + 1)];
+        if !frac.is_empty() {
+            out.push('.');
+            out.extend(frac.iter().map(|&d| d as char));
         }
     };
-    if !(-4..P).contains(&exp) {
-        let sign = if exp < 0 { '-' } else { '+' };
-        format!("{}e{sign}{:02}", trim(mantissa), exp.abs())
+    if !(-4..6).contains(&exp) {
+        push_trimmed(&mut out, &digits[..1], &digits[1..]);
+        out.push('e');
+        out.push(if exp < 0 { '-' } else { '+' });
+        if exp.abs() < 10 {
+            out.push('0');
+        }
+        out.push_str(&exp.abs().to_string());
+    } else if exp >= 0 {
+        let split = exp as usize + 1;
+        push_trimmed(&mut out, &digits[..split], &digits[split..]);
     } else {
-        trim(&format!("{:.*}", (P - 1 - exp) as usize, v))
+        let mut frac = vec![b'0'; (-exp - 1) as usize];
+        frac.extend_from_slice(&digits);
+        push_trimmed(&mut out, b"0", &frac);
     }
+    out
 }
 
 /// What a packet starts with, for [`packet_summary`].
@@ -137,21 +186,28 @@ pub enum FirstHeader {
 /// The ns-3 `Packet::Print` text of a packet, obtained by dissecting its bytes. Bytes that are
 /// not a known header are the `Payload`; a header that does not parse ends the dissection there.
 pub fn packet_summary(first: FirstHeader, packet: &Packet) -> String {
-    let mut p = packet.clone();
     let mut out = String::new();
+    packet_summary_into(&mut out, first, packet);
+    out
+}
+
+/// [`packet_summary`] appended to `out`.
+pub fn packet_summary_into(out: &mut String, first: FirstHeader, packet: &Packet) {
+    let start = out.len();
+    let mut p = packet.clone();
     let mut trailer = None;
     if let FirstHeader::Ethernet { trailer: true } = first {
         trailer = p.pop_trailer::<EthernetTrailer>().ok();
     }
-    let _ = dissect(first, &mut p, &mut out);
+    let _ = dissect(first, &mut p, out);
     if !p.is_empty() {
         let _ = write!(out, "Payload (size={}) ", p.len());
     }
     if let Some(t) = trailer {
         let _ = write!(out, "ns3::EthernetTrailer ({t}) ");
     }
-    out.truncate(out.trim_end().len());
-    out
+    let end = start + out[start..].trim_end().len();
+    out.truncate(end);
 }
 
 fn item<H: Header + fmt::Display>(p: &mut Packet, out: &mut String, name: &str) -> Option<H> {
@@ -226,21 +282,75 @@ mod tests {
     use crate::network::address::{Ipv4Address, Mac48Address};
     use crate::network::packet::PacketUids;
 
+    /// `%g` the slow, obvious way: the style from the e-format's exponent, then each style
+    /// formatted on its own.
+    fn g6_by_two_formats(v: f64) -> String {
+        let sci = format!("{v:.5e}");
+        let (mantissa, exp) = sci.split_once('e').unwrap();
+        let exp: i32 = exp.parse().unwrap();
+        let trim = |s: &str| {
+            if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.').to_string()
+            } else {
+                s.to_string()
+            }
+        };
+        if !(-4..6).contains(&exp) {
+            format!("{}e{}{:02}", trim(mantissa), if exp < 0 { '-' } else { '+' }, exp.abs())
+        } else {
+            trim(&format!("{v:.*}", (5 - exp) as usize))
+        }
+    }
+
+    #[test]
+    fn one_format_gives_the_digits_of_both_g6_styles() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for i in 0..200_000 {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            // Random bit patterns, and values of the sizes positions and powers have.
+            let v = if i % 2 == 0 {
+                f64::from_bits(x)
+            } else {
+                ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((i % 17) - 8)
+            };
+            if v.is_finite() && v != 0.0 {
+                assert_eq!(format_g6(v), g6_by_two_formats(v), "{v:e}");
+            }
+        }
+        for (v, s) in [
+            (0.0, "0"),
+            (12.345678, "12.3457"),
+            (1e6, "1e+06"),
+            (1.5e-5, "1.5e-05"),
+            (999999.7, "1e+06"),
+            (-0.5, "-0.5"),
+            (123456.4, "123456"),
+            (0.000123456789, "0.000123457"),
+            (-2.5e-7, "-2.5e-07"),
+            (1.0e100, "1e+100"),
+            (99999.95, "99999.9"),
+            (f64::NAN, "nan"),
+            (f64::NEG_INFINITY, "-inf"),
+        ] {
+            assert_eq!(format_g6(v), s, "{v}");
+        }
+    }
+
     #[test]
     fn the_integer_path_prints_what_the_float_path_prints() {
         let mut ns: i64 = 100_000;
         while ns < 1_000_000_000_000_000 {
             for k in [0, 1, 3, 499, 500, 501, 999, 4_999, 5_000, 5_001, 123_456, 999_999] {
                 let t = ns + k * (ns / 1_000_000).max(1);
-                if let Some(fast) = seconds_fast(t) {
-                    assert_eq!(fast, format_g6(t as f64 / 1e9), "{t} ns");
+                if seconds_fast(t).is_some() {
+                    assert_eq!(seconds_text(Time::from_nanos(t)), format_g6(t as f64 / 1e9), "{t} ns");
                 }
             }
             ns = ns * 7 / 3;
         }
-        assert_eq!(seconds_fast(1_000_000_000).as_deref(), Some("1"));
-        assert_eq!(seconds_fast(1_003_190_000).as_deref(), Some("1.00319"));
-        assert_eq!(seconds_fast(120_954_000).as_deref(), Some("0.120954"));
+        assert_eq!(seconds_fast(1_000_000_000), Some((1, 0, 0)));
+        assert_eq!(seconds_fast(1_003_190_000), Some((1, 319, 5)));
+        assert_eq!(seconds_fast(120_954_000), Some((0, 120954, 6)));
     }
 
     #[test]

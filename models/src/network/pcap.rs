@@ -177,7 +177,8 @@ impl PcapWriter {
             },
             endianness: Endianness::Little,
         };
-        let inner = pcap_file::pcap::PcapWriter::with_header(BufWriter::new(file), header)
+        // 64 KiB: a write call per 8 KiB (the default) was a measurable share of a traced run.
+        let inner = pcap_file::pcap::PcapWriter::with_header(BufWriter::with_capacity(1 << 16, file), header)
             .map_err(|e| convert(&partial, "write the file header", e))?;
         Ok(PcapWriter {
             path,

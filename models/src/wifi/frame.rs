@@ -387,7 +387,7 @@ pub fn psdu_text(psdu: &crate::network::Packet) -> String {
 
 /// [`psdu_text`] appended to `out` (a trace writer reuses one buffer for every line).
 pub fn psdu_text_into(out: &mut String, psdu: &crate::network::Packet) {
-    use crate::network::ascii::{packet_summary, FirstHeader};
+    use crate::network::ascii::{packet_summary_into, FirstHeader};
     use std::fmt::Write as _;
     let mut p = psdu.clone();
     let Ok(h) = p.pop_header::<WifiMacHeader>() else {
@@ -400,7 +400,7 @@ pub fn psdu_text_into(out: &mut String, psdu: &crate::network::Packet) {
         return;
     }
     if h.kind.is_data() && h.fragment == 0 {
-        out.push_str(&packet_summary(FirstHeader::Llc, &p));
+        packet_summary_into(out, FirstHeader::Llc, &p);
     } else if h.kind.is_management() {
         match MgmtBody::parse(h.kind, &p.to_bytes()) {
             Ok(body) => out.push_str(&mgmt_body_text(h.kind, &body)),

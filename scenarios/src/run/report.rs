@@ -32,57 +32,7 @@ pub struct RunFacts<'a> {
 /// The C++ default stream format of a double (`%g` with 6 significant digits), which the
 /// reference uses for positions.
 pub fn cpp_default(v: f64) -> String {
-    if !v.is_finite() {
-        return if v.is_nan() {
-            "nan".into()
-        } else if v > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        };
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    if v.fract() == 0.0 && v.abs() < 1e6 {
-        // Whole numbers below 10^6 print as integers (positions on a grid, times in seconds).
-        return (v as i64).to_string();
-    }
-    // C's rule: the exponent after rounding to 6 significant digits decides the style, and
-    // both styles show those same digits, so one exact formatting gives them.
-    let sci = format!("{:.5e}", v.abs());
-    let (mantissa, exp) = sci.split_once('e').expect("scientific format has an exponent");
-    let exp: i32 = exp.parse().expect("integer exponent");
-    let digits: Vec<u8> = mantissa.bytes().filter(u8::is_ascii_digit).collect();
-    let mut out = String::with_capacity(16);
-    if v < 0.0 {
-        out.push('-');
-    }
-    let push_trimmed = |out: &mut String, int: &[u8], frac: &[u8]| {
-        out.extend(int.iter().map(|&d| d as char));
-        let frac = &frac[..frac.iter().rposition(|&d| d != b'0').map_or(0, |i| i + 1)];
-        if !frac.is_empty() {
-            out.push('.');
-            out.extend(frac.iter().map(|&d| d as char));
-        }
-    };
-    if !(-4..6).contains(&exp) {
-        push_trimmed(&mut out, &digits[..1], &digits[1..]);
-        out.push('e');
-        out.push(if exp < 0 { '-' } else { '+' });
-        if exp.abs() < 10 {
-            out.push('0');
-        }
-        out.push_str(&exp.abs().to_string());
-    } else if exp >= 0 {
-        let split = exp as usize + 1;
-        push_trimmed(&mut out, &digits[..split], &digits[split..]);
-    } else {
-        let mut frac = vec![b'0'; (-exp - 1) as usize];
-        frac.extend_from_slice(&digits);
-        push_trimmed(&mut out, b"0", &frac);
-    }
-    out
+    iodsim_models::network::ascii::format_g6(v)
 }
 
 type Xml = Writer<Vec<u8>>;
@@ -510,44 +460,6 @@ fn secs(s: &Sample) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// `%g` the slow, obvious way: the style from the e-format's exponent, then each style
-    /// formatted on its own.
-    fn cpp_default_by_two_formats(v: f64) -> String {
-        let sci = format!("{v:.5e}");
-        let (mantissa, exp) = sci.split_once('e').unwrap();
-        let exp: i32 = exp.parse().unwrap();
-        let trim = |s: &str| {
-            if s.contains('.') {
-                s.trim_end_matches('0').trim_end_matches('.').to_string()
-            } else {
-                s.to_string()
-            }
-        };
-        if !(-4..6).contains(&exp) {
-            format!("{}e{}{:02}", trim(mantissa), if exp < 0 { '-' } else { '+' }, exp.abs())
-        } else {
-            trim(&format!("{v:.*}", (5 - exp) as usize))
-        }
-    }
-
-    #[test]
-    fn one_format_gives_the_digits_of_both_styles() {
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        for i in 0..200_000 {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            // Random bit patterns, and values of the sizes positions and powers have.
-            let v = if i % 2 == 0 {
-                f64::from_bits(x)
-            } else {
-                ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((i % 17) - 8)
-            };
-            if !v.is_finite() || v == 0.0 {
-                continue;
-            }
-            assert_eq!(cpp_default(v), cpp_default_by_two_formats(v), "{v:e}");
-        }
-    }
 
     #[test]
     fn numbers_print_like_the_cpp_default_stream() {
