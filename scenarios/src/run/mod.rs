@@ -150,7 +150,12 @@ impl LogGuard {
         let builder = tracing_subscriber::fmt().with_env_filter(filter).with_ansi(false).without_time();
         let guard = match dir {
             Some(dir) => {
-                let file = std::fs::File::create(dir.join("scenario.log"))?;
+                // Buffered: a write call per line was a tenth of a logging run. The buffer is
+                // flushed when the guard drops the subscriber at the end of the run.
+                let file = std::io::BufWriter::with_capacity(
+                    1 << 16,
+                    std::fs::File::create(dir.join("scenario.log"))?,
+                );
                 tracing::subscriber::set_default(builder.with_writer(std::sync::Mutex::new(file)).finish())
             }
             None => tracing::subscriber::set_default(builder.with_writer(std::io::stderr).finish()),
