@@ -1288,13 +1288,14 @@ fn data_received(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: P
 
 fn supported_rates(m: &MacCore) -> Vec<u8> {
     let Some(standard) = m.standard else { return Vec::new() };
-    let legacy: Vec<_> = modes_of(&standard)
+    modes_of(&standard)
         .into_iter()
         .filter(|x| {
             !matches!(x.modulation_class(), ModulationClass::Ht | ModulationClass::Vht | ModulationClass::He)
         })
-        .collect();
-    legacy.iter().enumerate().map(|(i, &x)| rate_octet(x, i == 0)).collect()
+        .enumerate()
+        .map(|(i, x)| rate_octet(x, i == 0))
+        .collect()
 }
 
 fn operating_channel_number(sim: &Simulation, m: &MacCore) -> Option<u8> {

@@ -13,7 +13,7 @@
 //!   error model here); ns-3 asks the PHY's own error model.
 
 use super::error_rate::{nist_success_rate, snr_for_success, TxParams};
-use super::mode::{modes_of, ModulationClass, WifiMode, WifiModeKind, WIFI_MODE};
+use super::mode::{mode_allowed, modes_of, ModulationClass, WifiMode, WifiModeKind, WIFI_MODE};
 use super::standard::WifiPhyStandard;
 use super::timing::TxVector;
 use crate::network::Mac48Address;
@@ -120,17 +120,14 @@ impl ManagerCore {
     /// The PHY's default mode: the first mode of its standard (DSSS 1 Mb/s at 2.4 GHz for
     /// b/g/n/ax, OFDM 6 Mb/s elsewhere), as ns-3's `GetDefaultMode`. Management frames use it.
     pub fn default_mode(&self) -> WifiMode {
+        // The first non-HT mode of the standard (asked per management and control frame: no
+        // list is collected).
         self.standard
-            .map(|s| {
-                modes_of(&s)
-                    .into_iter()
-                    .find(|m| {
-                        !matches!(
-                            m.modulation_class(),
-                            ModulationClass::Ht | ModulationClass::Vht | ModulationClass::He
-                        )
-                    })
-                    .unwrap_or(WifiMode::OFDM_6MBPS)
+            .and_then(|s| {
+                WifiMode::all().find(|m| {
+                    mode_allowed(*m, s.standard(), s.band())
+                        && !matches!(m.modulation_class(), ModulationClass::Ht | ModulationClass::Vht | ModulationClass::He)
+                })
             })
             .unwrap_or(WifiMode::OFDM_6MBPS)
     }
