@@ -281,9 +281,11 @@ pub fn enable_wifi_ascii(
     let path = path.into();
     capture::check_not_open(sim, &path)?;
     let shared = Rc::new(RefCell::new(WifiTrace { file: TextFile::create(path.clone())? }));
+    let texts = sim.extension_mut::<SharedPsduText>().0.clone();
     let base = info.base_path();
     for (source, tx) in [("MonitorSnifferTx", true), ("MonitorSnifferRx", false)] {
         let state = shared.clone();
+        let texts = texts.clone();
         let context = format!("{base}/Phy/State/{}", if tx { "Tx" } else { "RxOk" });
         let mut line = String::with_capacity(512);
         sim.config().connect_without_context(
@@ -297,7 +299,10 @@ pub fn enable_wifi_ascii(
                 push_seconds_text(&mut line, t);
                 let _ =
                     if tx { write!(line, " {context} {mode} ") } else { write!(line, " {mode} {context} ") };
-                psdu_text_into(&mut line, &m.packet);
+                match texts.try_borrow_mut() {
+                    Ok(mut cache) => line.push_str(cache.text_of(&m.packet)),
+                    Err(_) => psdu_text_into(&mut line, &m.packet),
+                }
                 w.file.line(&line);
             },
         )?;
@@ -308,6 +313,34 @@ pub fn enable_wifi_ascii(
 
 struct WifiTrace {
     file: TextFile,
+}
+
+/// The text of the last PSDU printed, shared by the Wi-Fi ASCII traces of one simulation: a
+/// frame is printed once when sent and once per receiver, consecutively, so most lines reuse
+/// the text of the line before (compared byte for byte: the text depends on the bytes only).
+#[derive(Default)]
+struct SharedPsduText(Rc<RefCell<PsduText>>);
+
+#[derive(Default)]
+struct PsduText {
+    bytes: Vec<u8>,
+    scratch: Vec<u8>,
+    text: String,
+    valid: bool,
+}
+
+impl PsduText {
+    fn text_of(&mut self, psdu: &Packet) -> &str {
+        self.scratch.clear();
+        psdu.copy_to(&mut self.scratch);
+        if !self.valid || self.scratch != self.bytes {
+            std::mem::swap(&mut self.bytes, &mut self.scratch);
+            self.text.clear();
+            psdu_text_into(&mut self.text, psdu);
+            self.valid = true;
+        }
+        &self.text
+    }
 }
 
 impl TraceFile for WifiTrace {
@@ -332,6 +365,24 @@ mod tests {
     use iodsim_models::network::headers::ether_type;
     use iodsim_models::network::PacketUids;
     use iodsim_models::Node;
+
+    #[test]
+    fn the_shared_psdu_text_is_redone_when_the_bytes_change() {
+        let mut uids = PacketUids::default();
+        let mut cache = PsduText::default();
+        let a = Packet::from_bytes(&mut uids, &[1, 2, 3]);
+        let b = Packet::from_bytes(&mut uids, &[1, 2, 4]);
+        let text = |p: &Packet| {
+            let mut s = String::new();
+            psdu_text_into(&mut s, p);
+            s
+        };
+        assert_eq!(cache.text_of(&a), text(&a));
+        assert_eq!(cache.text_of(&a.clone()), text(&a));
+        // Same length, other bytes: a miss, even though the text may well be the same.
+        assert_eq!(cache.text_of(&b), text(&b));
+        assert_eq!(cache.bytes, [1, 2, 4]);
+    }
 
     #[test]
     fn packets_sent_at_once_get_enqueue_and_dequeue_lines_and_queue_drops_are_d() {

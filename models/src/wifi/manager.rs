@@ -126,7 +126,10 @@ impl ManagerCore {
             .and_then(|s| {
                 WifiMode::all().find(|m| {
                     mode_allowed(*m, s.standard(), s.band())
-                        && !matches!(m.modulation_class(), ModulationClass::Ht | ModulationClass::Vht | ModulationClass::He)
+                        && !matches!(
+                            m.modulation_class(),
+                            ModulationClass::Ht | ModulationClass::Vht | ModulationClass::He
+                        )
                 })
             })
             .unwrap_or(WifiMode::OFDM_6MBPS)
