@@ -137,6 +137,52 @@ fn ctime(t: &chrono::DateTime<chrono::Local>) -> String {
     t.format("%a %b %e %H:%M:%S %Y").to_string()
 }
 
+/// `LEVEL target: message field=value ...`: the line `tracing_subscriber`'s full format writes
+/// without time, spans or colour, written without its per-character escaping of control
+/// characters (which was most of the cost of a logging run's log; our messages have none).
+struct PlainLine;
+
+impl<S, N> tracing_subscriber::fmt::FormatEvent<S, N> for PlainLine
+where
+    S: tracing::Subscriber + for<'a> tracing_subscriber::registry::LookupSpan<'a>,
+    N: for<'a> tracing_subscriber::fmt::FormatFields<'a> + 'static,
+{
+    fn format_event(
+        &self,
+        _: &tracing_subscriber::fmt::FmtContext<'_, S, N>,
+        mut w: tracing_subscriber::fmt::format::Writer<'_>,
+        event: &tracing::Event<'_>,
+    ) -> std::fmt::Result {
+        let meta = event.metadata();
+        write!(w, "{:>5} {}: ", meta.level(), meta.target())?;
+        let mut fields = PlainFields { w: &mut w, first: true, result: Ok(()) };
+        event.record(&mut fields);
+        fields.result?;
+        w.write_char('\n')
+    }
+}
+
+/// The message as text, then the other fields as ` name=value` (values by `Debug`).
+struct PlainFields<'w, 'a> {
+    w: &'w mut tracing_subscriber::fmt::format::Writer<'a>,
+    first: bool,
+    result: std::fmt::Result,
+}
+
+impl tracing::field::Visit for PlainFields<'_, '_> {
+    fn record_debug(&mut self, field: &tracing::field::Field, value: &dyn std::fmt::Debug) {
+        let sep = if self.first { "" } else { " " };
+        self.first = false;
+        if self.result.is_ok() {
+            self.result = if field.name() == "message" {
+                write!(self.w, "{sep}{value:?}")
+            } else {
+                write!(self.w, "{sep}{}={value:?}", field.name())
+            };
+        }
+    }
+}
+
 /// Routes the scenario's log components to `scenario.log` (when `logOnFile`) or stderr for the
 /// duration of the run, on this thread only.
 struct LogGuard {
@@ -147,7 +193,11 @@ impl LogGuard {
     fn install(components: &[String], dir: Option<&Path>) -> std::io::Result<LogGuard> {
         let filter =
             iodsim_core::log::filter(components).map_err(|e| std::io::Error::other(format!("{e:?}")))?;
-        let builder = tracing_subscriber::fmt().with_env_filter(filter).with_ansi(false).without_time();
+        let builder = tracing_subscriber::fmt()
+            .with_env_filter(filter)
+            .with_ansi(false)
+            .without_time()
+            .event_format(PlainLine);
         let guard = match dir {
             Some(dir) => {
                 // Buffered: a write call per line was a tenth of a logging run. The buffer is
@@ -161,5 +211,54 @@ impl LogGuard {
             None => tracing::subscriber::set_default(builder.with_writer(std::io::stderr).finish()),
         };
         Ok(LogGuard { _guard: Some(guard) })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::PlainLine;
+    use std::sync::{Arc, Mutex};
+
+    #[derive(Clone, Default)]
+    struct Buffer(Arc<Mutex<Vec<u8>>>);
+
+    impl std::io::Write for Buffer {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().unwrap().extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// The lines of a few events, with `tracing_subscriber`'s full format or ours.
+    fn lines(plain: bool) -> String {
+        let buffer = Buffer::default();
+        let out = buffer.clone();
+        let builder = tracing_subscriber::fmt()
+            .with_max_level(tracing::Level::TRACE)
+            .with_ansi(false)
+            .without_time()
+            .with_writer(move || out.clone());
+        let log = || {
+            tracing::debug!(target: "iodsim::energy", "Plevel for Drone #{}: {} W", 0, 30.05);
+            tracing::info!(target: "iodsim::x", count = 3, name = "a b", "with fields");
+            tracing::warn!(target: "iodsim::y", "a \"quoted\" word");
+        };
+        if plain {
+            tracing::subscriber::with_default(builder.event_format(PlainLine).finish(), log);
+        } else {
+            tracing::subscriber::with_default(builder.finish(), log);
+        }
+        let text = String::from_utf8(buffer.0.lock().unwrap().clone()).unwrap();
+        text
+    }
+
+    #[test]
+    fn plain_lines_are_the_full_format_without_time() {
+        let ours = lines(true);
+        assert_eq!(ours, lines(false));
+        assert!(ours.starts_with("DEBUG iodsim::energy: Plevel for Drone #0: 30.05 W\n"), "{ours}");
     }
 }
