@@ -313,31 +313,41 @@ fn rts_cts_rescues_hidden_stations() {
     assert!(with > 3.0e6, "with RTS/CTS {with:.0} b/s of a 6 Mb/s channel");
 }
 
+/// An 802.11a ad hoc pair `d` m apart (log-distance loss) whose sender's station manager is
+/// `manager`, sending a 1000-byte frame every 5 ms for `secs` s: the simulation after the run,
+/// the sender's device, the receiver's address, the frames received and the new rates the
+/// manager's `Rate` trace announced.
+fn rate_controlled_link(
+    manager: &str,
+    d: f64,
+    secs: u64,
+) -> (Simulation, ObjectId, Mac48Address, u64, Vec<u64>) {
+    let mut sim = Simulation::new();
+    let a = node_at(&mut sim, 0.0, 0.0);
+    let b = node_at(&mut sim, d, 0.0);
+    let ch = channel_with(&mut sim, "ns3::LogDistancePropagationLossModel", &[]);
+    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac").manager(manager, vec![]);
+    let devs = install_wifi(&mut sim, &[a, b], ch, &cfg).unwrap();
+    let rates = Rc::new(RefCell::new(Vec::new()));
+    let r2 = rates.clone();
+    let path = format!("/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/RemoteStationManager/${manager}/Rate");
+    sim.config().connect_without_context(&path, move |_, r: &(u64, u64)| r2.borrow_mut().push(r.1)).unwrap();
+    let counter = counter_on(&mut sim, b);
+    let to = address_of(&sim, devs[1]);
+    let end = Time::from_secs(secs as i64);
+    traffic(&mut sim, devs[0], to, 1000, Time::from_millis(5), Time::ZERO, end);
+    sim.stop_at(end).unwrap();
+    sim.run().unwrap();
+    let frames = sim.get::<Counter>(counter).unwrap().frames;
+    let rates = rates.borrow().clone();
+    (sim, devs[0], to, frames, rates)
+}
+
 #[test]
 fn ideal_manager_slows_down_with_distance() {
     let rate_at = |d: f64| {
-        let mut sim = Simulation::new();
-        let a = node_at(&mut sim, 0.0, 0.0);
-        let b = node_at(&mut sim, d, 0.0);
-        let ch = channel_with(&mut sim, "ns3::LogDistancePropagationLossModel", &[]);
-        let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac")
-            .manager("ns3::IdealWifiManager", vec![]);
-        let devs = install_wifi(&mut sim, &[a, b], ch, &cfg).unwrap();
-        let last = Rc::new(RefCell::new(0u64));
-        let l2 = last.clone();
-        sim.config()
-            .connect_without_context("/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/RemoteStationManager/$ns3::IdealWifiManager/Rate", move |_, r: &(u64, u64)| {
-                *l2.borrow_mut() = r.1;
-            })
-            .unwrap();
-        let counter = counter_on(&mut sim, b);
-        let to = address_of(&sim, devs[1]);
-        traffic(&mut sim, devs[0], to, 1000, Time::from_millis(5), Time::ZERO, Time::from_secs(1));
-        sim.stop_at(Time::from_secs(1)).unwrap();
-        sim.run().unwrap();
-        let got = sim.get::<Counter>(counter).unwrap().frames;
-        let rate = *last.borrow();
-        (rate, got)
+        let (_, _, _, got, rates) = rate_controlled_link("ns3::IdealWifiManager", d, 1);
+        (rates.last().copied().unwrap_or(0), got)
     };
     let (near, near_got) = rate_at(5.0);
     // 40 m: 94.7 dB of loss, −78.7 dBm, 15.3 dB SNR (at 60 m the −84 dBm preamble would be
@@ -351,32 +361,10 @@ fn ideal_manager_slows_down_with_distance() {
 #[test]
 fn minstrel_settles_on_the_fastest_mode_that_gets_through() {
     let run_at = |d: f64| {
-        let mut sim = Simulation::new();
-        let a = node_at(&mut sim, 0.0, 0.0);
-        let b = node_at(&mut sim, d, 0.0);
-        let ch = channel_with(&mut sim, "ns3::LogDistancePropagationLossModel", &[]);
-        let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac")
-            .manager("ns3::MinstrelWifiManager", vec![]);
-        let devs = install_wifi(&mut sim, &[a, b], ch, &cfg).unwrap();
-        let changes = Rc::new(RefCell::new(0u32));
-        let c2 = changes.clone();
-        sim.config()
-            .connect_without_context(
-                "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/RemoteStationManager/$ns3::MinstrelWifiManager/Rate",
-                move |_, _: &(u64, u64)| *c2.borrow_mut() += 1,
-            )
-            .unwrap();
-        let counter = counter_on(&mut sim, b);
-        let to = address_of(&sim, devs[1]);
-        traffic(&mut sim, devs[0], to, 1000, Time::from_millis(5), Time::ZERO, Time::from_secs(3));
-        sim.stop_at(Time::from_secs(3)).unwrap();
-        sim.run().unwrap();
-        let got = sim.get::<Counter>(counter).unwrap().frames;
-        let dev = sim.get::<WifiNetDevice>(devs[0]).unwrap();
-        let manager = dev.manager().unwrap();
+        let (sim, dev, to, got, rates) = rate_controlled_link("ns3::MinstrelWifiManager", d, 3);
+        let manager = sim.get::<WifiNetDevice>(dev).unwrap().manager().unwrap();
         let best = sim.get::<MinstrelWifiManager>(manager).unwrap().best_rate(to).unwrap();
-        let changes = *changes.borrow();
-        (best, got, changes)
+        (best, got, rates.len())
     };
     let (near, near_got, near_changes) = run_at(5.0);
     assert_eq!(near, 54_000_000, "at 5 m every mode gets through");
