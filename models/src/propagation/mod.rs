@@ -228,6 +228,12 @@ impl<'a> Link<'a> {
         Ok(Link { sim, a, b, position_a, position_b })
     }
 
+    /// The link from `a` to `b` whose positions now the caller has looked up already
+    /// ([`position_of`]): a channel reaching many receivers asks the sender's once.
+    pub fn with_positions(sim: &'a Simulation, a: ObjectId, b: ObjectId, at: (Vector, Vector)) -> Link<'a> {
+        Link { sim, a, b, position_a: at.0, position_b: at.1 }
+    }
+
     /// The transmitter's mobility model.
     pub fn a(&self) -> ObjectId {
         self.a
@@ -267,13 +273,14 @@ impl<'a> Link<'a> {
 }
 
 fn positions(sim: &Simulation, a: ObjectId, b: ObjectId) -> Result<(Vector, Vector), PropagationError> {
-    let now = sim.now();
-    let at = |node: ObjectId| {
-        sim.get_as::<dyn MobilityModel>(node)
-            .map(|m| m.position(now))
-            .map_err(|error| PropagationError::Mobility { node, error })
-    };
-    Ok((at(a)?, at(b)?))
+    Ok((position_of(sim, a)?, position_of(sim, b)?))
+}
+
+/// The position now of the node whose mobility model is `node`.
+pub fn position_of(sim: &Simulation, node: ObjectId) -> Result<Vector, PropagationError> {
+    sim.get_as::<dyn MobilityModel>(node)
+        .map(|m| m.position(sim.now()))
+        .map_err(|error| PropagationError::Mobility { node, error })
 }
 
 /// Received power from transmit power and the two nodes (ns-3 `ns3::PropagationLossModel`).
@@ -318,6 +325,19 @@ pub fn calc_rx_power(
     a: ObjectId,
     b: ObjectId,
 ) -> Result<f64, PropagationError> {
+    let at = positions(sim, a, b)?;
+    calc_rx_power_between(sim, model, tx_power_dbm, a, b, at)
+}
+
+/// [`calc_rx_power`] with the two positions now already looked up ([`position_of`]).
+pub fn calc_rx_power_between(
+    sim: &mut Simulation,
+    model: ObjectId,
+    tx_power_dbm: f64,
+    a: ObjectId,
+    b: ObjectId,
+    at: (Vector, Vector),
+) -> Result<f64, PropagationError> {
     let mut rx = tx_power_dbm;
     let mut current = Some(model);
     // Counting steps instead of remembering the chain keeps this per-packet path free of
@@ -330,7 +350,7 @@ pub fn calc_rx_power(
         steps_left -= 1;
         let step = sim.with_as::<dyn PropagationLossModel, _>(id, |m, sim| {
             m.check().map_err(|reason| PropagationError::Invalid { model: m.type_info().name, reason })?;
-            let link = Link::new(sim, a, b)?;
+            let link = Link::with_positions(sim, a, b, at);
             Ok::<_, PropagationError>((m.do_calc_rx_power(rx, &link)?, m.next()))
         });
         let (r, next) = step.map_err(|error| PropagationError::Model { model: id, error })??;
@@ -379,9 +399,21 @@ pub fn propagation_delay(
     a: ObjectId,
     b: ObjectId,
 ) -> Result<Time, PropagationError> {
+    let at = positions(sim, a, b)?;
+    propagation_delay_between(sim, model, a, b, at)
+}
+
+/// [`propagation_delay`] with the two positions now already looked up ([`position_of`]).
+pub fn propagation_delay_between(
+    sim: &mut Simulation,
+    model: ObjectId,
+    a: ObjectId,
+    b: ObjectId,
+    at: (Vector, Vector),
+) -> Result<Time, PropagationError> {
     let step = sim.with_as::<dyn PropagationDelayModel, _>(model, |m, sim| {
         m.check().map_err(|reason| PropagationError::Invalid { model: m.type_info().name, reason })?;
-        m.delay(&Link::new(sim, a, b)?)
+        m.delay(&Link::with_positions(sim, a, b, at))
     });
     step.map_err(|error| PropagationError::Model { model, error })?
 }

@@ -61,7 +61,7 @@
 
 use super::interference::ratio_to_db;
 use crate::link::{Channel, CHANNEL_LIST};
-use crate::propagation::{calc_rx_power, propagation_delay, PropagationError};
+use crate::propagation::{calc_rx_power_between, position_of, propagation_delay_between, PropagationError};
 use iodsim_core::registry::{FactoryError, TypeBuilder};
 use iodsim_core::sim::NO_CONTEXT;
 use iodsim_core::{register_type, AttrInput, Object, ObjectError, ObjectId, ObjectType, Simulation, Time};
@@ -373,6 +373,7 @@ pub fn transmit(
     let mut arrivals = std::mem::take(&mut ch.arrivals);
     arrivals.clear();
     let width_db = ratio_to_db(tx.width_hz / 20e6);
+    let mut sender_position = None;
     // By index: the loss and delay models need the simulation while the channel is looked up.
     for k in 0..attached {
         let r = sim.get::<YansWifiChannel>(channel).expect("looked up above").endpoints[k];
@@ -380,10 +381,17 @@ pub fn transmit(
             continue;
         }
         let propagation = |error| WifiChannelError::Propagation { receiver: r.phy, error };
-        let rx_dbm = calc_rx_power(sim, loss, tx.tx_power_dbm + tx.tx_gain_db, from.mobility, r.mobility)
+        // Each position once per transmission (the loss chain and the delay model share them).
+        let a = match sender_position {
+            Some(p) => p,
+            None => *sender_position.insert(position_of(sim, from.mobility).map_err(propagation)?),
+        };
+        let at = (a, position_of(sim, r.mobility).map_err(propagation)?);
+        let (m, rm) = (from.mobility, r.mobility);
+        let rx_dbm = calc_rx_power_between(sim, loss, tx.tx_power_dbm + tx.tx_gain_db, m, rm, at)
             .map_err(propagation)?
             + r.rx.rx_gain_db;
-        let delay = propagation_delay(sim, delay_model, from.mobility, r.mobility).map_err(propagation)?;
+        let delay = propagation_delay_between(sim, delay_model, m, rm, at).map_err(propagation)?;
         if delay.is_negative() {
             let reason = format!("the delay model gave a negative delay ({delay})");
             return Err(propagation(PropagationError::Invalid {
