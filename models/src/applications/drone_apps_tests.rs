@@ -329,6 +329,14 @@ fn drone_payload_parser_never_panics_and_names_the_problem() {
         Vector::new(0.1, -2.5, 1e21),
         Vector::new(f64::NAN, 0.0, 0.0),
     );
+    let tree = serde_json::json!({"id": 4, "sn": 9, "cmd": "UPDATE_ACK",
+        "gps": {"lat": 0.1, "lon": -2.5, "alt": 1e21, "vel": [f64::NAN, 0.0, 0.0]}});
+    assert_eq!(
+        String::from_utf8(p.clone()).unwrap(),
+        serde_json::to_string(&tree).unwrap(),
+        "the reference's key order"
+    );
+    assert_eq!(server_payload(MessageType::HelloAck, 0), br#"{"cmd":"HELLO_ACK","sn":0}"#);
     let m = TelemetryMessage::parse(&p).unwrap();
     assert_eq!((m.id, m.sn, m.position), (Some(4), Some(9), Some(Vector::new(0.1, -2.5, 1e21))));
     assert_eq!(m.velocity, None, "a NaN is written as null, never as invalid JSON");

@@ -43,7 +43,7 @@ use iodsim_core::registry::TypeBuilder;
 use iodsim_core::{
     register_type, AttrKind, EventId, Object, ObjectId, ObjectType, Simulation, Time, TracedCallback, Unit,
 };
-use serde_json::{json, Value};
+use serde_json::Value;
 use std::fmt;
 
 iodsim_core::log_component!("DroneClientApplication", "iodsim::applications::drone_client");
@@ -172,23 +172,35 @@ impl TelemetryMessage {
 
 /// The payload of a client message, compact, keys in the reference's order.
 pub fn client_payload(id: u32, sn: u64, cmd: MessageType, position: Vector, velocity: Vector) -> Vec<u8> {
-    let v = json!({
-        "id": id,
-        "sn": sn,
-        "cmd": cmd.as_str(),
-        "gps": {
-            "lat": position.x,
-            "lon": position.y,
-            "alt": position.z,
-            "vel": [velocity.x, velocity.y, velocity.z],
-        },
-    });
-    serde_json::to_vec(&v).unwrap_or_default()
+    // Structs serialize their fields in declaration order: the bytes a `json!` tree in this
+    // order gives, without building the tree.
+    #[derive(serde::Serialize)]
+    struct Gps {
+        lat: f64,
+        lon: f64,
+        alt: f64,
+        vel: [f64; 3],
+    }
+    #[derive(serde::Serialize)]
+    struct Client<'a> {
+        id: u32,
+        sn: u64,
+        cmd: &'a str,
+        gps: Gps,
+    }
+    let gps =
+        Gps { lat: position.x, lon: position.y, alt: position.z, vel: [velocity.x, velocity.y, velocity.z] };
+    serde_json::to_vec(&Client { id, sn, cmd: cmd.as_str(), gps }).unwrap_or_default()
 }
 
 /// The payload of a server reply: `{"cmd":"HELLO_ACK","sn":0}`.
 pub fn server_payload(cmd: MessageType, sn: u64) -> Vec<u8> {
-    serde_json::to_vec(&json!({ "cmd": cmd.as_str(), "sn": sn })).unwrap_or_default()
+    #[derive(serde::Serialize)]
+    struct Server<'a> {
+        cmd: &'a str,
+        sn: u64,
+    }
+    serde_json::to_vec(&Server { cmd: cmd.as_str(), sn }).unwrap_or_default()
 }
 
 /// Packet tag on every telemetry packet (not part of the payload bytes).

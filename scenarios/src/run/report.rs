@@ -6,6 +6,7 @@ use super::record::{Recorder, Sample};
 use iodsim_core::attribute::Vector;
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::mobility::MobilityModel;
+use iodsim_models::network::ascii::seconds_text;
 use iodsim_models::network::Ipv4Address;
 use iodsim_models::peripherals::{
     DronePeripheral, DronePeripheralContainer, InputPeripheral, StoragePeripheral,
@@ -80,7 +81,8 @@ pub fn summary_xml(
     open(&mut w, "simulation", &[("scenario", facts.scenario), ("executedAt", facts.executed_at)])?;
     open(&mut w, "duration", &[])?;
     leaf(&mut w, "real", &facts.real_seconds.to_string())?;
-    leaf(&mut w, "virtual", &cpp_default(sim.now().as_secs_f64()))?;
+    // Seconds from the integer nanoseconds: the text `%g` gives for them (tested in models).
+    leaf(&mut w, "virtual", &seconds_text(sim.now()))?;
     close(&mut w, "duration")?;
     world(&mut w, sim)?;
     open(&mut w, "ZSPs", &[])?;
@@ -267,7 +269,7 @@ fn wifi_layers(w: &mut Xml, sim: &Simulation, dev: &WifiNetDevice, rssi: &[Rssi]
     } else {
         open(w, "signal", &[])?;
         for r in rssi {
-            let (t, from, v) = (cpp_default(r.time.as_secs_f64()), r.from.to_string(), cpp_default(r.dbm));
+            let (t, from, v) = (seconds_text(r.time), r.from.to_string(), cpp_default(r.dbm));
             empty_with(w, "rssi", &[("time", &t), ("from", &from), ("value", &v)])?;
         }
         close(w, "signal")?;
