@@ -468,7 +468,7 @@ mod tests {
     fn op() -> impl Strategy<Value = Op> {
         prop_oneof![
             4 => (0i64..20).prop_map(Op::Insert),
-            // Sparse, far-apart times: the calendar's search and re-estimation paths.
+            // Sparse, far-apart times: wide rungs whose first bucket holds every near event.
             1 => (0i64..2_000_000_000).prop_map(Op::Insert),
             1 => (1u16..120, prop_oneof![Just(1i64), 1i64..100, 1i64..1_000_000]).prop_map(|(n, span)| Op::Burst(n, span)),
             1 => any::<usize>().prop_map(Op::Cancel),
