@@ -104,7 +104,14 @@ impl<A> Rung<A> {
     /// Start of the first bucket not yet handed out: every later time belongs to this rung.
     #[inline]
     fn current_start(&self) -> u64 {
-        self.start.saturating_add((self.current as u64) << self.shift)
+        self.bound(self.current)
+    }
+    /// Start of bucket `k` (the end of the rung for `k == count`), saturated at the last instant:
+    /// a rung over the whole time range ends past it.
+    #[inline]
+    fn bound(&self, k: usize) -> u64 {
+        let offset = (k as u128) << self.shift;
+        (u128::from(self.start) + offset).min(u128::from(u64::MAX)) as u64
     }
     #[inline]
     fn index(&self, time: u64) -> usize {
@@ -316,7 +323,7 @@ impl<A> Scheduler<A> {
                 let (start, end) = (self.top_min, self.top_max.saturating_add(1));
                 self.top = self.push_rung(entries, start, end);
                 let rung = &self.rungs[0];
-                self.top_start = rung.start.saturating_add((rung.count as u64) << rung.shift);
+                self.top_start = rung.bound(rung.count);
                 (self.top_min, self.top_max) = (u64::MAX, 0);
                 continue;
             }
@@ -406,6 +413,27 @@ mod tests {
         s.insert(Time::ZERO, 0, 99);
         let order: Vec<i32> = std::iter::from_fn(|| s.pop().map(|d| d.action)).collect();
         assert_eq!(order, [99, 0, 1, 2, 3, 4]);
+    }
+
+    #[test]
+    fn extreme_times_keep_their_order() {
+        let mut s = Scheduler::default();
+        let times = [i64::MAX, i64::MIN, 0, i64::MAX - 1, -1, i64::MAX, 1 << 40, i64::MIN + 1];
+        // Enough of them to be spread over rungs, and crowded at both ends.
+        for round in 0..40 {
+            for &t in &times {
+                s.insert(Time::from_nanos(t), 0, round);
+            }
+        }
+        let mut last = (i64::MIN, 0);
+        let mut n = 0;
+        while let Some(d) = s.pop() {
+            let key = (d.id.time().as_nanos(), d.id.seq());
+            assert!(n == 0 || key > last, "{key:?} after {last:?}");
+            last = key;
+            n += 1;
+        }
+        assert_eq!(n, 40 * times.len());
     }
 
     #[test]
