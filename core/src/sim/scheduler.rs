@@ -489,6 +489,8 @@ mod tests {
         Insert(i64),
         /// Many insertions at once (crowded buckets, finer rungs), spread over `[0, span)`.
         Burst(u16, i64),
+        /// An insertion at the last instant (a stop time at the end of everything).
+        Last,
         Cancel(usize),
         Pop,
     }
@@ -499,6 +501,7 @@ mod tests {
             // Sparse, far-apart times: wide rungs whose first bucket holds every near event.
             1 => (0i64..2_000_000_000).prop_map(Op::Insert),
             1 => (1u16..120, prop_oneof![Just(1i64), 1i64..100, 1i64..1_000_000]).prop_map(|(n, span)| Op::Burst(n, span)),
+            1 => Just(Op::Last),
             1 => any::<usize>().prop_map(Op::Cancel),
             2 => Just(Op::Pop),
         ]
@@ -515,15 +518,21 @@ mod tests {
             for op in ops {
                 match op {
                     Op::Insert(dt) => {
-                        let id = s.insert(Time::from_nanos(now + dt), 0, ids.len() as u64);
-                        model.push((now + dt, id.seq(), true));
+                        let t = now.saturating_add(dt);
+                        let id = s.insert(Time::from_nanos(t), 0, ids.len() as u64);
+                        model.push((t, id.seq(), true));
+                        ids.push(id);
+                    }
+                    Op::Last => {
+                        let id = s.insert(Time::from_nanos(i64::MAX), 0, ids.len() as u64);
+                        model.push((i64::MAX, id.seq(), true));
                         ids.push(id);
                     }
                     Op::Burst(n, span) => {
                         for k in 0..i64::from(n) {
-                            let dt = (k * 7919) % span;
-                            let id = s.insert(Time::from_nanos(now + dt), 0, ids.len() as u64);
-                            model.push((now + dt, id.seq(), true));
+                            let t = now.saturating_add((k * 7919) % span);
+                            let id = s.insert(Time::from_nanos(t), 0, ids.len() as u64);
+                            model.push((t, id.seq(), true));
                             ids.push(id);
                         }
                     }
