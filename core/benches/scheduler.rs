@@ -1,7 +1,8 @@
 //! Scheduler throughput, measured as a bench binary (`cargo bench -p iodsim-core --bench
-//! scheduler`). Two workloads from the Core issue:
+//! scheduler`). The two workloads of the Core issue, and two more:
 //! - steady state ("hold model"): 10,000 pending events; every event schedules one successor at
-//!   a pseudo-random delay, until 10 million events have run;
+//!   a pseudo-random delay, until 10 million events have run; also with one event far in the
+//!   future pending (a stop time: it stretches the queue's first rung);
 //! - 10,000 aligned periodic timers (bursts of simultaneous events), until 10 million events;
 //! - 1,000,000 events with pseudo-random times scheduled up front, then run.
 //!
@@ -82,6 +83,15 @@ fn peak_rss_kib() -> u64 {
 fn main() {
     let target = ObjectId::NONE;
     measure("hold, 10k pending, schedule_call", |sim| {
+        let mut s = 1;
+        for _ in 0..PENDING {
+            s = next(s);
+            sim.schedule_call(delay(s), hold_call, target, s).unwrap();
+        }
+    });
+    measure("hold, 10k pending, a far event pending too", |sim| {
+        // A stop time far beyond the rest (every scenario has one) stretches the first rung.
+        sim.schedule_call(Time::from_secs(1_000_000), |_, _, _| {}, target, 0).unwrap();
         let mut s = 1;
         for _ in 0..PENDING {
             s = next(s);
