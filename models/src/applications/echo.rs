@@ -1,7 +1,7 @@
 //! `ns3::UdpEchoClient` and `ns3::UdpEchoServer`: the client sends `MaxPackets` datagrams of
 //! `PacketSize` bytes every `Interval`; the server sends each one back.
 
-use super::{AppCore, Application};
+use super::{udp_socket, AppCore, Application};
 use crate::internet::{Datagram, UdpSocket};
 use crate::network::address::IPV4_ADDRESS;
 use crate::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
@@ -107,11 +107,7 @@ impl Application for UdpEchoClient {
         &mut self.app
     }
     fn start(&mut self, me: ObjectId, sim: &mut Simulation) {
-        let Some(node) = self.app.node else { return };
-        let Ok(sock) = UdpSocket::create(sim, node) else {
-            tracing::warn!(target: "iodsim::applications", "UdpEchoClient {me}: node has no IPv4 stack");
-            return;
-        };
+        let Some(sock) = udp_socket(sim, &self.app, me, "UdpEchoClient") else { return };
         let _ = UdpSocket::connect(sim, sock, InetSocketAddress::new(self.remote, self.port));
         let _ = UdpSocket::set_recv_callback(sim, sock, me, Self::on_echo);
         self.socket = Some(sock);
@@ -197,8 +193,7 @@ impl Application for UdpEchoServer {
         &mut self.app
     }
     fn start(&mut self, me: ObjectId, sim: &mut Simulation) {
-        let Some(node) = self.app.node else { return };
-        let Ok(sock) = UdpSocket::create(sim, node) else { return };
+        let Some(sock) = udp_socket(sim, &self.app, me, "UdpEchoServer") else { return };
         if let Err(e) = UdpSocket::bind(sim, sock, InetSocketAddress::new(Ipv4Address::ANY, self.port)) {
             tracing::warn!(target: "iodsim::applications", "UdpEchoServer {me}: {e}");
             return;

@@ -8,7 +8,7 @@
 //! intends; the reference appends `PacketSize − 4` zeros after the 12-byte header, so its
 //! datagrams are `PacketSize + 8` bytes.
 
-use super::{AppCore, Application};
+use super::{udp_socket, AppCore, Application};
 use crate::internet::{Datagram, UdpSocket};
 use crate::network::address::IPV4_ADDRESS;
 use crate::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
@@ -109,11 +109,7 @@ impl Application for UdpEchoClientApplication {
         &mut self.app
     }
     fn start(&mut self, me: ObjectId, sim: &mut Simulation) {
-        let Some(node) = self.app.node else { return };
-        let Ok(sock) = UdpSocket::create(sim, node) else {
-            tracing::warn!(target: "iodsim::applications", "UdpEchoClientApplication {me}: node has no IPv4 stack");
-            return;
-        };
+        let Some(sock) = udp_socket(sim, &self.app, me, "UdpEchoClientApplication") else { return };
         let _ = UdpSocket::bind(sim, sock, InetSocketAddress::new(Ipv4Address::ANY, 0));
         if let Err(e) = UdpSocket::connect(sim, sock, InetSocketAddress::new(self.remote, self.port)) {
             tracing::warn!(target: "iodsim::applications", "UdpEchoClientApplication {me}: {e}");

@@ -55,6 +55,18 @@ impl Default for AppCore {
     }
 }
 
+/// A UDP socket on the application's node, or `None` with a warning naming the application
+/// and why (no node, no IPv4 stack): the first step of every UDP application's start.
+pub(crate) fn udp_socket(sim: &mut Simulation, app: &AppCore, me: ObjectId, name: &str) -> Option<ObjectId> {
+    let Some(node) = app.node else {
+        tracing::warn!(target: "iodsim::applications", "{name} {me}: not installed on a node");
+        return None;
+    };
+    crate::internet::UdpSocket::create(sim, node)
+        .map_err(|e| tracing::warn!(target: "iodsim::applications", "{name} {me}: {e}"))
+        .ok()
+}
+
 /// An application (ns-3 `ns3::Application`).
 pub trait Application: Object {
     /// The shared part.

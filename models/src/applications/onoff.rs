@@ -1,7 +1,7 @@
 //! `ns3::OnOffApplication`: sends at `DataRate` during ON periods and is silent during OFF
 //! periods, their lengths drawn from random variables.
 
-use super::{AppCore, Application};
+use super::{udp_socket, AppCore, Application};
 use crate::internet::UdpSocket;
 use crate::network::address::INET_SOCKET_ADDRESS;
 use crate::network::{InetSocketAddress, Packet, PacketUids};
@@ -119,8 +119,7 @@ impl Application for OnOffApplication {
         &mut self.app
     }
     fn start(&mut self, me: ObjectId, sim: &mut Simulation) {
-        let Some(node) = self.app.node else { return };
-        let Ok(sock) = UdpSocket::create(sim, node) else { return };
+        let Some(sock) = udp_socket(sim, &self.app, me, "OnOffApplication") else { return };
         let _ = UdpSocket::connect(sim, sock, self.remote);
         self.socket = Some(sock);
         self.begin_on(me, sim);
