@@ -291,14 +291,15 @@ pub fn enable_wifi_ascii(
         sim.config().connect_without_context(
             &format!("{base}/Phy/{source}"),
             move |t, m: &MonitorInfo| {
-                use std::fmt::Write as _;
                 let Ok(mut w) = state.try_borrow_mut() else { return };
-                let mode = m.tx.mode;
+                let mode = m.tx.mode.name();
                 line.clear();
                 line.push_str(if tx { "t " } else { "r " });
                 push_seconds_text(&mut line, t);
-                let _ =
-                    if tx { write!(line, " {context} {mode} ") } else { write!(line, " {mode} {context} ") };
+                let (first, second) = if tx { (context.as_str(), mode) } else { (mode, context.as_str()) };
+                for part in [" ", first, " ", second, " "] {
+                    line.push_str(part);
+                }
                 match texts.try_borrow_mut() {
                     Ok(mut cache) => line.push_str(cache.text_of(&m.packet)),
                     Err(_) => psdu_text_into(&mut line, &m.packet),
