@@ -27,7 +27,10 @@
 //! buckets keep a spread's writes in a few hundred streams that stay in cache; a wider first
 //! rung was measured slower on the hold model and no faster up front. What remains of the up
 //! front case is memory traffic: 48-byte entries written to top, then to their buckets, about
-//! a third of it in page faults of the fresh memory.
+//! a third of it in page faults of the fresh memory. Also tried and dropped: spreading top in
+//! place (an American-flag permutation: slower, its swaps are dependent random loads), and
+//! spreading bottom over a finer rung when insertions double it (the Wi-Fi bench puts most
+//! insertions into bottom, ~80 entries long on average, and ran no faster with it).
 
 use crate::registry::FastHash;
 use crate::time::Time;
