@@ -24,7 +24,7 @@
 
 use super::channel::YansWifiChannel;
 use super::mac::{self, Delivery, MacWiring, WifiMac};
-use super::manager::{ConstantRateWifiManager, WifiRemoteStationManager};
+use super::manager::WifiRemoteStationManager;
 use super::mode::check_mode;
 use super::phy::{self, ThresholdPreambleDetectionModel, YansWifiPhy};
 use super::standard::{WifiPhyStandard, WifiStandard};
@@ -324,14 +324,7 @@ fn check_manager_modes(
     manager: ObjectId,
     standard: &WifiPhyStandard,
 ) -> Result<(), WifiInstallError> {
-    let mut modes: Vec<(&'static str, super::mode::WifiMode)> = Vec::new();
-    if let Ok(c) = sim.get::<ConstantRateWifiManager>(manager) {
-        modes.extend(c.modes());
-    }
-    if let Some(m) = sim.get_as::<dyn WifiRemoteStationManager>(manager)?.core().non_unicast_mode.0 {
-        modes.push(("NonUnicastMode", m));
-    }
-    for (attribute, mode) in modes {
+    for (attribute, mode) in sim.get_as::<dyn WifiRemoteStationManager>(manager)?.configured_modes() {
         check_mode(mode, standard).map_err(|reason| WifiInstallError::Mode { attribute, reason })?;
     }
     Ok(())

@@ -68,12 +68,6 @@ impl TxParams {
         };
         TxParams { mode, width_mhz, gi_ns: 800, nss: 1 }
     }
-
-    /// The same with another width.
-    pub fn with_width(mut self, width_mhz: u16) -> TxParams {
-        self.width_mhz = width_mhz;
-        self
-    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -304,29 +304,9 @@ impl InterferenceHelper {
         if from < s.start || to > s.end || to < from {
             return Err(InterferenceError::Window { id, signal: (s.start, s.end), window: (from, to) });
         }
-        let mut cuts: Vec<Time> = vec![from, to];
-        for o in self.signals.iter().filter(|o| o.id != id) {
-            for t in [o.start, o.end] {
-                if from < t && t < to {
-                    cuts.push(t);
-                }
-            }
-        }
-        cuts.sort_unstable();
-        cuts.dedup();
-        let noise = self.noise_floor_w();
-        Ok(cuts
-            .windows(2)
-            .map(|w| {
-                let interference_w = self.power_at_w(w[0], Some(id));
-                SinrChunk {
-                    start: w[0],
-                    end: w[1],
-                    interference_w,
-                    sinr: s.power_w / (noise + interference_w),
-                }
-            })
-            .collect())
+        let mut out = Vec::new();
+        self.chunks_into(&s, from, to, &mut Vec::new(), &mut out);
+        Ok(out)
     }
 
     /// [`InterferenceHelper::sinr_chunks`] into `out` (cleared first), with `cuts` as scratch
@@ -338,12 +318,19 @@ impl InterferenceHelper {
         out: &mut Vec<SinrChunk>,
     ) -> Result<(), InterferenceError> {
         let s = *self.signal(id)?;
+        self.chunks_into(&s, s.start, s.end, cuts, out);
+        Ok(())
+    }
+
+    /// The chunks of `s` within `[from, to)` (inside the signal) into `out`, both vectors
+    /// cleared first: cut at every start and end of another signal.
+    fn chunks_into(&self, s: &Signal, from: Time, to: Time, cuts: &mut Vec<Time>, out: &mut Vec<SinrChunk>) {
         cuts.clear();
         out.clear();
-        cuts.extend([s.start, s.end]);
-        for o in self.signals.iter().filter(|o| o.id != id) {
+        cuts.extend([from, to]);
+        for o in self.signals.iter().filter(|o| o.id != s.id) {
             for t in [o.start, o.end] {
-                if s.start < t && t < s.end {
+                if from < t && t < to {
                     cuts.push(t);
                 }
             }
@@ -352,10 +339,9 @@ impl InterferenceHelper {
         cuts.dedup();
         let noise = self.noise_floor_w();
         out.extend(cuts.windows(2).map(|w| {
-            let interference_w = self.power_at_w(w[0], Some(id));
+            let interference_w = self.power_at_w(w[0], Some(s.id));
             SinrChunk { start: w[0], end: w[1], interference_w, sinr: s.power_w / (noise + interference_w) }
         }));
-        Ok(())
     }
 
     /// Probability that signal `id` is received correctly over `[from, to)`: the product over

@@ -35,10 +35,10 @@
 
 use super::frame::{capability, rate_octet, FrameKind, MgmtBody, WifiMacHeader, WifiMacTrailer};
 use super::manager::WifiRemoteStationManager;
-use super::mode::{modes_of, ModulationClass};
+use super::mode::non_ht_modes;
 use super::phy::{self, PhyEvent, PhyListener, RxOk, YansWifiPhy};
-use super::standard::WifiPhyStandard;
-use super::timing::{control_answer_mode, preamble_and_header, MacTiming, TxVector};
+use super::standard::{WifiPhyBand, WifiPhyStandard};
+use super::timing::{answer_vector, preamble_and_header, MacTiming, TxVector};
 use crate::network::headers::Header;
 use crate::network::{Mac48Address, Packet};
 use iodsim_core::attribute::Unit;
@@ -870,9 +870,8 @@ fn transmit_current(sim: &mut Simulation, mac: ObjectId) {
     if ex.attempts > 1 {
         ex.mpdu.header.retry = true;
     }
-    let band =
-        sim.get::<YansWifiPhy>(phy).map(|p| p.band()).unwrap_or(super::standard::WifiPhyBand::Band5GHz);
-    let ack_tx = TxVector::new(control_answer_mode(&tx, band), tx.width_mhz);
+    let band = band_of(sim, phy);
+    let ack_tx = answer_vector(&tx, band);
     let rts_tx = if rts {
         sim.get_as_mut::<dyn WifiRemoteStationManager>(manager)
             .map(|m| m.rts_vector(ex.mpdu.header.addr1))
@@ -884,7 +883,7 @@ fn transmit_current(sim: &mut Simulation, mac: ObjectId) {
     let ack_time = dur(14, &ack_tx);
     let group = ex.mpdu.is_group();
     let (psdu, tx_used, waiting, response) = if rts {
-        let cts_tx = TxVector::new(control_answer_mode(&rts_tx, band), rts_tx.width_mhz);
+        let cts_tx = answer_vector(&rts_tx, band);
         let nav = sifs * 3 + dur(14, &cts_tx) + dur(ex.mpdu.size(), &tx) + ack_time;
         let h = WifiMacHeader::control(
             FrameKind::Rts,
@@ -1083,13 +1082,13 @@ fn receive(sim: &mut Simulation, mac: ObjectId, ok: RxOk) {
 }
 
 fn rx_answer_vector(sim: &Simulation, mac: ObjectId, solicit: &TxVector) -> TxVector {
-    let band = sim
-        .get_as::<dyn WifiMac>(mac)
-        .ok()
-        .and_then(|m| m.mac().phy)
-        .and_then(|p| sim.get::<YansWifiPhy>(p).ok())
-        .map_or(super::standard::WifiPhyBand::Band5GHz, |p| p.band());
-    TxVector::new(control_answer_mode(solicit, band), solicit.width_mhz)
+    let phy = sim.get_as::<dyn WifiMac>(mac).ok().and_then(|m| m.mac().phy);
+    answer_vector(solicit, phy.map_or(WifiPhyBand::Band5GHz, |p| band_of(sim, p)))
+}
+
+/// The band `phy` works in (5 GHz if it is gone).
+fn band_of(sim: &Simulation, phy: ObjectId) -> WifiPhyBand {
+    sim.get::<YansWifiPhy>(phy).map_or(WifiPhyBand::Band5GHz, YansWifiPhy::band)
 }
 
 /// Remembers the last sequence and fragment number per sender; a retry of it is a duplicate.
@@ -1165,10 +1164,6 @@ fn respond(sim: &mut Simulation, mac: ObjectId, header: WifiMacHeader, tx: TxVec
     sim.schedule(sifs, move |s| {
         let now = s.now();
         if let Ok(d) = phy::send(s, phy, p, tx) {
-            if let Ok(m) = s.get_as_mut::<dyn WifiMac>(mac) {
-                let m = m.mac_mut();
-                m.medium_busy_until = m.medium_busy_until.max(now + d);
-            }
             medium_busy(s, mac, now + d, false);
         }
     })
@@ -1218,9 +1213,7 @@ fn cts_received(sim: &mut Simulation, mac: ObjectId) {
     sim.schedule(sifs, move |s| {
         let Ok(m) = s.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
         let Some(mut ex) = m.current.clone() else { return };
-        let band =
-            s.get::<YansWifiPhy>(phy).map(|p| p.band()).unwrap_or(super::standard::WifiPhyBand::Band5GHz);
-        let ack_tx = TxVector::new(control_answer_mode(&ex.tx, band), ex.tx.width_mhz);
+        let ack_tx = answer_vector(&ex.tx, band_of(s, phy));
         let ack_time = phy::tx_duration(s, phy, 14, &ack_tx).unwrap_or(Time::ZERO);
         ex.mpdu.header.duration_us = micros(sifs + ack_time);
         let now = s.now();
@@ -1288,14 +1281,7 @@ fn data_received(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: P
 
 fn supported_rates(m: &MacCore) -> Vec<u8> {
     let Some(standard) = m.standard else { return Vec::new() };
-    modes_of(&standard)
-        .into_iter()
-        .filter(|x| {
-            !matches!(x.modulation_class(), ModulationClass::Ht | ModulationClass::Vht | ModulationClass::He)
-        })
-        .enumerate()
-        .map(|(i, x)| rate_octet(x, i == 0))
-        .collect()
+    non_ht_modes(&standard).enumerate().map(|(i, x)| rate_octet(x, i == 0)).collect()
 }
 
 fn operating_channel_number(sim: &Simulation, m: &MacCore) -> Option<u8> {
@@ -1307,16 +1293,30 @@ fn send_beacon(sim: &mut Simulation, mac: ObjectId, _: u64) {
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
     let Role::Ap(ap) = &m.role else { return };
     let interval = ap.beacon_interval;
-    let mut body = MgmtBody::new(FrameKind::Beacon);
-    body.timestamp_us = (now.as_nanos() / 1000) as u64;
-    body.beacon_interval_tu = (interval.as_nanos() / 1_024_000).clamp(1, 65_535) as u16;
-    body.capability = capability::ESS;
-    body.ssid = Some(m.ssid.clone());
-    body.rates = supported_rates(m);
-    body.channel = operating_channel_number(sim, m);
+    let channel = operating_channel_number(sim, m);
+    let body = bss_description(FrameKind::Beacon, now, interval, m.ssid.clone(), supported_rates(m), channel);
     let h = WifiMacHeader::new(FrameKind::Beacon, Mac48Address::BROADCAST, m.address, m.address);
     enqueue_mgmt(sim, mac, h, &body, true);
     sim.schedule_call(interval, send_beacon, mac, 0).expect("interval > 0");
+}
+
+/// The body of a beacon or probe response: what an AP tells stations of its BSS.
+fn bss_description(
+    kind: FrameKind,
+    now: Time,
+    interval: Time,
+    ssid: String,
+    rates: Vec<u8>,
+    channel: Option<u8>,
+) -> MgmtBody {
+    let mut body = MgmtBody::new(kind);
+    body.timestamp_us = (now.as_nanos() / 1000) as u64;
+    body.beacon_interval_tu = (interval.as_nanos() / 1_024_000).clamp(1, 65_535) as u16;
+    body.capability = capability::ESS;
+    body.ssid = Some(ssid);
+    body.rates = rates;
+    body.channel = channel;
+    body
 }
 
 fn management_received(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: &Packet, snr: f64) {
@@ -1338,14 +1338,8 @@ fn ap_management(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: &
     let Role::Ap(ap) = &mut m.role else { return };
     let response = match h.kind {
         FrameKind::ProbeRequest if body.ssid.as_deref().is_some_and(|s| s.is_empty() || s == ssid) => {
-            let mut resp = MgmtBody::new(FrameKind::ProbeResponse);
-            resp.timestamp_us = (now.as_nanos() / 1000) as u64;
-            resp.beacon_interval_tu = (ap.beacon_interval.as_nanos() / 1_024_000).clamp(1, 65_535) as u16;
-            resp.capability = capability::ESS;
-            resp.ssid = Some(ssid);
-            resp.rates = rates;
-            resp.channel = channel;
-            Some((FrameKind::ProbeResponse, resp))
+            let kind = FrameKind::ProbeResponse;
+            Some((kind, bss_description(kind, now, ap.beacon_interval, ssid, rates, channel)))
         }
         FrameKind::AssocRequest | FrameKind::ReassocRequest => {
             let accepted = body.ssid.as_deref() == Some(ssid.as_str());

@@ -13,7 +13,7 @@
 //!   error model here); ns-3 asks the PHY's own error model.
 
 use super::error_rate::{nist_success_rate, snr_for_success, TxParams};
-use super::mode::{mode_allowed, modes_of, ModulationClass, WifiMode, WifiModeKind, WIFI_MODE};
+use super::mode::{modes_of, non_ht_modes, ModulationClass, WifiMode, WifiModeKind, WIFI_MODE};
 use super::standard::WifiPhyStandard;
 use super::timing::TxVector;
 use crate::network::Mac48Address;
@@ -120,19 +120,7 @@ impl ManagerCore {
     /// The PHY's default mode: the first mode of its standard (DSSS 1 Mb/s at 2.4 GHz for
     /// b/g/n/ax, OFDM 6 Mb/s elsewhere), as ns-3's `GetDefaultMode`. Management frames use it.
     pub fn default_mode(&self) -> WifiMode {
-        // The first non-HT mode of the standard (asked per management and control frame: no
-        // list is collected).
-        self.standard
-            .and_then(|s| {
-                WifiMode::all().find(|m| {
-                    mode_allowed(*m, s.standard(), s.band())
-                        && !matches!(
-                            m.modulation_class(),
-                            ModulationClass::Ht | ModulationClass::Vht | ModulationClass::He
-                        )
-                })
-            })
-            .unwrap_or(WifiMode::OFDM_6MBPS)
+        self.standard.and_then(|s| non_ht_modes(&s).next()).unwrap_or(WifiMode::OFDM_6MBPS)
     }
 
     /// A TX vector for `mode` on this PHY.
@@ -192,6 +180,11 @@ pub trait WifiRemoteStationManager: Object {
     /// A data frame to `peer` was not acknowledged.
     fn report_data_failed(&mut self, peer: Mac48Address) {
         let _ = peer;
+    }
+    /// The modes the attributes fix (with the attribute names), which must exist for the
+    /// PHY's standard: `NonUnicastMode` if set, plus a manager's own mode attributes.
+    fn configured_modes(&self) -> Vec<(&'static str, WifiMode)> {
+        self.core().non_unicast_mode.0.map(|m| ("NonUnicastMode", m)).into_iter().collect()
     }
 }
 
@@ -291,14 +284,12 @@ impl ObjectType for ConstantRateWifiManager {
 }
 register_type!(ConstantRateWifiManager);
 
-impl ConstantRateWifiManager {
-    /// The modes this manager sends, to be checked against the PHY's standard.
-    pub fn modes(&self) -> [(&'static str, WifiMode); 2] {
-        [("DataMode", self.data_mode), ("ControlMode", self.control_mode)]
-    }
-}
-
 impl WifiRemoteStationManager for ConstantRateWifiManager {
+    fn configured_modes(&self) -> Vec<(&'static str, WifiMode)> {
+        let mut modes = vec![("DataMode", self.data_mode), ("ControlMode", self.control_mode)];
+        modes.extend(self.core.non_unicast_mode.0.map(|m| ("NonUnicastMode", m)));
+        modes
+    }
     fn core(&self) -> &ManagerCore {
         &self.core
     }
@@ -367,12 +358,11 @@ impl IdealWifiManager {
             return;
         }
         let Some(standard) = self.core.standard else { return };
-        let ht_capable = modes_of(&standard).iter().any(|m| {
-            matches!(m.modulation_class(), ModulationClass::Ht | ModulationClass::Vht | ModulationClass::He)
-        });
-        let best_class = modes_of(&standard).iter().map(|m| m.modulation_class()).max();
+        let modes = modes_of(&standard);
+        let ht_capable = modes.iter().any(|m| m.mcs().is_some());
+        let best_class = modes.iter().map(|m| m.modulation_class()).max();
         let target = 1.0 - self.ber_threshold;
-        for mode in modes_of(&standard) {
+        for mode in modes {
             let class = mode.modulation_class();
             // An HT-capable peer is sent the PHY's own family (ns-3 uses non-HT modes only for
             // non-HT peers; every peer here runs the same standard).

@@ -12,7 +12,7 @@
 //! ranked by data rate, not by the measured transmission time of an average frame.
 
 use super::manager::{ManagerCore, WifiRemoteStationManager};
-use super::mode::{modes_of, ModulationClass};
+use super::mode::non_ht_modes;
 use super::timing::TxVector;
 use crate::network::Mac48Address;
 use iodsim_core::random::RandomVariable;
@@ -119,14 +119,7 @@ impl MinstrelWifiManager {
             return;
         }
         let Some(standard) = self.core.standard else { return };
-        let mut modes: Vec<TxVector> = modes_of(&standard)
-            .into_iter()
-            .filter(|m| {
-                !matches!(
-                    m.modulation_class(),
-                    ModulationClass::Ht | ModulationClass::Vht | ModulationClass::He
-                )
-            })
+        let mut modes: Vec<TxVector> = non_ht_modes(&standard)
             .map(|m| self.core.vector(m))
             .filter(|v| v.data_rate().is_some())
             .collect();

@@ -135,6 +135,22 @@ impl WifiMode {
     /// OFDM 6 Mb/s (BPSK 1/2, 20 MHz), ns-3's default data and control mode.
     pub const OFDM_6MBPS: WifiMode = WifiMode { class: ModulationClass::Ofdm, index: 0, ofdm_width: 20 };
 
+    /// DSSS rate `index` 0–1 (1, 2 Mb/s).
+    pub(crate) const fn dsss(index: u8) -> WifiMode {
+        WifiMode { class: ModulationClass::Dsss, index, ofdm_width: 0 }
+    }
+
+    /// ERP-OFDM rate `index` 0–7 (6 … 54 Mb/s).
+    pub(crate) const fn erp_ofdm(index: u8) -> WifiMode {
+        WifiMode { class: ModulationClass::ErpOfdm, index, ofdm_width: 0 }
+    }
+
+    /// OFDM rate `index` 0–7 of the mode family named for `width_mhz` 20, 10 or 5 (at 10 MHz
+    /// index 0 is `OfdmRate3MbpsBW10MHz`).
+    pub(crate) const fn ofdm(index: u8, width_mhz: u8) -> WifiMode {
+        WifiMode { class: ModulationClass::Ofdm, index, ofdm_width: width_mhz }
+    }
+
     /// An HT mode, `mcs` 0–31.
     pub fn ht(mcs: u8) -> Option<WifiMode> {
         (mcs < 32).then_some(WifiMode { class: ModulationClass::Ht, index: mcs, ofdm_width: 0 })
@@ -431,6 +447,12 @@ pub fn check_mode(mode: WifiMode, standard: &WifiPhyStandard) -> Result<(), Stri
 /// Every mode `standard` allows, in table order.
 pub fn modes_of(standard: &WifiPhyStandard) -> Vec<WifiMode> {
     WifiMode::all().filter(|m| mode_allowed(*m, standard.standard(), standard.band())).collect()
+}
+
+/// The modes `standard` allows that have no MCS (DSSS, HR/DSSS, ERP-OFDM, OFDM), in table
+/// order: the rates of a Supported Rates element and of the non-HT rate managers.
+pub fn non_ht_modes(standard: &WifiPhyStandard) -> impl Iterator<Item = WifiMode> + '_ {
+    WifiMode::all().filter(|m| m.mcs().is_none() && mode_allowed(*m, standard.standard(), standard.band()))
 }
 
 fn allowed_classes(standard: &WifiPhyStandard) -> Vec<String> {

@@ -35,9 +35,9 @@ use super::error_rate::{ErrorRateModel, TxParams};
 use super::interference::{
     dbm_to_w, ratio_to_db, w_to_dbm, window_success, InterferenceHelper, SignalId, SinrChunk,
 };
-use super::mode::{check_mode, ModulationClass, WifiMode};
+use super::mode::{check_mode, mode_allowed, ModulationClass, WifiMode};
 use super::standard::{OperatingChannel, WifiPhyBand, WifiPhyStandard, WifiStandard};
-use super::timing::{header_mode, payload_duration, ppdu_duration, preamble_and_header, TxVector};
+use super::timing::{header_mode, ppdu_duration, preamble_and_header, TxVector};
 use crate::network::Packet;
 use iodsim_core::attribute::{AttrType, AttrValue, CustomKind, CustomValue, SetCtx, Unit};
 use iodsim_core::random::RandomVariable;
@@ -55,14 +55,9 @@ use std::sync::Arc;
 pub struct WifiPpdu {
     /// The MPDU (MAC header, body, FCS).
     pub psdu: Packet,
-    /// How it is sent.
+    /// How it is sent (a receiver decodes it if its own standard allows the mode: the channel
+    /// delivers only to PHYs on the sender's channel number).
     pub tx: TxVector,
-    /// Carrier frequency (MHz).
-    pub frequency_mhz: u16,
-    /// Band of the sender.
-    pub band: WifiPhyBand,
-    /// Standard of the sender (what a receiver must support to decode the mode).
-    pub standard: WifiStandard,
 }
 
 /// Why a PHY dropped a signal (ns-3 `WifiPhyRxfailureReason`).
@@ -802,7 +797,9 @@ impl YansWifiPhy {
             ModulationClass::Dsss | ModulationClass::HrDsss => true,
             _ => tx.width_mhz <= self.width_mhz().max(20),
         };
-        check_mode(tx.mode, &self.standard).is_ok() && width_ok && tx.nss <= self.max_rx_streams
+        mode_allowed(tx.mode, self.standard.standard(), self.standard.band())
+            && width_ok
+            && tx.nss <= self.max_rx_streams
     }
 
     fn detected(&self, sim: &Simulation, sinr_db: f64, rx_dbm: f64) -> bool {
@@ -926,7 +923,7 @@ pub fn send(sim: &mut Simulation, phy: ObjectId, psdu: Packet, tx: TxVector) -> 
     let device = p.device;
     device_traces(sim, device, now, &psdu, DeviceEvent::Tx);
     let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
-    let ppdu = WifiPpdu { psdu, tx, frequency_mhz, band, standard: p.standard.standard() };
+    let ppdu = WifiPpdu { psdu, tx };
     let signal = TxSignal {
         tx_power_dbm: power_dbm,
         tx_gain_db: p.tx_gain,
@@ -1148,12 +1145,6 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
 pub fn tx_duration(sim: &Simulation, phy: ObjectId, bytes: usize, tx: &TxVector) -> Option<Time> {
     let band = sim.get::<YansWifiPhy>(phy).ok()?.band();
     ppdu_duration(bytes, tx, band)
-}
-
-/// The payload part of [`tx_duration`].
-pub fn payload_time(sim: &Simulation, phy: ObjectId, bytes: usize, tx: &TxVector) -> Option<Time> {
-    let band = sim.get::<YansWifiPhy>(phy).ok()?.band();
-    payload_duration(bytes, tx, band)
 }
 
 iodsim_core::log_component!("WifiPhy", "iodsim::wifi");

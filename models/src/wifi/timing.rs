@@ -126,15 +126,14 @@ pub fn header_mode(tx: &TxVector) -> WifiMode {
     match tx.mode.modulation_class() {
         ModulationClass::Dsss | ModulationClass::HrDsss => {
             if tx.short_preamble {
-                "DsssRate2Mbps".parse().expect("a mode name")
+                WifiMode::dsss(1)
             } else {
                 WifiMode::DSSS_1MBPS
             }
         }
-        ModulationClass::ErpOfdm => "ErpOfdmRate6Mbps".parse().expect("a mode name"),
+        ModulationClass::ErpOfdm => WifiMode::erp_ofdm(0),
         ModulationClass::Ofdm => match tx.mode.ofdm_width_mhz() {
-            Some(10) => "OfdmRate3MbpsBW10MHz".parse().expect("a mode name"),
-            Some(5) => "OfdmRate1_5MbpsBW5MHz".parse().expect("a mode name"),
+            Some(w @ (10 | 5)) => WifiMode::ofdm(0, w as u8),
             _ => WifiMode::OFDM_6MBPS,
         },
         // L-SIG and the HT/VHT/HE SIG fields are BPSK 1/2 (6 Mb/s at 20 MHz).
@@ -229,25 +228,24 @@ impl MacTiming {
 /// advertise: 1 and 2 Mb/s for DSSS/HR-DSSS frames; 6, 12 and 24 Mb/s OFDM (ERP-OFDM at 2.4 GHz;
 /// 3, 6, 12 at 10 MHz; 1.5, 3, 6 at 5 MHz) for the others.
 pub fn control_answer_mode(solicit: &TxVector, band: WifiPhyBand) -> WifiMode {
-    let names: &[&str] = match solicit.mode.modulation_class() {
-        ModulationClass::Dsss | ModulationClass::HrDsss => &["DsssRate1Mbps", "DsssRate2Mbps"],
-        ModulationClass::Ofdm if solicit.mode.ofdm_width_mhz() == Some(10) => {
-            &["OfdmRate3MbpsBW10MHz", "OfdmRate6MbpsBW10MHz", "OfdmRate12MbpsBW10MHz"]
-        }
-        ModulationClass::Ofdm if solicit.mode.ofdm_width_mhz() == Some(5) => {
-            &["OfdmRate1_5MbpsBW5MHz", "OfdmRate3MbpsBW5MHz", "OfdmRate6MbpsBW5MHz"]
-        }
+    // The basic rates: indices 0, 2, 4 of an OFDM family (6, 12, 24 Mb/s at 20 MHz).
+    let ofdm = |w| [WifiMode::ofdm(0, w), WifiMode::ofdm(2, w), WifiMode::ofdm(4, w)];
+    let basic: &[WifiMode] = match solicit.mode.modulation_class() {
+        ModulationClass::Dsss | ModulationClass::HrDsss => &[WifiMode::dsss(0), WifiMode::dsss(1)],
+        ModulationClass::Ofdm if solicit.mode.ofdm_width_mhz() == Some(10) => &ofdm(10),
+        ModulationClass::Ofdm if solicit.mode.ofdm_width_mhz() == Some(5) => &ofdm(5),
         _ if band == WifiPhyBand::Band2_4GHz => {
-            &["ErpOfdmRate6Mbps", "ErpOfdmRate12Mbps", "ErpOfdmRate24Mbps"]
+            &[WifiMode::erp_ofdm(0), WifiMode::erp_ofdm(2), WifiMode::erp_ofdm(4)]
         }
-        _ => &["OfdmRate6Mbps", "OfdmRate12Mbps", "OfdmRate24Mbps"],
+        _ => &ofdm(20),
     };
     let rate = solicit.data_rate().unwrap_or(0);
-    let modes = names.iter().map(|n| n.parse::<WifiMode>().expect("mandatory mode names exist"));
-    modes
-        .clone()
-        .rfind(|m| m.nominal_data_rate() <= rate)
-        .unwrap_or_else(|| modes.clone().next().expect("non-empty"))
+    basic.iter().rev().find(|m| m.nominal_data_rate() <= rate).copied().unwrap_or(basic[0])
+}
+
+/// The vector of the control response to `solicit`: [`control_answer_mode`] on its width.
+pub fn answer_vector(solicit: &TxVector, band: WifiPhyBand) -> TxVector {
+    TxVector::new(control_answer_mode(solicit, band), solicit.width_mhz)
 }
 
 #[cfg(test)]
