@@ -963,14 +963,20 @@ fn attempt_failed(sim: &mut Simulation, mac: ObjectId) {
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
     let Some(ex) = m.current.clone() else { return };
     let manager = m.manager;
+    // An unanswered RTS is a short frame (MaxSsrc); an unacknowledged data frame counts
+    // against the limit of its length (MaxSlrc when it is long enough for RTS/CTS).
+    let rts_failed = ex.waiting == Waiting::Cts;
     let limit = manager.and_then(|g| sim.get_as::<dyn WifiRemoteStationManager>(g).ok()).map_or(7, |g| {
-        if ex.rts && ex.waiting == Waiting::Ack {
-            g.core().max_slrc
+        if rts_failed {
+            g.core().max_ssrc
         } else {
             g.core().max_attempts(ex.mpdu.size())
         }
     });
-    if let Some(g) = manager.and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok()) {
+    // Rate control learns from data frames only (ns-3 reports an RTS failure apart).
+    if let Some(g) =
+        manager.filter(|_| !rts_failed).and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok())
+    {
         g.report_data_failed(ex.mpdu.header.addr1);
     }
     if ex.attempts >= limit {

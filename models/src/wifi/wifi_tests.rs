@@ -99,6 +99,50 @@ fn traffic(
     sim.schedule(start, move |s| tick(s, dev, to, bytes, interval, stop)).unwrap();
 }
 
+/// Transmissions of one 1000-byte frame to an address nobody has, and whether it was dropped.
+fn attempts_to_nobody(manager_attrs: Vec<(String, AttrValue)>) -> (usize, usize) {
+    let mut sim = Simulation::new();
+    let a = node_at(&mut sim, 0.0, 0.0);
+    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[]);
+    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac")
+        .manager("ns3::ConstantRateWifiManager", manager_attrs);
+    let devs = install_wifi(&mut sim, &[a], ch, &cfg).unwrap();
+    let (sent, dropped) = (Rc::new(RefCell::new(0)), Rc::new(RefCell::new(0)));
+    let (s2, d2) = (sent.clone(), dropped.clone());
+    let base = "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice";
+    sim.config()
+        .connect_without_context(&format!("{base}/Phy/PhyTxBegin"), move |_, _: &(Packet, f64)| {
+            *s2.borrow_mut() += 1
+        })
+        .unwrap();
+    sim.config()
+        .connect_without_context(&format!("{base}/Mac/MacTxDrop"), move |_, _: &Packet| *d2.borrow_mut() += 1)
+        .unwrap();
+    let nobody = Mac48Address([0, 0, 0, 0, 0, 0x42]);
+    traffic(&mut sim, devs[0], nobody, 1000, Time::from_secs(1), Time::ZERO, Time::from_millis(1));
+    sim.stop_at(Time::from_secs(1)).unwrap();
+    sim.run().unwrap();
+    let counts = (*sent.borrow(), *dropped.borrow());
+    counts
+}
+
+#[test]
+fn retries_stop_at_the_short_and_long_retry_limits() {
+    let limits = |ssrc: u32, slrc: u32, rts: u32| {
+        let mut attrs = constant("OfdmRate6Mbps");
+        attrs.push(("MaxSsrc".into(), ssrc.into()));
+        attrs.push(("MaxSlrc".into(), slrc.into()));
+        attrs.push(("RtsCtsThreshold".into(), rts.into()));
+        attempts_to_nobody(attrs)
+    };
+    // Without RTS/CTS the data frame is a short frame: MaxSsrc transmissions.
+    assert_eq!(limits(3, 5, 4_692_480), (3, 1));
+    // With RTS/CTS the unanswered RTS is the short frame that retries, again MaxSsrc times
+    // (ns-3's station short retry count), never the data frame's MaxSlrc.
+    assert_eq!(limits(3, 5, 100), (3, 1));
+    assert_eq!(limits(6, 2, 100), (6, 1));
+}
+
 #[test]
 fn received_power_and_noise_follow_friis_and_ktb() {
     let mut sim = Simulation::new();
