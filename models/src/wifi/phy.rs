@@ -1044,10 +1044,9 @@ fn success_probability(
 ) -> (f64, f64) {
     let tx = &rx.ppdu.tx;
     let model = p.error_rate_model.and_then(|m| sim.get_as::<dyn ErrorRateModel>(m).ok());
-    let chunk = |mode: WifiMode, tx: &TxVector, memo: &mut ChunkMemo, sinr: f64, d: Time| -> f64 {
+    let (hmode, rates) = (header_mode(tx), chunk_rates(tx));
+    let chunk = |mode: WifiMode, rate: f64, memo: &mut ChunkMemo, sinr: f64, d: Time| -> f64 {
         let params = TxParams { mode, width_mhz: tx.width_mhz, gi_ns: tx.gi_ns, nss: tx.nss };
-        let rate =
-            if mode == tx.mode { tx.data_rate() } else { mode.data_rate(20, 800, 1) }.unwrap_or(1) as f64;
         let nbits = (d.as_secs_f64() * rate).round() as u64;
         memo.get_or(params, sinr, nbits, || match model {
             Some(m) => m.chunk_success_rate(&params, sinr, nbits),
@@ -1070,10 +1069,17 @@ fn success_probability(
     let header_from = rx.start + us(training);
     let header_to = (header_from + us(header_len)).min(rx.end);
     let payload_from = (rx.start + preamble_and_header(tx)).min(rx.end);
-    let hmode = header_mode(tx);
-    let header = window_success(chunks, header_from, header_to, |sinr, d| chunk(hmode, tx, memo, sinr, d));
-    let payload = window_success(chunks, payload_from, rx.end, |sinr, d| chunk(tx.mode, tx, memo, sinr, d));
+    let header =
+        window_success(chunks, header_from, header_to, |sinr, d| chunk(hmode, rates.0, memo, sinr, d));
+    let payload =
+        window_success(chunks, payload_from, rx.end, |sinr, d| chunk(tx.mode, rates.1, memo, sinr, d));
     (header, payload)
+}
+
+/// The bit rates (bit/s) of a PPDU's PHY header and payload: the header goes at its mode's own
+/// rate (3 Mb/s for `OfdmRate3MbpsBW10MHz`), the payload at the vector's.
+fn chunk_rates(tx: &TxVector) -> (f64, f64) {
+    (header_mode(tx).nominal_data_rate() as f64, tx.data_rate().unwrap_or(1) as f64)
 }
 
 /// The end of a PPDU the PHY was locked on to: decide, trace, tell the MAC.
@@ -1148,3 +1154,20 @@ pub fn tx_duration(sim: &Simulation, phy: ObjectId, bytes: usize, tx: &TxVector)
 }
 
 iodsim_core::log_component!("WifiPhy", "iodsim::wifi");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn headers_are_counted_at_their_own_rate() {
+        let mode = |n: &str| n.parse::<WifiMode>().unwrap();
+        // 802.11p (10 MHz): the header is BPSK 1/2 at 3 Mb/s, whatever the payload rate.
+        let p = TxVector::new(mode("OfdmRate12MbpsBW10MHz"), 10);
+        assert_eq!(chunk_rates(&p), (3e6, 12e6));
+        assert_eq!(chunk_rates(&TxVector::new(mode("OfdmRate4_5MbpsBW5MHz"), 5)), (1.5e6, 4.5e6));
+        assert_eq!(chunk_rates(&TxVector::new(mode("OfdmRate54Mbps"), 20)), (6e6, 54e6));
+        assert_eq!(chunk_rates(&TxVector::new(mode("DsssRate11Mbps"), 22)), (1e6, 11e6));
+        assert_eq!(chunk_rates(&TxVector::new(mode("HtMcs7"), 20)), (6e6, 65e6));
+    }
+}
