@@ -380,6 +380,19 @@ impl RandomVariable {
         }
     }
 
+    /// A Gamma(`alpha`, `beta`) value drawn with this variable's stream and state, whatever its
+    /// own parameters (ns-3's `GammaRandomVariable::GetValue(alpha, beta)`, which keeps the
+    /// variable's cached normal from call to call).
+    pub fn gamma(&mut self, alpha: f64, beta: f64) -> f64 {
+        self.sampler.gamma(alpha, beta)
+    }
+
+    /// An Erlang(`k`, `lambda`) value drawn with this variable's stream (ns-3's
+    /// `ErlangRandomVariable::GetValue(k, lambda)`).
+    pub fn erlang(&mut self, k: u32, lambda: f64) -> f64 {
+        self.sampler.erlang(k, lambda)
+    }
+
     /// ns-3 GetInteger: value() truncated to u32 (or the distribution's integer form where ns-3 has one).
     ///
     /// Uniform's integer form is ns-3's: a value of Uniform(min, max + 1) truncated, so
@@ -745,6 +758,20 @@ mod tests {
     /// Seed 1, run 1 (ns-3's defaults), explicit stream.
     fn default_run(dist: Distribution, stream: i64, anti: bool) -> RandomVariable {
         explicit(dist, 1, 1, stream, anti)
+    }
+
+    #[test]
+    fn gamma_and_erlang_with_call_parameters_keep_the_variables_state() {
+        // Drawing Gamma(a, b) through any variable is drawing from a Gamma(a, b) variable on
+        // the same stream: the cached second normal carries over from call to call.
+        let mut through = default_run(Uniform { min: 0.0, max: 1.0 }, 7, false);
+        let mut own = default_run(Gamma { alpha: 1.5, beta: 2.0 }, 7, false);
+        let got: Vec<f64> = (0..20).map(|_| through.gamma(1.5, 2.0)).collect();
+        assert_eq!(got, values(&mut own, 20));
+        let mut through = default_run(Uniform { min: 0.0, max: 1.0 }, 8, false);
+        let mut own = default_run(Erlang { k: 3, lambda: 0.5 }, 8, false);
+        let got: Vec<f64> = (0..20).map(|_| through.erlang(3, 0.5)).collect();
+        assert_eq!(got, values(&mut own, 20));
     }
 
     fn values(rv: &mut RandomVariable, n: usize) -> Vec<f64> {

@@ -1,7 +1,7 @@
 //! `ns3::NakagamiPropagationLossModel`: Nakagami-m fast fading.
 
 use super::{next_field_methods, positive, propagation_object, Link, PropagationError, PropagationLossModel};
-use iodsim_core::random::{Distribution, RandomVariable};
+use iodsim_core::random::RandomVariable;
 use iodsim_core::registry::TypeBuilder;
 use iodsim_core::{register_type, AttrKind, ObjectId, ObjectType, Unit};
 
@@ -36,16 +36,6 @@ impl Default for NakagamiPropagationLossModel {
     }
 }
 
-/// One draw of `dist` from `variable`'s stream; the stream moves on, the variable keeps its
-/// own distribution.
-fn draw(variable: &mut RandomVariable, dist: Distribution) -> f64 {
-    let mut once = RandomVariable::new(dist, variable.stream().clone(), variable.is_antithetic());
-    let x = once.value();
-    *variable =
-        RandomVariable::new(variable.distribution().clone(), once.stream().clone(), once.is_antithetic());
-    x
-}
-
 impl NakagamiPropagationLossModel {
     /// The shape parameter used at distance `d` (m).
     pub fn m_at(&self, d: f64) -> f64 {
@@ -72,10 +62,10 @@ impl PropagationLossModel for NakagamiPropagationLossModel {
         };
         let rx_w = if m.floor() == m && m <= f64::from(u32::MAX) {
             let v = self.erlang.as_mut().ok_or_else(|| unbound("Erlang"))?;
-            draw(v, Distribution::Erlang { k: m as u32, lambda: scale })
+            v.erlang(m as u32, scale)
         } else {
             let v = self.gamma.as_mut().ok_or_else(|| unbound("Gamma"))?;
-            draw(v, Distribution::Gamma { alpha: m, beta: scale })
+            v.gamma(m, scale)
         };
         Ok(10.0 * rx_w.log10() + 30.0)
     }
