@@ -300,6 +300,25 @@ fn drone_server_survives_malformed_payloads() {
 }
 
 #[test]
+fn payload_fields_are_read_as_a_json_tree_would_give_them() {
+    // The last of repeated keys counts; mistyped optional fields are absent; trailing junk is
+    // not JSON; arrays and scalars are JSON but not objects.
+    let f =
+        TelemetryFields::parse(br#"{"cmd":"x","sn":"7","cmd":"UPDATE","sn":3,"id":-1,"z":[{}]}"#).unwrap();
+    assert_eq!((f.cmd.as_str(), f.sn, f.id), ("UPDATE", Some(3), None));
+    assert!(matches!(TelemetryFields::parse(br#"{"cmd":"HELLO"} x"#), Err(MalformedPayload::NotJson(_))));
+    for junk in [&br#"["cmd","HELLO"]"#[..], b"\"HELLO\"", b"null", b"-2.5", b"true"] {
+        assert_eq!(TelemetryFields::parse(junk), Err(MalformedPayload::NotAnObject), "{junk:?}");
+    }
+    let f = TelemetryFields::parse(br#" {"gps":{"lat":1,"lon":2,"alt":3,"vel":[4,5,6]},"cmd":"HELLO"} "#)
+        .unwrap();
+    assert_eq!(
+        (f.position, f.velocity),
+        (Some(Vector::new(1.0, 2.0, 3.0)), Some(Vector::new(4.0, 5.0, 6.0)))
+    );
+}
+
+#[test]
 fn drone_payload_parser_never_panics_and_names_the_problem() {
     let cases: [(&[u8], Option<MalformedPayload>); 6] = [
         (b"{", None),

@@ -145,11 +145,101 @@ pub struct TelemetryMessage {
 impl TelemetryMessage {
     /// Parses a payload; never panics, whatever the bytes.
     pub fn parse(bytes: &[u8]) -> Result<TelemetryMessage, MalformedPayload> {
-        let v: Value = serde_json::from_slice(bytes).map_err(|e| MalformedPayload::NotJson(e.to_string()))?;
-        let o = v.as_object().ok_or(MalformedPayload::NotAnObject)?;
-        let cmd = o.get("cmd").and_then(Value::as_str).ok_or(MalformedPayload::NoCmd)?;
-        let cmd = MessageType::from_cmd(cmd).ok_or_else(|| MalformedPayload::UnknownCmd(cmd.to_owned()))?;
-        let gps = o.get("gps").and_then(Value::as_object);
+        let f = TelemetryFields::parse(bytes)?;
+        let cmd = MessageType::from_cmd(&f.cmd).ok_or(MalformedPayload::UnknownCmd(f.cmd))?;
+        Ok(TelemetryMessage { cmd, sn: f.sn, id: f.id, position: f.position, velocity: f.velocity })
+    }
+}
+
+/// The fields of a telemetry payload as written, `cmd` not yet interpreted: a JSON object
+/// with a string `cmd`; the other fields are `None` where missing or of another type (as
+/// with a JSON tree, a repeated key counts the last time).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TelemetryFields {
+    /// `cmd`.
+    pub cmd: String,
+    /// `sn`.
+    pub sn: Option<u64>,
+    /// `id`.
+    pub id: Option<u32>,
+    /// `gps.lat`, `gps.lon`, `gps.alt`.
+    pub position: Option<Vector>,
+    /// `gps.vel`.
+    pub velocity: Option<Vector>,
+}
+
+impl TelemetryFields {
+    /// Reads the object's keys one by one: only `gps` is built as a tree, the rest is skipped
+    /// unparsed. Never panics, whatever the bytes.
+    pub fn parse(bytes: &[u8]) -> Result<TelemetryFields, MalformedPayload> {
+        use serde::de::{Deserializer, IgnoredAny, MapAccess, Visitor};
+        #[derive(Default)]
+        struct Raw {
+            object: bool,
+            cmd: Option<Value>,
+            sn: Option<Value>,
+            id: Option<Value>,
+            gps: Option<Value>,
+        }
+        struct Keys;
+        impl<'de> Visitor<'de> for Keys {
+            type Value = Raw;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("any JSON value")
+            }
+            fn visit_map<M: MapAccess<'de>>(self, mut map: M) -> Result<Raw, M::Error> {
+                let mut raw = Raw { object: true, ..Raw::default() };
+                while let Some(key) = map.next_key::<std::borrow::Cow<'de, str>>()? {
+                    let slot = match key.as_ref() {
+                        "cmd" => &mut raw.cmd,
+                        "sn" => &mut raw.sn,
+                        "id" => &mut raw.id,
+                        "gps" => &mut raw.gps,
+                        _ => {
+                            map.next_value::<IgnoredAny>()?;
+                            continue;
+                        }
+                    };
+                    *slot = Some(map.next_value()?);
+                }
+                Ok(raw)
+            }
+            // Anything else is JSON but not an object.
+            fn visit_seq<S: serde::de::SeqAccess<'de>>(self, mut seq: S) -> Result<Raw, S::Error> {
+                while seq.next_element::<IgnoredAny>()?.is_some() {}
+                Ok(Raw::default())
+            }
+            fn visit_bool<E>(self, _: bool) -> Result<Raw, E> {
+                Ok(Raw::default())
+            }
+            fn visit_i64<E>(self, _: i64) -> Result<Raw, E> {
+                Ok(Raw::default())
+            }
+            fn visit_u64<E>(self, _: u64) -> Result<Raw, E> {
+                Ok(Raw::default())
+            }
+            fn visit_f64<E>(self, _: f64) -> Result<Raw, E> {
+                Ok(Raw::default())
+            }
+            fn visit_str<E>(self, _: &str) -> Result<Raw, E> {
+                Ok(Raw::default())
+            }
+            fn visit_unit<E>(self) -> Result<Raw, E> {
+                Ok(Raw::default())
+            }
+        }
+        let not_json = |e: serde_json::Error| MalformedPayload::NotJson(e.to_string());
+        let mut de = serde_json::Deserializer::from_slice(bytes);
+        let raw = (&mut de).deserialize_any(Keys).map_err(not_json)?;
+        de.end().map_err(not_json)?;
+        if !raw.object {
+            return Err(MalformedPayload::NotAnObject);
+        }
+        let cmd = match raw.cmd {
+            Some(Value::String(s)) => s,
+            _ => return Err(MalformedPayload::NoCmd),
+        };
+        let gps = raw.gps.as_ref().and_then(Value::as_object);
         let coordinate = |k: &str| gps.and_then(|g| g.get(k)).and_then(Value::as_f64);
         let position = match (coordinate("lat"), coordinate("lon"), coordinate("alt")) {
             (Some(x), Some(y), Some(z)) => Some(Vector::new(x, y, z)),
@@ -160,10 +250,10 @@ impl TelemetryMessage {
                 [x, y, z] => Some(Vector::new(x.as_f64()?, y.as_f64()?, z.as_f64()?)),
                 _ => None,
             });
-        Ok(TelemetryMessage {
+        Ok(TelemetryFields {
             cmd,
-            sn: o.get("sn").and_then(Value::as_u64),
-            id: o.get("id").and_then(Value::as_u64).and_then(|i| u32::try_from(i).ok()),
+            sn: raw.sn.as_ref().and_then(Value::as_u64),
+            id: raw.id.as_ref().and_then(Value::as_u64).and_then(|i| u32::try_from(i).ok()),
             position,
             velocity,
         })

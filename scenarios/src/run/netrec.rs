@@ -13,7 +13,7 @@
 //! received power in dBm (the reference writes 10·ln(P/1 mW), a natural logarithm).
 
 use iodsim_core::{ObjectId, Simulation, Time};
-use iodsim_models::applications::MessageType;
+use iodsim_models::applications::{MessageType, TelemetryFields};
 use iodsim_models::internet::{ipv4_of, Ipv4L3Protocol};
 use iodsim_models::network::headers::{ip_protocol, Ipv4Header, UdpHeader};
 use iodsim_models::network::{Ipv4Address, Mac48Address, Packet};
@@ -178,22 +178,9 @@ fn attach_apps(sim: &mut Simulation, rec: &Rc<RefCell<NetRecorder>>, node: Objec
 
 /// The telemetry fields of a UDP payload, if it is a JSON object with a `cmd`.
 fn telemetry(bytes: &[u8]) -> Option<(&'static str, u64, String)> {
-    /// The two fields read; the others are skipped unparsed (a `Value` tree of every payload
-    /// was most of the recorder's cost).
-    #[derive(serde::Deserialize)]
-    struct Fields<'a> {
-        #[serde(borrow)]
-        cmd: Option<std::borrow::Cow<'a, str>>,
-        sn: Option<serde_json::Value>,
-    }
-    // An object, not an array (which serde would also read into the struct).
-    if bytes.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
-        return None;
-    }
-    let f: Fields<'_> = serde_json::from_slice(bytes).ok()?;
-    let kind = MessageType::from_cmd(&f.cmd?).map_or("UNKNOWN", MessageType::as_str);
-    let sn = f.sn.as_ref().and_then(serde_json::Value::as_u64).unwrap_or(0);
-    Some((kind, sn, String::from_utf8_lossy(bytes).into_owned()))
+    let f = TelemetryFields::parse(bytes).ok()?;
+    let kind = MessageType::from_cmd(&f.cmd).map_or("UNKNOWN", MessageType::as_str);
+    Some((kind, f.sn.unwrap_or(0), String::from_utf8_lossy(bytes).into_owned()))
 }
 
 /// A packet with its IPv4 header, as the IPv4 traces give it: the transfer it is, if any.
