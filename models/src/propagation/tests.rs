@@ -466,8 +466,9 @@ fn hybrid_indoor_links_add_walls_and_height_gain() {
 
 #[test]
 fn hybrid_loss_is_never_negative_and_heights_are_checked() {
-    // Two outdoor nodes 1 m apart at 2160 MHz: ITU-R LoS gives a small loss; the hybrid model
-    // floors at 0 whatever the sub-model says.
+    // Two nodes 1 cm apart in one room at 2160 MHz: ITU-R P.1238 gives −17.3 dB of "loss" (a
+    // gain) in this building; the hybrid model floors it at 0.
+    assert_eq!(hybrid_loss(2160e6, [10.0, 10.0, 1.0], [10.01, 10.0, 1.0]), 0.0);
     assert!(hybrid_loss(2160e6, [100.0, 100.0, 1.0], [100.5, 100.0, 1.0]) >= 0.0);
     let mut sim = Simulation::new();
     let m = model(&mut sim, "ns3::HybridBuildingsPropagationLossModel", &[]);
@@ -553,7 +554,11 @@ fn oh_buildings_adds_walls_to_okumura_hata() {
     close(-calc_rx_power(&mut sim, m, 0.0, inside, out).unwrap(), oh + 7.0, 1e-9);
     close(-calc_rx_power(&mut sim, m, 0.0, inside, inside2).unwrap(), 10.0, 1e-9); // 2 internal walls
     let oh_far = hata(2160.0, "Urban", "Large", 1.5, 1.5, d([10.0, 10.0, 1.5], [2010.0, 10.0, 1.5]));
-    close(-calc_rx_power(&mut sim, m, 0.0, inside, far).unwrap(), (oh_far + 19.0).max(0.0), 1e-9);
+    close(-calc_rx_power(&mut sim, m, 0.0, inside, far).unwrap(), oh_far + 19.0, 1e-9);
+    // 1 cm apart outdoors, Okumura-Hata's distance term goes far below zero: floored at 0.
+    let out2 = node(&mut sim, 1000.01, 10.0, 30.0);
+    assert!(hata(2160.0, "Urban", "Large", 30.0, 30.0, 1e-5) < 0.0);
+    assert_eq!(calc_rx_power(&mut sim, m, 0.0, out, out2).unwrap(), 0.0);
 }
 
 // ---- chaining ------------------------------------------------------------------------------
