@@ -8,6 +8,7 @@
 //! intends; the reference appends `PacketSize − 4` zeros after the 12-byte header, so its
 //! datagrams are `PacketSize + 8` bytes.
 
+use super::tcp_apps::{SeqTsHeader, TCP_PDU_HEADER};
 use super::{udp_socket, AppCore, Application};
 use crate::internet::{Datagram, UdpSocket};
 use crate::network::address::IPV4_ADDRESS;
@@ -16,9 +17,6 @@ use iodsim_core::registry::TypeBuilder;
 use iodsim_core::{
     register_type, AttrKind, EventId, Object, ObjectId, ObjectType, Simulation, Time, TracedCallback, Unit,
 };
-
-/// Size of the SeqTs header.
-pub const SEQ_TS_HEADER: usize = 12;
 
 /// `ns3::UdpEchoClientApplication`.
 #[derive(Debug)]
@@ -141,12 +139,10 @@ impl UdpEchoClientApplication {
     fn send_next(sim: &mut Simulation, me: ObjectId, _: u64) {
         let _ = sim.with::<UdpEchoClientApplication, _>(me, |a, sim| {
             let Some(sock) = a.socket else { return };
-            let mut bytes = Vec::with_capacity(a.size as usize);
-            bytes.extend_from_slice(&a.seq.to_be_bytes());
-            bytes.extend_from_slice(&(sim.now().as_nanos().max(0) as u64).to_be_bytes());
-            bytes.resize(a.size as usize, 0);
-            let uid = sim.extension_mut::<PacketUids>().next();
-            let packet = Packet::from_vec(uid, bytes);
+            // PacketSize bytes in all: the header, then zeros (virtual: they cost no memory).
+            let mut packet =
+                Packet::zeros(sim.extension_mut::<PacketUids>(), a.size as usize - TCP_PDU_HEADER);
+            packet.push_header(&SeqTsHeader::now(sim, a.seq));
             a.tx.fire(sim.now(), &packet);
             match UdpSocket::send(sim, sock, packet) {
                 Ok(_) => a.seq += 1,
@@ -160,11 +156,7 @@ impl UdpEchoClientApplication {
 
     fn on_echo(sim: &mut Simulation, me: ObjectId, d: Datagram) {
         let now = sim.now();
-        let bytes = d.packet.to_bytes();
-        let sent = bytes
-            .get(4..12)
-            .and_then(|b| b.try_into().ok())
-            .map(|b| Time::from_nanos(u64::from_be_bytes(b) as i64));
+        let sent = d.packet.peek_header::<SeqTsHeader>().ok().map(|h| h.created);
         if let Ok(a) = sim.get_mut::<UdpEchoClientApplication>(me) {
             a.echoes += 1;
             let rtt = sent.map_or(Time::ZERO, |s| now - s);

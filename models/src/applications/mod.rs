@@ -25,12 +25,12 @@ pub use drone_client::{
 };
 pub use drone_server::{ClientRecord, DroneServerApplication};
 pub use echo::{UdpEchoClient, UdpEchoServer};
-pub use iod_echo::{UdpEchoClientApplication, SEQ_TS_HEADER};
+pub use iod_echo::UdpEchoClientApplication;
 pub use nat_app::NatApplication;
 pub use onoff::OnOffApplication;
 pub use sink::{PacketSink, SinkProtocol};
 pub use tcp_apps::{
-    parse_tcp_pdu, tcp_pdu, TcpClientServerApplication, TcpEchoServerApplication, TcpEndpoint,
+    tcp_pdu, SeqTsHeader, TcpClientServerApplication, TcpEchoServerApplication, TcpEndpoint,
     TcpStorageClientApplication, TcpStubClientApplication, TCP_PDU_HEADER,
 };
 

@@ -18,6 +18,7 @@
 use super::{AppCore, Application};
 use crate::internet::{TcpClose, TcpFailure, TcpSocket, TcpSocketError};
 use crate::network::address::IPV4_ADDRESS;
+use crate::network::headers::{Header, HeaderError};
 use crate::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
 use crate::peripherals::StoragePeripheral;
 use iodsim_core::registry::TypeBuilder;
@@ -30,11 +31,42 @@ use std::collections::VecDeque;
 /// Size of the client PDU header.
 pub const TCP_PDU_HEADER: usize = 12;
 
+/// The 12-byte header in front of the reference's echo and TCP client payloads (ns-3's
+/// `SeqTsHeader`): a sequence number and the creation time in nanoseconds, big-endian.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SeqTsHeader {
+    /// Sequence number.
+    pub seq: u32,
+    /// When the payload was created.
+    pub created: Time,
+}
+
+impl SeqTsHeader {
+    /// The header of payload `seq` created now.
+    pub fn now(sim: &Simulation, seq: u32) -> SeqTsHeader {
+        SeqTsHeader { seq, created: sim.now() }
+    }
+}
+
+impl Header for SeqTsHeader {
+    fn serialized_size(&self) -> usize {
+        TCP_PDU_HEADER
+    }
+    fn serialize(&self, b: &mut [u8]) {
+        b[..4].copy_from_slice(&self.seq.to_be_bytes());
+        b[4..12].copy_from_slice(&(self.created.as_nanos().max(0) as u64).to_be_bytes());
+    }
+    fn deserialize(b: &[u8]) -> Result<(Self, usize), HeaderError> {
+        HeaderError::need("SeqTsHeader", TCP_PDU_HEADER, b)?;
+        let seq = u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+        let t = u64::from_be_bytes(b[4..12].try_into().expect("8 bytes"));
+        Ok((SeqTsHeader { seq, created: Time::from_nanos(t as i64) }, TCP_PDU_HEADER))
+    }
+}
+
 /// A client PDU: the header and `payload` bytes of the counter pattern.
 pub fn tcp_pdu(sim: &mut Simulation, seq: u32, payload: usize) -> Packet {
-    let mut bytes = Vec::with_capacity(TCP_PDU_HEADER + payload);
-    bytes.extend_from_slice(&seq.to_be_bytes());
-    bytes.extend_from_slice(&(sim.now().as_nanos().max(0) as u64).to_be_bytes());
+    let mut bytes = Vec::with_capacity(payload);
     for i in 0..payload / 2 {
         bytes.extend_from_slice(&(i as u16).to_le_bytes());
     }
@@ -42,14 +74,9 @@ pub fn tcp_pdu(sim: &mut Simulation, seq: u32, payload: usize) -> Packet {
         bytes.push(0);
     }
     let uid = sim.extension_mut::<PacketUids>().next();
-    Packet::from_vec(uid, bytes)
-}
-
-/// Reads the (sequence number, creation time) of a client PDU.
-pub fn parse_tcp_pdu(bytes: &[u8]) -> Option<(u32, Time)> {
-    let seq = u32::from_be_bytes(bytes.get(0..4)?.try_into().ok()?);
-    let t = u64::from_be_bytes(bytes.get(4..12)?.try_into().ok()?);
-    Some((seq, Time::from_nanos(t as i64)))
+    let mut p = Packet::from_vec(uid, bytes);
+    p.push_header(&SeqTsHeader::now(sim, seq));
+    p
 }
 
 /// What the TCP applications share (ns-3's `ns3::TcpClientServerApplication`): the address and

@@ -99,10 +99,8 @@ pub struct NetRecorder {
 
 /// The (sequence number, creation time) of a packet starting with the 12-byte header.
 fn seq_ts(p: &Packet) -> Option<(u32, Time)> {
-    let mut head = [0u8; 12];
-    let bytes = p.to_bytes();
-    head.copy_from_slice(bytes.get(..12)?);
-    iodsim_models::applications::parse_tcp_pdu(&head)
+    let h = p.peek_header::<iodsim_models::applications::SeqTsHeader>().ok()?;
+    Some((h.seq, h.created))
 }
 
 /// Connects to the Tx/Rx traces of the non-telemetry IoD applications of `node`.

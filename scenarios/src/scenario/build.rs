@@ -161,7 +161,7 @@ pub fn build(doc: &Value, file: &Path, options: Options) -> Result<Scenario, Sce
     let remotes = b.remotes.clone();
     b.backbone = b.stacks.backbone(&mut b.sim, &remotes);
     for (i, r) in b.d.array(doc, "", "remotes", false).iter().enumerate() {
-        b.remote(r, &format!("/remotes/{i}"));
+        b.remote(i, r, &format!("/remotes/{i}"));
     }
     let Builder { d, stacks, backbone, mut sim, drones, zsps, remotes, mut energy } = b;
     energy.resize(drones.len(), None);
@@ -486,7 +486,7 @@ impl Builder {
         }
     }
 
-    fn remote(&mut self, r: &Value, at: &str) {
+    fn remote(&mut self, index: usize, r: &Value, at: &str) {
         match self.d.member(r, at, "networkLayer", true) {
             Some(v) if v.as_u64().is_some() => {}
             Some(v) => self.d.error(
@@ -496,7 +496,6 @@ impl Builder {
             None => {}
         }
         if self.d.member(r, at, "applications", true).is_some() {
-            let index = at.rsplit('/').next().and_then(|i| i.parse::<usize>().ok()).unwrap_or(0);
             let node = self.remotes[index];
             self.applications(node, r, at);
         }
