@@ -69,7 +69,7 @@ pub fn push_seconds_text(out: &mut String, time: Time) {
                 let _ = write!(out, ".{frac:0width$}");
             }
         }
-        None => out.push_str(&format_g6(time.as_secs_f64())),
+        None => push_g6(out, time.as_secs_f64()),
     }
 }
 
@@ -115,30 +115,46 @@ fn seconds_fast(ns: i64) -> Option<(i64, i64, usize)> {
 /// chosen by the exponent, trailing zeros dropped). One exact formatting gives the digits of
 /// both styles; whole numbers below 10⁶ print without any.
 pub fn format_g6(v: f64) -> String {
+    let mut out = String::with_capacity(16);
+    push_g6(&mut out, v);
+    out
+}
+
+/// [`format_g6`] appended to `out`, without allocating.
+pub fn push_g6(out: &mut String, v: f64) {
+    use std::fmt::Write as _;
     if !v.is_finite() {
-        let text = if v.is_nan() {
+        out.push_str(if v.is_nan() {
             "nan"
         } else if v > 0.0 {
             "inf"
         } else {
             "-inf"
-        };
-        return text.into();
+        });
+        return;
     }
     if v == 0.0 {
-        return "0".into();
+        out.push('0');
+        return;
     }
     if v.fract() == 0.0 && v.abs() < 1e6 {
-        return (v as i64).to_string();
+        let _ = write!(out, "{}", v as i64);
+        return;
     }
-    let sci = format!("{:.5e}", v.abs());
+    // Six significant digits exactly rounded, `d.ddddde±x`, into a stack buffer.
+    let mut sci = StackText::<32>::default();
+    let _ = write!(sci, "{:.5e}", v.abs());
+    let sci = sci.as_str();
     let (mantissa, exp) = sci.split_once('e').expect("scientific format has an exponent");
     let exp: i32 = exp.parse().expect("integer exponent");
-    let digits: Vec<u8> = mantissa.bytes().filter(u8::is_ascii_digit).collect();
-    let mut out = String::with_capacity(16);
+    let mut digits = [0u8; 6];
+    for (d, c) in digits.iter_mut().zip(mantissa.bytes().filter(u8::is_ascii_digit)) {
+        *d = c;
+    }
     if v < 0.0 {
         out.push('-');
     }
+    // `int` then `.frac` without its trailing zeros (no point if nothing is left).
     let push_trimmed = |out: &mut String, int: &[u8], frac: &[u8]| {
         out.extend(int.iter().map(|&d| d as char));
         let frac = &frac[..frac.iter().rposition(|&d| d != b'0').map_or(0, |i| i + 1)];
@@ -148,22 +164,45 @@ pub fn format_g6(v: f64) -> String {
         }
     };
     if !(-4..6).contains(&exp) {
-        push_trimmed(&mut out, &digits[..1], &digits[1..]);
-        out.push('e');
-        out.push(if exp < 0 { '-' } else { '+' });
-        if exp.abs() < 10 {
-            out.push('0');
-        }
-        out.push_str(&exp.abs().to_string());
+        push_trimmed(out, &digits[..1], &digits[1..]);
+        let _ = write!(out, "e{}{:02}", if exp < 0 { '-' } else { '+' }, exp.abs());
     } else if exp >= 0 {
         let split = exp as usize + 1;
-        push_trimmed(&mut out, &digits[..split], &digits[split..]);
+        push_trimmed(out, &digits[..split], &digits[split..]);
     } else {
-        let mut frac = vec![b'0'; (-exp - 1) as usize];
-        frac.extend_from_slice(&digits);
-        push_trimmed(&mut out, b"0", &frac);
+        // 0.000ddddd: at most three zeros after the point, then the six digits.
+        let mut frac = [b'0'; 9];
+        let zeros = (-exp - 1) as usize;
+        frac[zeros..zeros + 6].copy_from_slice(&digits);
+        push_trimmed(out, b"0", &frac[..zeros + 6]);
     }
-    out
+}
+
+/// A fixed-capacity text buffer for formatting short numbers without allocating.
+struct StackText<const N: usize> {
+    bytes: [u8; N],
+    len: usize,
+}
+
+impl<const N: usize> StackText<N> {
+    fn as_str(&self) -> &str {
+        std::str::from_utf8(&self.bytes[..self.len]).expect("only str was written")
+    }
+}
+
+impl<const N: usize> Default for StackText<N> {
+    fn default() -> Self {
+        StackText { bytes: [0; N], len: 0 }
+    }
+}
+
+impl<const N: usize> std::fmt::Write for StackText<N> {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        let end = self.len + s.len();
+        self.bytes.get_mut(self.len..end).ok_or(std::fmt::Error)?.copy_from_slice(s.as_bytes());
+        self.len = end;
+        Ok(())
+    }
 }
 
 /// What a packet starts with, for [`packet_summary`].

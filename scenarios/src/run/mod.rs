@@ -6,6 +6,7 @@ mod record;
 mod report;
 mod results;
 mod routing;
+mod xml;
 
 pub use record::{Recorder, Sample, StateChange};
 pub use report::cpp_default;
@@ -74,26 +75,54 @@ pub fn run(mut s: Scenario, options: &RunOptions) -> std::io::Result<RunSummary>
     let log = progress.borrow_mut().finish(&ctime(&chrono::Local::now()));
     write_atomic(&dir, "progress.log", &log)?;
     let rec = recorder.borrow();
-    write_atomic(&dir, "trajectory.csv", report::trajectory_csv(&rec).as_bytes())?;
-    write_atomic(&dir, "energy.csv", report::energy_csv(&rec).as_bytes())?;
-    write_atomic(&dir, "peripheral_states.csv", report::peripheral_states_csv(&rec).as_bytes())?;
+    let changes = rec.state_changes.borrow();
     let names = entity_names(&s);
     let net = net.borrow();
-    write_atomic(&dir, "transfers.csv", report::transfers_csv(&net, &names).as_bytes())?;
-    write_atomic(&dir, "rssi.csv", report::rssi_csv(&s.sim, &net, &names).as_bytes())?;
-    write_atomic(&dir, "app_packets.csv", report::app_packets_csv(&net).as_bytes())?;
-    if s.log_on_file {
-        let facts =
-            report::RunFacts { scenario: &s.name, executed_at: &stamp, real_seconds: wall_seconds as u64 };
-        let xml = report::summary_xml(&s.sim, &rec, &net, &s.drones, &s.zsps, &s.remotes, &facts)?;
-        write_atomic(&dir, "summary.xml", &xml)?;
-    }
+    let (samples, changes, net_data) = (&rec.samples[..], &changes[..], &*net);
+    std::thread::scope(|scope| {
+        // The CSV files need only recorded data: a second thread writes them while this one
+        // (the simulation's) writes what needs the simulation's objects.
+        let csvs = scope.spawn(|| write_csv_files(&dir, samples, changes, net_data, &names));
+        write_atomic(&dir, "rssi.csv", report::rssi_csv(&s.sim, &net, &names).as_bytes())?;
+        let xml = if s.log_on_file {
+            let facts = report::RunFacts {
+                scenario: &s.name,
+                executed_at: &stamp,
+                real_seconds: wall_seconds as u64,
+            };
+            Some(report::summary_xml(&s.sim, &rec, &net, &s.drones, &s.zsps, &s.remotes, &facts))
+        } else {
+            None
+        };
+        csvs.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
+        // Last: a summary.xml in the folder says every other file is complete.
+        if let Some(xml) = xml {
+            write_atomic(&dir, "summary.xml", &xml)?;
+        }
+        Ok::<_, std::io::Error>(())
+    })?;
     Ok(RunSummary {
         results: dir,
         events: s.sim.events_executed(),
         wall_seconds,
         simulated_seconds: s.sim.now().as_secs_f64(),
     })
+}
+
+/// The CSV files of the recorded samples, state changes and packets.
+fn write_csv_files(
+    dir: &Path,
+    samples: &[Vec<Sample>],
+    changes: &[StateChange],
+    net: &netrec::NetRecorder,
+    names: &[(iodsim_core::ObjectId, String)],
+) -> std::io::Result<()> {
+    write_atomic(dir, "trajectory.csv", report::trajectory_csv(samples).as_bytes())?;
+    write_atomic(dir, "energy.csv", report::energy_csv(samples).as_bytes())?;
+    write_atomic(dir, "peripheral_states.csv", report::peripheral_states_csv(changes).as_bytes())?;
+    write_atomic(dir, "transfers.csv", report::transfers_csv(net, names).as_bytes())?;
+    write_atomic(dir, "app_packets.csv", report::app_packets_csv(net).as_bytes())?;
+    Ok(())
 }
 
 /// The traces of `logOnFile`, named as the reference names them: per Wi-Fi device a radiotap

@@ -21,6 +21,7 @@ use iodsim_models::wifi::{w_to_dbm, WifiMacHeader, WifiNetDevice};
 use iodsim_models::Node;
 use std::cell::RefCell;
 use std::rc::Rc;
+use std::sync::Arc;
 
 /// One telemetry packet seen by an entity's IPv4 layer.
 #[derive(Clone, Debug)]
@@ -43,8 +44,8 @@ pub struct Transfer {
     pub destination: Ipv4Address,
     /// `sn` of the payload.
     pub sn: u64,
-    /// The payload text.
-    pub payload: String,
+    /// The payload text (shared by the transmission and its receptions).
+    pub payload: Arc<str>,
 }
 
 /// One RSSI sample of a Wi-Fi device.
@@ -95,6 +96,39 @@ pub struct NetRecorder {
     pub entities: Vec<(ObjectId, EntityRecord)>,
     /// Packets of the UDP echo and TCP applications, in time order.
     pub app_packets: Vec<AppPacket>,
+    /// The payloads read last.
+    memo: PayloadMemo,
+}
+
+/// The telemetry fields of the last few UDP payloads read, by packet uid: a packet is seen by
+/// the sender's IPv4 layer and then by each receiver's, with few others in between, and its
+/// payload is read once (the bytes are compared, so a reused uid cannot give a wrong answer).
+#[derive(Debug, Default)]
+struct PayloadMemo {
+    entries: Vec<(u64, Vec<u8>, Option<Telemetry>)>,
+    next: usize,
+}
+
+/// What a transfer records of a telemetry payload: type, `sn` and the text.
+type Telemetry = (&'static str, u64, Arc<str>);
+
+impl PayloadMemo {
+    const SLOTS: usize = 8;
+
+    fn telemetry(&mut self, uid: u64, bytes: &[u8]) -> Option<Telemetry> {
+        if let Some((_, _, t)) = self.entries.iter().find(|(u, b, _)| *u == uid && b == bytes) {
+            return t.clone();
+        }
+        let t = telemetry(bytes);
+        let entry = (uid, bytes.to_vec(), t.clone());
+        if self.entries.len() < Self::SLOTS {
+            self.entries.push(entry);
+        } else {
+            self.entries[self.next] = entry;
+            self.next = (self.next + 1) % Self::SLOTS;
+        }
+        t
+    }
 }
 
 /// The (sequence number, creation time) of a packet starting with the 12-byte header.
@@ -175,15 +209,16 @@ fn attach_apps(sim: &mut Simulation, rec: &Rc<RefCell<NetRecorder>>, node: Objec
 }
 
 /// The telemetry fields of a UDP payload, if it is a JSON object with a `cmd`.
-fn telemetry(bytes: &[u8]) -> Option<(&'static str, u64, String)> {
+fn telemetry(bytes: &[u8]) -> Option<Telemetry> {
     let f = TelemetryFields::parse(bytes).ok()?;
     let kind = MessageType::from_cmd(&f.cmd).map_or("UNKNOWN", MessageType::as_str);
-    Some((kind, f.sn.unwrap_or(0), String::from_utf8_lossy(bytes).into_owned()))
+    Some((kind, f.sn.unwrap_or(0), String::from_utf8_lossy(bytes).into()))
 }
 
 /// A packet with its IPv4 header, as the IPv4 traces give it: the transfer it is, if any.
 /// `locals` are the node's (interface, address) pairs.
 fn transfer_of(
+    memo: &mut PayloadMemo,
     p: &Packet,
     node_id: u32,
     locals: &[(u32, Ipv4Address)],
@@ -197,7 +232,7 @@ fn transfer_of(
     }
     p.pop_header::<UdpHeader>().ok()?;
     let bytes = p.to_bytes();
-    let (kind, sn, payload) = telemetry(&bytes)?;
+    let (kind, sn, payload) = memo.telemetry(p.uid(), &bytes)?;
     let local = if tx { ip.source } else { ip.destination };
     let iface = locals.iter().find(|(_, a)| *a == local).map_or(-1, |(i, _)| i64::from(*i));
     Some(Transfer {
@@ -220,6 +255,7 @@ impl NetRecorder {
         let rec = Rc::new(RefCell::new(NetRecorder {
             entities: entities.iter().map(|&n| (n, EntityRecord::default())).collect(),
             app_packets: Vec::new(),
+            memo: PayloadMemo::default(),
         }));
         for (k, &node) in entities.iter().enumerate() {
             let Ok(node_id) = sim.get_as::<Node>(node).map(Node::id) else { continue };
@@ -234,8 +270,9 @@ impl NetRecorder {
                     let locals = locals.clone();
                     let path = format!("/NodeList/{node_id}/$ns3::Ipv4L3Protocol/{source}");
                     let _ = sim.config().connect_without_context(&path, move |t, (p, _): &(Packet, u32)| {
-                        if let Some(tr) = transfer_of(p, node_id, &locals, tx, t) {
-                            r.borrow_mut().entities[k].1.transfers.push(tr);
+                        let mut r = r.borrow_mut();
+                        if let Some(tr) = transfer_of(&mut r.memo, p, node_id, &locals, tx, t) {
+                            r.entities[k].1.transfers.push(tr);
                         }
                     });
                 }

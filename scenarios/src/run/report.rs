@@ -2,11 +2,12 @@
 //! a researcher reads without parsing it.
 
 use super::netrec::{interfaces, NetRecorder, Rssi, Transfer};
-use super::record::{Recorder, Sample};
+use super::record::{Recorder, Sample, StateChange};
+use super::xml::XmlWriter;
 use iodsim_core::attribute::Vector;
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::mobility::MobilityModel;
-use iodsim_models::network::ascii::seconds_text;
+use iodsim_models::network::ascii::{push_g6, push_seconds_text, seconds_text};
 use iodsim_models::network::Ipv4Address;
 use iodsim_models::peripherals::{
     DronePeripheral, DronePeripheralContainer, InputPeripheral, StoragePeripheral,
@@ -15,10 +16,7 @@ use iodsim_models::wifi::{WifiMac, WifiNetDevice, WifiRemoteStationManager, Yans
 use iodsim_models::world::{
     region_status, Building, InterestRegion, RegionStatus, BUILDING_LIST, INTEREST_REGION_LIST,
 };
-use quick_xml::events::{BytesDecl, BytesText, Event};
-use quick_xml::Writer;
 use std::fmt::Write as _;
-use std::io;
 
 /// Wall-clock facts of the run (the only fields that differ between identical runs).
 pub struct RunFacts<'a> {
@@ -36,30 +34,6 @@ pub fn cpp_default(v: f64) -> String {
     iodsim_models::network::ascii::format_g6(v)
 }
 
-type Xml = Writer<Vec<u8>>;
-
-fn open(w: &mut Xml, name: &str, attrs: &[(&str, &str)]) -> io::Result<()> {
-    let mut e = quick_xml::events::BytesStart::new(name);
-    for (k, v) in attrs {
-        e.push_attribute((*k, *v));
-    }
-    w.write_event(Event::Start(e)).map_err(io::Error::other)
-}
-
-fn close(w: &mut Xml, name: &str) -> io::Result<()> {
-    w.write_event(Event::End(quick_xml::events::BytesEnd::new(name))).map_err(io::Error::other)
-}
-
-fn leaf(w: &mut Xml, name: &str, text: &str) -> io::Result<()> {
-    open(w, name, &[])?;
-    w.write_event(Event::Text(BytesText::new(text))).map_err(io::Error::other)?;
-    close(w, name)
-}
-
-fn empty(w: &mut Xml, name: &str) -> io::Result<()> {
-    w.write_event(Event::Empty(quick_xml::events::BytesStart::new(name))).map_err(io::Error::other)
-}
-
 fn six_decimals(values: &[f64]) -> String {
     let parts: Vec<String> = values.iter().map(|v| format!("{v:.6}")).collect();
     format!("[{}]", parts.join(", "))
@@ -74,33 +48,31 @@ pub fn summary_xml(
     zsps: &[ObjectId],
     remotes: &[ObjectId],
     facts: &RunFacts<'_>,
-) -> io::Result<Vec<u8>> {
-    let mut w = Writer::new_with_indent(Vec::new(), b' ', 1);
-    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None))).map_err(io::Error::other)?;
-    w.write_event(Event::Comment(BytesText::new("IoD_Sim Report Summary"))).map_err(io::Error::other)?;
-    open(&mut w, "simulation", &[("scenario", facts.scenario), ("executedAt", facts.executed_at)])?;
-    open(&mut w, "duration", &[])?;
-    leaf(&mut w, "real", &facts.real_seconds.to_string())?;
+) -> Vec<u8> {
+    let mut w = XmlWriter::new("IoD_Sim Report Summary");
+    w.open("simulation", &[("scenario", facts.scenario), ("executedAt", facts.executed_at)]);
+    w.open("duration", &[]);
+    w.leaf_plain("real", facts.real_seconds);
     // Seconds from the integer nanoseconds: the text `%g` gives for them (tested in models).
-    leaf(&mut w, "virtual", &seconds_text(sim.now()))?;
-    close(&mut w, "duration")?;
-    world(&mut w, sim)?;
-    open(&mut w, "ZSPs", &[])?;
+    w.leaf("virtual", &seconds_text(sim.now()));
+    w.close("duration");
+    world(&mut w, sim);
+    w.open("ZSPs", &[]);
     for &z in zsps {
-        open(&mut w, "ZSP", &[])?;
+        w.open("ZSP", &[]);
         let p = sim
             .find_aggregate::<dyn MobilityModel>(z)
             .and_then(|m| sim.get_as::<dyn MobilityModel>(m).ok())
             .map_or(Vector::zeros(), |m| m.position(Time::ZERO));
-        position(&mut w, &p, Time::ZERO, None)?;
-        traffic(&mut w, sim, z, net)?;
-        close(&mut w, "ZSP")?;
+        position(&mut w, &p, Time::ZERO, None);
+        traffic(&mut w, sim, z, net);
+        w.close("ZSP");
     }
-    close(&mut w, "ZSPs")?;
-    open(&mut w, "Drones", &[])?;
+    w.close("ZSPs");
+    w.open("Drones", &[]);
     for (i, &d) in drones.iter().enumerate() {
-        open(&mut w, "Drone", &[])?;
-        open(&mut w, "trajectory", &[])?;
+        w.open("Drone", &[]);
+        w.open("trajectory", &[]);
         let regions = !sim.root(INTEREST_REGION_LIST).is_empty();
         let mut last: Option<Vector> = None;
         for s in &rec.samples[i] {
@@ -112,225 +84,226 @@ pub fn summary_xml(
                 RegionStatus::Inside(k) => k as i64,
                 _ => -1,
             });
-            position(&mut w, &s.position, s.t, roi)?;
+            position(&mut w, &s.position, s.t, roi);
         }
-        close(&mut w, "trajectory")?;
-        peripherals(&mut w, sim, d)?;
-        traffic(&mut w, sim, d, net)?;
-        close(&mut w, "Drone")?;
+        w.close("trajectory");
+        peripherals(&mut w, sim, d);
+        traffic(&mut w, sim, d, net);
+        w.close("Drone");
     }
-    close(&mut w, "Drones")?;
-    open(&mut w, "Remotes", &[])?;
+    w.close("Drones");
+    w.open("Remotes", &[]);
     for &r in remotes {
-        open(&mut w, "Remote", &[])?;
-        traffic(&mut w, sim, r, net)?;
-        close(&mut w, "Remote")?;
+        w.open("Remote", &[]);
+        traffic(&mut w, sim, r, net);
+        w.close("Remote");
     }
-    close(&mut w, "Remotes")?;
-    close(&mut w, "simulation")?;
-    let mut out = w.into_inner();
-    out.push(b'\n');
-    Ok(out)
+    w.close("Remotes");
+    w.close("simulation");
+    w.finish()
 }
 
-fn world(w: &mut Xml, sim: &Simulation) -> io::Result<()> {
-    open(w, "World", &[])?;
+fn world(w: &mut XmlWriter, sim: &Simulation) {
+    w.open("World", &[]);
     let buildings = sim.root(BUILDING_LIST);
     if buildings.is_empty() {
-        empty(w, "Buildings")?;
+        w.empty("Buildings", &[]);
     } else {
-        open(w, "Buildings", &[])?;
+        w.open("Buildings", &[]);
         for (i, &b) in buildings.iter().enumerate() {
             let Ok(b) = sim.get::<Building>(b) else { continue };
-            open(w, "Building", &[("id", &i.to_string())])?;
-            leaf(w, "Boundaries", &six_decimals(&b.bounds().to_array()))?;
-            leaf(w, "BuildingType", &(b.building_type() as u8).to_string())?;
-            leaf(w, "WallsType", &(b.walls() as u8).to_string())?;
-            leaf(w, "Floors", &b.floors().to_string())?;
+            w.open("Building", &[("id", &i.to_string())]);
+            w.leaf("Boundaries", &six_decimals(&b.bounds().to_array()));
+            w.leaf_plain("BuildingType", b.building_type() as u8);
+            w.leaf_plain("WallsType", b.walls() as u8);
+            w.leaf_plain("Floors", b.floors());
             let (rx, ry) = b.rooms();
-            leaf(w, "Rooms", &format!("[{rx},{ry}]"))?;
-            close(w, "Building")?;
+            w.leaf("Rooms", &format!("[{rx},{ry}]"));
+            w.close("Building");
         }
-        close(w, "Buildings")?;
+        w.close("Buildings");
     }
     let regions = sim.root(INTEREST_REGION_LIST);
     if regions.is_empty() {
-        empty(w, "InterestRegions")?;
+        w.empty("InterestRegions", &[]);
     } else {
-        open(w, "InterestRegions", &[])?;
+        w.open("InterestRegions", &[]);
         for (i, &r) in regions.iter().enumerate() {
             let Ok(r) = sim.get::<InterestRegion>(r) else { continue };
-            open(w, "Boundaries", &[("id", &i.to_string())])?;
-            w.write_event(Event::Text(BytesText::new(&six_decimals(&r.bounds().to_array()))))
-                .map_err(io::Error::other)?;
-            close(w, "Boundaries")?;
+            w.open("Boundaries", &[("id", &i.to_string())]);
+            w.text(&six_decimals(&r.bounds().to_array()));
+            w.close("Boundaries");
         }
-        close(w, "InterestRegions")?;
+        w.close("InterestRegions");
     }
-    close(w, "World")
+    w.close("World")
 }
 
-fn position(w: &mut Xml, p: &Vector, t: Time, roi: Option<i64>) -> io::Result<()> {
-    open(w, "position", &[])?;
-    leaf(w, "x", &cpp_default(p.x))?;
-    leaf(w, "y", &cpp_default(p.y))?;
-    leaf(w, "z", &cpp_default(p.z))?;
-    leaf(w, "t", &t.as_nanos().to_string())?;
+fn position(w: &mut XmlWriter, p: &Vector, t: Time, roi: Option<i64>) {
+    w.open("position", &[]);
+    w.leaf_with("x", |out| push_g6(out, p.x));
+    w.leaf_with("y", |out| push_g6(out, p.y));
+    w.leaf_with("z", |out| push_g6(out, p.z));
+    w.leaf_plain("t", t.as_nanos());
     if let Some(r) = roi {
-        leaf(w, "RoI", &r.to_string())?;
+        w.leaf_plain("RoI", r);
     }
-    close(w, "position")
+    w.close("position")
 }
 
-fn peripherals(w: &mut Xml, sim: &Simulation, drone: ObjectId) -> io::Result<()> {
+fn peripherals(w: &mut XmlWriter, sim: &Simulation, drone: ObjectId) {
     let list = sim
         .find_aggregate::<DronePeripheralContainer>(drone)
         .and_then(|c| sim.get::<DronePeripheralContainer>(c).ok())
         .map(|c| c.peripherals().to_vec())
         .unwrap_or_default();
     if list.is_empty() {
-        return empty(w, "Peripherals");
+        return w.empty("Peripherals", &[]);
     }
-    open(w, "Peripherals", &[])?;
+    w.open("Peripherals", &[]);
     for p in list {
         let (Ok(t), Ok(base)) = (sim.type_of(p), sim.get_as::<DronePeripheral>(p)) else { continue };
-        open(w, "peripheral", &[])?;
-        leaf(w, "typeID", t.name)?;
-        open(w, "PowerConsumptionStates", &[])?;
+        w.open("peripheral", &[]);
+        w.leaf("typeID", t.name);
+        w.open("PowerConsumptionStates", &[]);
         for (name, v) in ["OFF", "IDLE", "ON"].iter().zip(base.power_consumption()) {
-            leaf(w, name, &format!("{v:.6}"))?;
+            w.leaf(name, &format!("{v:.6}"));
         }
-        close(w, "PowerConsumptionStates")?;
+        w.close("PowerConsumptionStates");
         if !base.roi_trigger().is_empty() {
             let mut s = String::new();
             for (i, r) in base.roi_trigger().iter().enumerate() {
                 let _ = write!(s, "{}{r},", if i > 0 { " " } else { "" });
             }
-            leaf(w, "RoITrigger", &s)?;
+            w.leaf("RoITrigger", &s);
         }
         if let Ok(st) = sim.get::<StoragePeripheral>(p) {
-            leaf(w, "Capacity", &st.capacity().to_string())?;
+            w.leaf_plain("Capacity", st.capacity());
         }
         if let Ok(input) = sim.get::<InputPeripheral>(p) {
-            leaf(w, "DataRate", &format!("{:.6}", input.data_rate()))?;
-            leaf(w, "DataAcquisitionTimeInterval", &format!("{:.6}", input.interval().as_secs_f64()))?;
-            leaf(w, "HasStorage", if input.has_storage() { "true" } else { "false" })?;
+            w.leaf("DataRate", &format!("{:.6}", input.data_rate()));
+            w.leaf("DataAcquisitionTimeInterval", &format!("{:.6}", input.interval().as_secs_f64()));
+            w.leaf("HasStorage", if input.has_storage() { "true" } else { "false" });
         }
-        close(w, "peripheral")?;
+        w.close("peripheral");
     }
-    close(w, "Peripherals")
-}
-
-/// The elements `<X a="..."/>`.
-fn empty_with(w: &mut Xml, name: &str, attrs: &[(&str, &str)]) -> io::Result<()> {
-    let mut e = quick_xml::events::BytesStart::new(name);
-    for (k, v) in attrs {
-        e.push_attribute((*k, *v));
-    }
-    w.write_event(Event::Empty(e)).map_err(io::Error::other)
+    w.close("Peripherals")
 }
 
 const KINDS: [&str; 5] = ["HELLO", "HELLO_ACK", "UPDATE", "UPDATE_ACK", "UNKNOWN"];
 
-fn transfers<'a>(w: &mut Xml, name: &str, list: impl Iterator<Item = &'a Transfer>) -> io::Result<()> {
+fn transfers<'a>(w: &mut XmlWriter, name: &str, list: impl Iterator<Item = &'a Transfer>) {
     let list: Vec<&Transfer> = list.collect();
     if list.is_empty() {
-        return empty(w, name);
+        return w.empty(name, &[]);
     }
-    open(w, name, &[])?;
+    w.open(name, &[]);
+    let mut text = String::new();
     for t in list {
-        let (id, iface) = (t.node_id.to_string(), t.iface.to_string());
-        open(w, "transfer", &[("type", t.kind), ("entityid", &id), ("iface", &iface)])?;
-        leaf(w, "direction", if t.tx { "Tx" } else { "Rx" })?;
-        leaf(w, "length", &t.length.to_string())?;
-        leaf(w, "time", &t.time.as_nanos().to_string())?;
-        leaf(w, "sourceAddress", &t.source.to_string())?;
-        leaf(w, "destinationAddress", &t.destination.to_string())?;
-        leaf(w, "sequenceNumber", &t.sn.to_string())?;
-        leaf(w, "payload", &t.payload)?;
-        close(w, "transfer")?;
+        text.clear();
+        let _ = write!(text, "{}", t.node_id);
+        let id_end = text.len();
+        let _ = write!(text, "{}", t.iface);
+        let (id, iface) = text.split_at(id_end);
+        w.open("transfer", &[("type", t.kind), ("entityid", id), ("iface", iface)]);
+        w.leaf("direction", if t.tx { "Tx" } else { "Rx" });
+        w.leaf_plain("length", t.length);
+        w.leaf_plain("time", t.time.as_nanos());
+        w.leaf_plain("sourceAddress", t.source);
+        w.leaf_plain("destinationAddress", t.destination);
+        w.leaf_plain("sequenceNumber", t.sn);
+        w.leaf("payload", &t.payload);
+        w.close("transfer");
     }
-    close(w, name)
+    w.close(name)
 }
 
 /// The Wi-Fi layers of a `NetDevice` element.
-fn wifi_layers(w: &mut Xml, sim: &Simulation, dev: &WifiNetDevice, rssi: &[Rssi]) -> io::Result<()> {
+fn wifi_layers(w: &mut XmlWriter, sim: &Simulation, dev: &WifiNetDevice, rssi: &[Rssi]) {
     let phy = dev.phy().and_then(|p| sim.get::<YansWifiPhy>(p).ok());
-    open(w, "phy", &[])?;
-    leaf(w, "standard", phy.map_or("", |p| p.standard().standard().label()))?;
-    leaf(w, "frequency", &phy.map_or(0, YansWifiPhy::frequency_mhz).to_string())?;
-    leaf(w, "address", &iodsim_models::link::NetDevice::core(dev).address.to_string())?;
+    w.open("phy", &[]);
+    w.leaf("standard", phy.map_or("", |p| p.standard().standard().label()));
+    w.leaf_plain("frequency", phy.map_or(0, YansWifiPhy::frequency_mhz));
+    w.leaf_plain("address", iodsim_models::link::NetDevice::core(dev).address);
     let channel = phy.and_then(|p| p.channel()).and_then(|c| sim.get::<YansWifiChannel>(c).ok());
     let type_of = |m: Option<ObjectId>| m.and_then(|m| sim.type_of(m).ok()).map_or("", |t| t.name);
-    leaf(w, "propagationDelayModel", type_of(channel.and_then(YansWifiChannel::delay_model)))?;
-    leaf(w, "propagationLossModel", type_of(channel.and_then(YansWifiChannel::loss_model)))?;
+    w.leaf("propagationDelayModel", type_of(channel.and_then(YansWifiChannel::delay_model)));
+    w.leaf("propagationLossModel", type_of(channel.and_then(YansWifiChannel::loss_model)));
     if rssi.is_empty() {
-        empty(w, "signal")?;
+        w.empty("signal", &[]);
     } else {
-        open(w, "signal", &[])?;
+        w.open("signal", &[]);
+        let mut text = String::new();
         for r in rssi {
-            let (t, from, v) = (seconds_text(r.time), r.from.to_string(), cpp_default(r.dbm));
-            empty_with(w, "rssi", &[("time", &t), ("from", &from), ("value", &v)])?;
+            // The three attribute texts in one buffer.
+            text.clear();
+            push_seconds_text(&mut text, r.time);
+            let time_end = text.len();
+            let _ = write!(text, "{}", r.from);
+            let from_end = text.len();
+            push_g6(&mut text, r.dbm);
+            let (t, rest) = text.split_at(time_end);
+            let (from, v) = rest.split_at(from_end - time_end);
+            w.empty("rssi", &[("time", t), ("from", from), ("value", v)]);
         }
-        close(w, "signal")?;
+        w.close("signal");
     }
-    close(w, "phy")?;
-    open(w, "mac", &[])?;
+    w.close("phy");
+    w.open("mac", &[]);
     let mac = dev.mac().and_then(|m| sim.get_as::<dyn WifiMac>(m).ok());
-    leaf(w, "ssid", mac.map_or("", |m| m.mac().ssid()))?;
+    w.leaf("ssid", mac.map_or("", |m| m.mac().ssid()));
     let manager = dev.manager().and_then(|m| sim.get_as::<dyn WifiRemoteStationManager>(m).ok());
-    leaf(w, "mode", manager.map_or("", |m| m.core().default_mode().name()))?;
-    close(w, "mac")
+    w.leaf("mode", manager.map_or("", |m| m.core().default_mode().name()));
+    w.close("mac")
 }
 
 /// `NetDevices` (one per IPv4 interface), the transfers not tied to an interface, and the
 /// cumulative bytes per message type.
-fn traffic(w: &mut Xml, sim: &Simulation, node: ObjectId, net: &NetRecorder) -> io::Result<()> {
+fn traffic(w: &mut XmlWriter, sim: &Simulation, node: ObjectId, net: &NetRecorder) {
     let record = net.of(node);
     let none: Vec<Transfer> = Vec::new();
     let all = record.map_or(&none, |r| &r.transfers);
     let ifaces = interfaces(sim, node);
     if ifaces.is_empty() {
-        empty(w, "NetDevices")?;
+        w.empty("NetDevices", &[]);
     } else {
-        open(w, "NetDevices", &[])?;
+        w.open("NetDevices", &[]);
         for (i, dev, address) in ifaces {
-            open(w, "NetDevice", &[])?;
-            leaf(w, "type", sim.type_of(dev).map_or("", |t| t.name))?;
+            w.open("NetDevice", &[]);
+            w.leaf("type", sim.type_of(dev).map_or("", |t| t.name));
             let wifi = sim.get::<WifiNetDevice>(dev).ok();
             if let Some(d) = wifi {
                 let rssi =
                     record.and_then(|r| r.rssi.iter().find(|(x, _)| *x == dev)).map_or(&[][..], |(_, v)| v);
-                wifi_layers(w, sim, d, rssi)?;
+                wifi_layers(w, sim, d, rssi);
             }
-            open(w, "ipv4", &[])?;
+            w.open("ipv4", &[]);
             // The reference writes the broadcast address as the mask; this is the mask.
-            leaf(w, "address", &address.map_or(String::new(), |(a, _)| a.to_string()))?;
-            leaf(w, "subnetMask", &address.map_or(String::new(), |(_, m)| m.to_string()))?;
-            close(w, "ipv4")?;
+            w.leaf("address", &address.map_or(String::new(), |(a, _)| a.to_string()));
+            w.leaf("subnetMask", &address.map_or(String::new(), |(_, m)| m.to_string()));
+            w.close("ipv4");
             if wifi.is_some() {
-                open(w, "dcl", &[])?;
-                leaf(w, "notImplemented", "")?;
-                close(w, "dcl")?;
+                w.open("dcl", &[]);
+                w.leaf("notImplemented", "");
+                w.close("dcl");
             }
             let here = |tx: bool| all.iter().filter(move |t| t.tx == tx && t.iface == i64::from(i));
-            transfers(w, "dataTx", here(true))?;
-            transfers(w, "dataRx", here(false))?;
-            close(w, "NetDevice")?;
+            transfers(w, "dataTx", here(true));
+            transfers(w, "dataRx", here(false));
+            w.close("NetDevice");
         }
-        close(w, "NetDevices")?;
+        w.close("NetDevices");
     }
-    transfers(w, "dataTx", all.iter().filter(|t| t.tx && t.iface < 0))?;
-    transfers(w, "dataRx", all.iter().filter(|t| !t.tx && t.iface < 0))?;
+    transfers(w, "dataTx", all.iter().filter(|t| t.tx && t.iface < 0));
+    transfers(w, "dataRx", all.iter().filter(|t| !t.tx && t.iface < 0));
     for (name, tx) in [("cumulativeDataTx", true), ("cumulativeDataRx", false)] {
-        open(w, name, &[])?;
+        w.open(name, &[]);
         for kind in KINDS {
             let bytes: usize = all.iter().filter(|t| t.tx == tx && t.kind == kind).map(|t| t.length).sum();
-            leaf(w, kind, &bytes.to_string())?;
+            w.leaf_plain(kind, bytes);
         }
-        close(w, name)?;
+        w.close(name);
     }
-    Ok(())
 }
 
 /// `transfers.csv`: every telemetry packet of every entity, with its one-way delay for
@@ -410,9 +383,9 @@ pub fn rssi_csv(sim: &Simulation, net: &NetRecorder, names: &[(ObjectId, String)
 }
 
 /// `trajectory.csv`: every sample of every drone.
-pub fn trajectory_csv(rec: &Recorder) -> String {
+pub fn trajectory_csv(samples_per_drone: &[Vec<Sample>]) -> String {
     let mut out = String::from("drone,t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps\n");
-    for (i, samples) in rec.samples.iter().enumerate() {
+    for (i, samples) in samples_per_drone.iter().enumerate() {
         for s in samples {
             let (p, v) = (s.position, s.velocity);
             let _ = writeln!(out, "{i},{},{},{},{},{},{},{}", secs(s), p.x, p.y, p.z, v.x, v.y, v.z);
@@ -422,11 +395,11 @@ pub fn trajectory_csv(rec: &Recorder) -> String {
 }
 
 /// `energy.csv`: power terms and battery state of every drone with an energy model.
-pub fn energy_csv(rec: &Recorder) -> String {
+pub fn energy_csv(samples_per_drone: &[Vec<Sample>]) -> String {
     let mut out = String::from(
         "drone,t_s,p_total_W,p_level_W,p_drag_W,p_vertical_W,p_peripherals_W,remaining_J,voltage_V\n",
     );
-    for (i, samples) in rec.samples.iter().enumerate() {
+    for (i, samples) in samples_per_drone.iter().enumerate() {
         for s in samples {
             let Some(p) = s.power else { continue };
             let (e, v) = s.battery.unwrap_or((f64::NAN, f64::NAN));
@@ -446,9 +419,9 @@ pub fn energy_csv(rec: &Recorder) -> String {
 }
 
 /// `peripheral_states.csv`: every state change.
-pub fn peripheral_states_csv(rec: &Recorder) -> String {
+pub fn peripheral_states_csv(changes: &[StateChange]) -> String {
     let mut out = String::from("drone,peripheral,t_s,old_state,new_state\n");
-    for c in rec.state_changes.borrow().iter() {
+    for c in changes {
         let _ =
             writeln!(out, "{},{},{},{},{}", c.drone, c.peripheral, c.t.as_secs_f64(), c.change.0, c.change.1);
     }

@@ -1,0 +1,164 @@
+//! The indented XML writer of the report: the layout of quick-xml's indenting writer (one space
+//! per level, a leaf's text on its element's line, the XML entities for `< > & ' "`), written
+//! straight into one buffer. The report is a megabyte of small leaves; building an event and a
+//! string per leaf was most of its cost.
+
+use std::fmt::{Display, Write as _};
+
+/// An XML document being written.
+pub struct XmlWriter {
+    out: String,
+    depth: usize,
+    /// The last thing written is a leaf's text or an element on the same line: an end tag
+    /// follows without a line break.
+    inline: bool,
+}
+
+impl XmlWriter {
+    /// A document starting with the declaration and a comment.
+    pub fn new(comment: &str) -> XmlWriter {
+        let mut out = String::with_capacity(1 << 20);
+        out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!--");
+        out.push_str(comment);
+        out.push_str("-->");
+        XmlWriter { out, depth: 0, inline: false }
+    }
+
+    fn line(&mut self) {
+        self.out.push('\n');
+        for _ in 0..self.depth {
+            self.out.push(' ');
+        }
+    }
+
+    fn tag(&mut self, name: &str, attrs: &[(&str, &str)]) {
+        self.line();
+        self.out.push('<');
+        self.out.push_str(name);
+        for (k, v) in attrs {
+            let _ = write!(self.out, " {k}=\"");
+            escape_into(&mut self.out, v);
+            self.out.push('"');
+        }
+    }
+
+    /// `<name a="v"...>`, its content one level deeper.
+    pub fn open(&mut self, name: &str, attrs: &[(&str, &str)]) {
+        self.tag(name, attrs);
+        self.out.push('>');
+        self.depth += 1;
+        self.inline = false;
+    }
+
+    /// `</name>`.
+    pub fn close(&mut self, name: &str) {
+        self.depth -= 1;
+        if !self.inline {
+            self.line();
+        }
+        let _ = write!(self.out, "</{name}>");
+        self.inline = false;
+    }
+
+    /// `<name/>` or `<name a="v"/>`.
+    pub fn empty(&mut self, name: &str, attrs: &[(&str, &str)]) {
+        self.tag(name, attrs);
+        self.out.push_str("/>");
+        self.inline = false;
+    }
+
+    /// `<name>text</name>`, the text escaped.
+    pub fn leaf(&mut self, name: &str, text: &str) {
+        self.open(name, &[]);
+        escape_into(&mut self.out, text);
+        self.inline = true;
+        self.close(name);
+    }
+
+    /// `<name>value</name>` for a value whose text has no markup characters (numbers,
+    /// addresses).
+    pub fn leaf_plain(&mut self, name: &str, value: impl Display) {
+        self.open(name, &[]);
+        let _ = write!(self.out, "{value}");
+        self.inline = true;
+        self.close(name);
+    }
+
+    /// `<name>text</name>` with the text written by `f` (no markup characters).
+    pub fn leaf_with(&mut self, name: &str, f: impl FnOnce(&mut String)) {
+        self.open(name, &[]);
+        f(&mut self.out);
+        self.inline = true;
+        self.close(name);
+    }
+
+    /// Text inside the open element, escaped.
+    pub fn text(&mut self, text: &str) {
+        escape_into(&mut self.out, text);
+        self.inline = true;
+    }
+
+    /// The document, ending with a newline.
+    pub fn finish(mut self) -> Vec<u8> {
+        self.out.push('\n');
+        self.out.into_bytes()
+    }
+}
+
+fn escape_into(out: &mut String, text: &str) {
+    let mut rest = text;
+    while let Some(i) = rest.find(['<', '>', '&', '\'', '"']) {
+        out.push_str(&rest[..i]);
+        out.push_str(match rest.as_bytes()[i] {
+            b'<' => "&lt;",
+            b'>' => "&gt;",
+            b'&' => "&amp;",
+            b'\'' => "&apos;",
+            _ => "&quot;",
+        });
+        rest = &rest[i + 1..];
+    }
+    out.push_str(rest);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quick_xml::events::{BytesDecl, BytesStart, BytesText, Event};
+
+    /// The same document through quick-xml's indenting writer, event by event.
+    #[test]
+    fn writes_what_the_quick_xml_indenting_writer_writes() {
+        let mut q = quick_xml::Writer::new_with_indent(Vec::new(), b' ', 1);
+        let mut w = XmlWriter::new("c");
+        q.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None))).unwrap();
+        q.write_event(Event::Comment(BytesText::new("c"))).unwrap();
+        let mut start = BytesStart::new("a");
+        start.push_attribute(("k", "v<\"'&>"));
+        q.write_event(Event::Start(start)).unwrap();
+        w.open("a", &[("k", "v<\"'&>")]);
+        for (name, text) in [("b", "x<y & \"z\" 'q'>"), ("e", "")] {
+            q.write_event(Event::Start(BytesStart::new(name))).unwrap();
+            q.write_event(Event::Text(BytesText::new(text))).unwrap();
+            q.write_event(Event::End(BytesStart::new(name).to_end())).unwrap();
+            w.leaf(name, text);
+        }
+        q.write_event(Event::Empty(BytesStart::new("f"))).unwrap();
+        w.empty("f", &[]);
+        q.write_event(Event::Start(BytesStart::new("g"))).unwrap();
+        q.write_event(Event::Text(BytesText::new("[1, 2]"))).unwrap();
+        q.write_event(Event::End(BytesStart::new("g").to_end())).unwrap();
+        w.open("g", &[]);
+        w.text("[1, 2]");
+        w.close("g");
+        q.write_event(Event::Start(BytesStart::new("h"))).unwrap();
+        q.write_event(Event::End(BytesStart::new("h").to_end())).unwrap();
+        w.open("h", &[]);
+        w.close("h");
+        q.write_event(Event::End(BytesStart::new("a").to_end())).unwrap();
+        w.close("a");
+        let mut expected = q.into_inner();
+        expected.push(b'\n');
+        assert_eq!(String::from_utf8(w.finish()).unwrap(), String::from_utf8(expected).unwrap());
+    }
+}
