@@ -28,35 +28,53 @@ fn count(file: &Path, filter: &str) -> usize {
     String::from_utf8_lossy(&out.stdout).lines().count()
 }
 
-/// Every (element path, attribute names) of an XML document, e.g. `simulation/ZSPs/ZSP/NetDevices`.
+/// Every (element path, attribute names) of an XML document, e.g. `simulation/ZSPs/ZSP/NetDevices`,
+/// read by an XML parser (which also checks that the document is well formed and every text
+/// and attribute value unescapes).
 fn element_paths(xml: &str) -> std::collections::BTreeSet<(String, Vec<String>)> {
+    use quick_xml::events::{BytesStart, Event};
     let mut out = std::collections::BTreeSet::new();
     let mut stack: Vec<String> = Vec::new();
-    let mut rest = xml;
-    while let Some(open) = rest.find('<') {
-        let close = rest[open..].find('>').map(|c| open + c).expect("tags close");
-        let tag = &rest[open + 1..close];
-        rest = &rest[close + 1..];
-        if tag.starts_with('?') || tag.starts_with('!') {
-            continue;
-        }
-        if let Some(name) = tag.strip_prefix('/') {
-            assert_eq!(stack.pop().as_deref(), Some(name.trim()), "balanced tags");
-            continue;
-        }
-        let self_closing = tag.ends_with('/');
-        let tag = tag.trim_end_matches('/');
-        let mut parts = tag.split_whitespace();
-        let name = parts.next().unwrap_or_default().to_string();
-        let mut attrs: Vec<String> =
-            parts.filter_map(|p| p.split_once('=').map(|(k, _)| k.to_string())).collect();
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let mut element = |e: &BytesStart, stack: &[String]| {
+        let name = String::from_utf8(e.name().as_ref().to_vec()).expect("UTF-8 name");
+        let mut attrs: Vec<String> = e
+            .attributes()
+            .map(|a| {
+                let a = a.expect("well-formed attribute");
+                a.unescape_value().expect("attribute value unescapes");
+                String::from_utf8(a.key.as_ref().to_vec()).expect("UTF-8 attribute name")
+            })
+            .collect();
         attrs.sort();
         let path = stack.iter().chain(std::iter::once(&name)).cloned().collect::<Vec<_>>().join("/");
         out.insert((path, attrs));
-        if !self_closing {
-            stack.push(name);
+        name
+    };
+    loop {
+        match reader.read_event().expect("well-formed XML") {
+            Event::Start(e) => {
+                let name = element(&e, &stack);
+                stack.push(name);
+            }
+            Event::Empty(e) => {
+                element(&e, &stack);
+            }
+            Event::End(e) => {
+                assert_eq!(
+                    stack.pop().as_deref().map(str::as_bytes),
+                    Some(e.name().as_ref()),
+                    "balanced tags"
+                );
+            }
+            Event::Text(t) => {
+                t.unescape().expect("text unescapes");
+            }
+            Event::Eof => break,
+            _ => {}
         }
     }
+    assert!(stack.is_empty(), "every element closed");
     out
 }
 
