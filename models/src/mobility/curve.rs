@@ -6,11 +6,13 @@
 //! `l` contributes `l` Bernstein terms and pulls the curve towards it, and the curve starts and
 //! ends exactly at the first and last point.
 //!
-//! Numerics: the Bernstein weights are computed in log space (log-binomials by the recurrence
-//! `ln C(r, i) = ln C(r, i − 1) + ln((r − i + 1) / i)`), shifted by their maximum before `exp`
-//! and normalised by their sum, so no factorial, power or binomial ever overflows or underflows:
-//! curves with thousands of knots evaluate as accurately as short ones (IoD-Sim's factorials
-//! give NaN beyond 171 knots).
+//! Numerics: up to [`Bernstein::DIRECT_DEGREE`] the weights are the products
+//! `C(r, i) · t^i · (1 − t)^(r − i)` (binomials by the recurrence, powers by repeated
+//! multiplication: no factor can overflow, and a factor that underflows belongs to a weight below
+//! 1e-300 of the largest); above it they are computed in log space (log-binomials by the same
+//! recurrence, shifted by their maximum before `exp`), so nothing overflows or underflows at any
+//! degree: curves with thousands of knots evaluate as accurately as short ones (IoD-Sim's
+//! factorials give NaN beyond 171 knots). Both are normalised by their sum.
 //!
 //! The curve is sampled at `t_j = j / N`, `N = ceil(1 / CurveStep)`, end point included, and a
 //! position at travelled distance `D` is interpolated linearly along the chord that contains it
@@ -24,9 +26,14 @@ use iodsim_core::attribute::Vector;
 #[derive(Clone, Debug)]
 pub struct Bernstein {
     ln_binomial: Vec<f64>,
+    /// `C(r, i)`, for degrees up to [`Bernstein::DIRECT_DEGREE`].
+    binomial: Vec<f64>,
 }
 
 impl Bernstein {
+    /// The largest degree whose weights are computed as plain products (`C(64, 32)` ≈ 1.8e18).
+    pub const DIRECT_DEGREE: usize = 64;
+
     /// The basis for `r + 1` knots.
     pub fn new(knots: usize) -> Bernstein {
         assert!(knots > 0, "a Bernstein basis needs at least one knot");
@@ -38,7 +45,14 @@ impl Bernstein {
             acc += ((r - i + 1) as f64 / i as f64).ln();
             ln_binomial.push(acc);
         }
-        Bernstein { ln_binomial }
+        let mut binomial = Vec::new();
+        if r <= Self::DIRECT_DEGREE {
+            binomial.push(1.0);
+            for i in 1..=r {
+                binomial.push(binomial[i - 1] * (r - i + 1) as f64 / i as f64);
+            }
+        }
+        Bernstein { ln_binomial, binomial }
     }
 
     /// The weights `C(r, i) (1 − t)^(r − i) t^i` at `t ∈ [0, 1]` (they sum to 1), into `out`.
@@ -55,7 +69,30 @@ impl Bernstein {
             out[r] = 1.0;
             return;
         }
-        self.weights_from_logs(t.ln(), (-t).ln_1p(), 1.0, out);
+        if self.binomial.is_empty() {
+            self.weights_from_logs(t.ln(), (-t).ln_1p(), 1.0, out);
+        } else {
+            self.weights_by_products(t, out);
+        }
+    }
+
+    /// Fills `out` (already sized) with `C(r, i) t^i (1 − t)^(r − i)`, normalised to sum to 1.
+    fn weights_by_products(&self, t: f64, out: &mut [f64]) {
+        let mut power = 1.0;
+        for (w, c) in out.iter_mut().zip(&self.binomial) {
+            *w = c * power;
+            power *= t;
+        }
+        let (s, mut power) = (1.0 - t, 1.0);
+        let mut total = 0.0;
+        for w in out.iter_mut().rev() {
+            *w *= power;
+            power *= s;
+            total += *w;
+        }
+        for w in out.iter_mut() {
+            *w /= total;
+        }
     }
 
     /// The weights at the reference's float32 parameter `t` (`0 <= t < 1`), with `1 − t` computed
@@ -294,6 +331,29 @@ mod tests {
         };
         let d: Vec<f64> = [1, 2, 5, 20].map(dist).into();
         assert!(d.windows(2).all(|w| w[1] < w[0]), "{d:?}");
+    }
+
+    #[test]
+    fn products_and_logs_give_the_same_weights_up_to_the_direct_degree() {
+        for knots in 1..=Bernstein::DIRECT_DEGREE + 1 {
+            let basis = Bernstein::new(knots);
+            assert_eq!(basis.binomial.len(), knots, "products used at degree {}", knots - 1);
+            for t in [1e-9, 1e-6, 0.001, 0.25, 0.5, 0.6180339887, 0.999, 1.0 - 1e-9] {
+                let (mut by_products, mut by_logs) = (Vec::new(), vec![0.0; knots]);
+                basis.weights(t, &mut by_products);
+                basis.weights_from_logs(t.ln(), (-t).ln_1p(), 1.0, &mut by_logs);
+                for (i, (a, b)) in by_products.iter().zip(&by_logs).enumerate() {
+                    assert!(
+                        (a - b).abs() <= 1e-13 * b.max(1e-3),
+                        "r = {}, t = {t}, i = {i}: {a} vs {b}",
+                        knots - 1
+                    );
+                }
+                let sum: f64 = by_products.iter().sum();
+                assert!((sum - 1.0).abs() < 1e-14, "{sum}");
+            }
+        }
+        assert!(Bernstein::new(Bernstein::DIRECT_DEGREE + 2).binomial.is_empty(), "logs above");
     }
 
     #[test]
