@@ -141,16 +141,7 @@ pub fn push_g6(out: &mut String, v: f64) {
         let _ = write!(out, "{}", v as i64);
         return;
     }
-    // Six significant digits exactly rounded, `d.ddddde±x`, into a stack buffer.
-    let mut sci = StackText::<32>::default();
-    let _ = write!(sci, "{:.5e}", v.abs());
-    let sci = sci.as_str();
-    let (mantissa, exp) = sci.split_once('e').expect("scientific format has an exponent");
-    let exp: i32 = exp.parse().expect("integer exponent");
-    let mut digits = [0u8; 6];
-    for (d, c) in digits.iter_mut().zip(mantissa.bytes().filter(u8::is_ascii_digit)) {
-        *d = c;
-    }
+    let (digits, exp) = six_digits(v.abs());
     if v < 0.0 {
         out.push('-');
     }
@@ -176,6 +167,64 @@ pub fn push_g6(out: &mut String, v: f64) {
         frac[zeros..zeros + 6].copy_from_slice(&digits);
         push_trimmed(out, b"0", &frac[..zeros + 6]);
     }
+}
+
+/// The six significant digits of `v > 0` exactly rounded, and the decimal exponent of the
+/// first. From the shortest round-trip digits when they decide it: a 6-digit rounding boundary
+/// (7 digits ending in 5) strictly between `v` and its shortest representation would itself be
+/// a shorter or closer representation, so rounding those digits rounds `v`, except when they
+/// end exactly on the boundary; then (and for ties) from the exact expansion, `{:.5e}`.
+fn six_digits(v: f64) -> ([u8; 6], i32) {
+    use std::fmt::Write as _;
+    let mut text = StackText::<40>::default();
+    let _ = write!(text, "{v:e}");
+    let (mantissa, exp) = text.as_str().split_once('e').expect("scientific format has an exponent");
+    let mut exp: i32 = exp.parse().expect("integer exponent");
+    // At most 17 digits; zeros after the last.
+    let (mut all, mut n) = ([b'0'; 17], 0);
+    for c in mantissa.bytes().filter(u8::is_ascii_digit) {
+        all[n] = c;
+        n += 1;
+    }
+    let mut digits: [u8; 6] = all[..6].try_into().expect("six digits");
+    let rest = &all[6..n.max(6)];
+    let up = match rest.first() {
+        None => false,
+        Some(b'5') if rest[1..].iter().all(|&c| c == b'0') => return exact_six_digits(v),
+        Some(&c) => c >= b'5',
+    };
+    if up {
+        let mut i = 5;
+        loop {
+            if digits[i] == b'9' {
+                digits[i] = b'0';
+                if i == 0 {
+                    // 9.99999|5… rounds to 10.0000: one more digit before the point.
+                    digits[0] = b'1';
+                    exp += 1;
+                    break;
+                }
+                i -= 1;
+            } else {
+                digits[i] += 1;
+                break;
+            }
+        }
+    }
+    (digits, exp)
+}
+
+/// [`six_digits`] from the exact decimal expansion.
+fn exact_six_digits(v: f64) -> ([u8; 6], i32) {
+    use std::fmt::Write as _;
+    let mut text = StackText::<32>::default();
+    let _ = write!(text, "{v:.5e}");
+    let (mantissa, exp) = text.as_str().split_once('e').expect("scientific format has an exponent");
+    let mut digits = [0u8; 6];
+    for (d, c) in digits.iter_mut().zip(mantissa.bytes().filter(u8::is_ascii_digit)) {
+        *d = c;
+    }
+    (digits, exp.parse().expect("integer exponent"))
 }
 
 /// A fixed-capacity text buffer for formatting short numbers without allocating.
@@ -338,6 +387,23 @@ mod tests {
             format!("{}e{}{:02}", trim(mantissa), if exp < 0 { '-' } else { '+' }, exp.abs())
         } else {
             trim(&format!("{v:.*}", (5 - exp) as usize))
+        }
+    }
+
+    #[test]
+    fn six_digits_from_the_shortest_form_are_the_exactly_rounded_ones() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut values = vec![1.0000005, 9.9999995, 9.999995, 0.1234565, 123456.5, 999999.5, 1.5, 2.5e-300];
+        for _ in 0..300_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            values.push(f64::from_bits(x >> 2));
+            // Values with few digits: the tie cases.
+            values.push((x % 100_000_000) as f64 / 10f64.powi((x >> 40) as i32 % 12));
+        }
+        for v in values.into_iter().filter(|v| v.is_finite() && *v > 0.0) {
+            assert_eq!(six_digits(v), exact_six_digits(v), "{v:e}");
         }
     }
 
