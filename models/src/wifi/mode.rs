@@ -243,12 +243,7 @@ impl WifiMode {
             ModulationClass::Dsss => Some([1_000_000, 2_000_000][self.index as usize]),
             ModulationClass::HrDsss => Some([5_500_000, 11_000_000][self.index as usize]),
             ModulationClass::ErpOfdm | ModulationClass::Ofdm => {
-                let symbol_ns: u64 = match width_mhz {
-                    5 => 16_000,
-                    10 => 8_000,
-                    w if w >= 20 => 4_000,
-                    _ => return None,
-                };
+                let symbol_ns = ofdm_symbol_ns(width_mhz)?;
                 Some(48 * bits * num * 1_000_000_000 / (den * symbol_ns))
             }
             ModulationClass::Ht | ModulationClass::Vht | ModulationClass::He => {
@@ -299,6 +294,20 @@ impl WifiMode {
     pub fn phy_rate(self, width_mhz: u16, gi_ns: u16, nss: u8) -> Option<u64> {
         let (num, den) = self.code_rate().fraction();
         self.data_rate(width_mhz, gi_ns, nss).map(|r| r * den / num)
+    }
+}
+
+/// The OFDM symbol (guard interval included) of non-HT OFDM on a channel of `width_mhz`: 4 µs at
+/// 20 MHz and on wider channels (which carry 20 MHz duplicates), 8 µs at 10 MHz, 16 µs at 5 MHz
+/// (clauses 17.3.2.4 and 17.3.8.3; ns-3 `OfdmPhy::GetSymbolDuration`, from the TXVECTOR's width,
+/// as the rate). The one table of the rates, the payload and preamble durations and the PHY
+/// header chunks.
+pub fn ofdm_symbol_ns(width_mhz: u16) -> Option<u64> {
+    match width_mhz {
+        5 => Some(16_000),
+        10 => Some(8_000),
+        w if w >= 20 => Some(4_000),
+        _ => None,
     }
 }
 

@@ -1056,9 +1056,9 @@ fn success_probability(
     let (training, header_len) = match tx.mode.modulation_class() {
         ModulationClass::Dsss | ModulationClass::HrDsss if tx.short_preamble => (72, 24),
         ModulationClass::Dsss | ModulationClass::HrDsss => (144, 48),
-        ModulationClass::Ofdm => match tx.mode.ofdm_width_mhz() {
-            Some(10) => (32, 8),
-            Some(5) => (64, 16),
+        ModulationClass::Ofdm => match tx.rate_width_mhz() {
+            10 => (32, 8),
+            5 => (64, 16),
             _ => (16, 4),
         },
         ModulationClass::ErpOfdm => (16, 4),

@@ -31,7 +31,7 @@
 //! assert_eq!(ppdu_duration(1000, &ofdm, WifiPhyBand::Band5GHz), Some(Time::from_micros(1360)));
 //! ```
 
-use super::mode::{ModulationClass, WifiMode};
+use super::mode::{ofdm_symbol_ns, ModulationClass, WifiMode};
 use super::standard::{WifiPhyBand, WifiStandard};
 use iodsim_core::Time;
 
@@ -92,11 +92,9 @@ impl TxVector {
 /// Duration of the preamble and PHY headers (up to the first payload symbol).
 pub fn preamble_and_header(tx: &TxVector) -> Time {
     let us = Time::from_micros;
-    let legacy = |w: u16| match w {
-        5 => us(80),
-        10 => us(40),
-        _ => us(20),
-    };
+    // The legacy preamble and L-SIG: 5 OFDM symbols (16 + 4 µs at 20 MHz), at the channel's
+    // numerology.
+    let legacy = |w: u16| Time::from_nanos(5 * ofdm_symbol_ns(w).unwrap_or(4_000) as i64);
     let ltfs = |nss: u8| {
         i64::from(match nss {
             1 => 1,
@@ -109,7 +107,7 @@ pub fn preamble_and_header(tx: &TxVector) -> Time {
     match tx.mode.modulation_class() {
         ModulationClass::Dsss => us(192),
         ModulationClass::HrDsss => us(if tx.short_preamble { 96 } else { 192 }),
-        ModulationClass::Ofdm => legacy(tx.mode.ofdm_width_mhz().unwrap_or(20).min(tx.width_mhz)),
+        ModulationClass::Ofdm => legacy(tx.rate_width_mhz()),
         ModulationClass::ErpOfdm => us(20),
         ModulationClass::Ht => us(20 + 8 + 4) + us(4) * ltfs(tx.nss),
         ModulationClass::Vht => us(20 + 8 + 4 + 4) + us(4) * ltfs(tx.nss),
@@ -132,8 +130,8 @@ pub fn header_mode(tx: &TxVector) -> WifiMode {
             }
         }
         ModulationClass::ErpOfdm => WifiMode::erp_ofdm(0),
-        ModulationClass::Ofdm => match tx.mode.ofdm_width_mhz() {
-            Some(w @ (10 | 5)) => WifiMode::ofdm(0, w as u8),
+        ModulationClass::Ofdm => match tx.rate_width_mhz() {
+            w @ (10 | 5) => WifiMode::ofdm(0, w as u8),
             _ => WifiMode::OFDM_6MBPS,
         },
         // L-SIG and the HT/VHT/HE SIG fields are BPSK 1/2 (6 Mb/s at 20 MHz).
@@ -152,11 +150,7 @@ pub fn payload_duration(bytes: usize, tx: &TxVector, band: WifiPhyBand) -> Optio
         }
         class => {
             let symbol_ns: u64 = match class {
-                ModulationClass::Ofdm => match tx.mode.ofdm_width_mhz().unwrap_or(20) {
-                    5 => 16_000,
-                    10 => 8_000,
-                    _ => 4_000,
-                },
+                ModulationClass::Ofdm => ofdm_symbol_ns(tx.rate_width_mhz())?,
                 ModulationClass::ErpOfdm => 4_000,
                 ModulationClass::He => 12_800 + u64::from(tx.gi_ns),
                 _ => 3_200 + u64::from(tx.gi_ns),
@@ -285,6 +279,36 @@ mod tests {
             ppdu_duration(14, &TxVector::new(m("OfdmRate3MbpsBW10MHz"), 10), WifiPhyBand::Band5GHz),
             Some(us(88))
         );
+    }
+
+    /// Whatever the mode's nominal width, an OFDM PPDU on a 5, 10 or 20 MHz TXVECTOR has the
+    /// symbols of that width, each carrying the vector's rate times the symbol (the rate, the
+    /// payload and the preamble read one table).
+    #[test]
+    fn ofdm_numerology_follows_the_tx_vector_width() {
+        for name in [
+            "OfdmRate6Mbps",
+            "OfdmRate54Mbps",
+            "OfdmRate3MbpsBW10MHz",
+            "OfdmRate27MbpsBW10MHz",
+            "OfdmRate1_5MbpsBW5MHz",
+        ] {
+            for width in [5u16, 10, 20] {
+                let tx = TxVector::new(m(name), width);
+                let symbol = ofdm_symbol_ns(width).unwrap() as i64;
+                let rate = tx.data_rate().unwrap();
+                let bits_per_symbol = rate * symbol as u64 / 1_000_000_000;
+                for bytes in [14usize, 100, 1500] {
+                    let d = payload_duration(bytes, &tx, WifiPhyBand::Band5GHz).unwrap().as_nanos();
+                    let symbols = (16 + 8 * bytes as u64 + 6).div_ceil(bits_per_symbol) as i64;
+                    assert_eq!(d, symbols * symbol, "{name} on {width} MHz, {bytes} B");
+                }
+                assert_eq!(preamble_and_header(&tx).as_nanos(), 5 * symbol, "{name} on {width} MHz");
+                // The header: BPSK 1/2, 24 bits per symbol of the same width.
+                let header_rate = header_mode(&tx).data_rate(width, 800, 1);
+                assert_eq!(header_rate, Some(24 * 1_000_000_000 / symbol as u64), "{name} on {width} MHz");
+            }
+        }
     }
 
     #[test]
