@@ -837,6 +837,15 @@ pub fn configure(
     let standard =
         WifiPhyStandard::new(standard.standard(), band).map_err(|e| WifiPhyError::Channel(e.to_string()))?;
     let width = if s.width_mhz == 0 { standard.default_width_mhz() } else { s.width_mhz };
+    if !standard.standard().supports_width(width) {
+        let accepted = match standard.standard() {
+            WifiStandard::B => "22 MHz (its DSSS channels)".to_string(),
+            other => format!("OFDM channels of at most {} MHz", other.max_width_mhz()),
+        };
+        return Err(WifiPhyError::Channel(format!(
+            "ChannelSettings {s}: {standard} has no {width} MHz channels; it uses {accepted}"
+        )));
+    }
     let operating = if s.number == 0 {
         OperatingChannel::first(band, width)
     } else {

@@ -436,6 +436,20 @@ fn bad_modes_and_channel_settings_are_refused_with_the_accepted_values() {
     );
     let e = install_wifi(&mut sim, &[a], ch, &cfg).unwrap_err().to_string();
     assert!(e.contains("{14, 20, BAND_5GHZ, 0}"), "{e}");
+    // Channels the band has but the standard does not use (ns-3 finds no channel either).
+    for (standard, settings, accepted) in [
+        ("802.11a", "{38, 40, BAND_5GHZ, 0}", "at most 20 MHz"),
+        ("802.11p", "{36, 20, BAND_5GHZ, 0}", "at most 10 MHz"),
+        ("802.11b", "{1, 20, BAND_2_4GHZ, 0}", "22 MHz"),
+        ("802.11g", "{1, 22, BAND_2_4GHZ, 0}", "at most 20 MHz"),
+    ] {
+        let cfg = WifiConfig::new(standard.parse().unwrap(), "ns3::AdhocWifiMac").phy_attr(
+            "ChannelSettings",
+            AttrValue::Custom(Box::new(settings.parse::<ChannelSettings>().unwrap())),
+        );
+        let e = install_wifi(&mut sim, &[a], ch, &cfg).unwrap_err().to_string();
+        assert!(e.contains(settings) && e.contains(accepted), "{standard}: {e}");
+    }
     let e = sim
         .create_by_name("ns3::YansWifiPhy", &[("ChannelSettings", "{36, 20, BAND_9GHZ, 0}".into())])
         .unwrap_err();
