@@ -96,10 +96,33 @@ enum Waiting {
 #[derive(Clone, Debug)]
 struct Exchange {
     mpdu: Mpdu,
-    attempts: u32,
+    /// Failures counted against `MaxSsrc` (unanswered RTS, unacknowledged short frames) and
+    /// against `MaxSlrc` (unacknowledged frames longer than `RtsCtsThreshold`), apart as in
+    /// IEEE 802.11-2020 10.23.2.12.
+    short_failures: u32,
+    long_failures: u32,
+    /// The data frame itself has been sent: sending it again sets the Retry bit.
+    data_sent: bool,
     waiting: Waiting,
     tx: TxVector,
-    rts: bool,
+}
+
+impl Exchange {
+    fn new(mpdu: Mpdu, tx: TxVector) -> Exchange {
+        Exchange { mpdu, short_failures: 0, long_failures: 0, data_sent: false, waiting: Waiting::Access, tx }
+    }
+
+    /// Counts a failed attempt (`rts`: the RTS went unanswered; `long`: the frame is longer
+    /// than the RTS threshold); true when its retry limit is reached and the frame is dropped.
+    fn count_failure(&mut self, rts: bool, long: bool, max_ssrc: u32, max_slrc: u32) -> bool {
+        if long && !rts {
+            self.long_failures += 1;
+            self.long_failures >= max_slrc
+        } else {
+            self.short_failures += 1;
+            self.short_failures >= max_ssrc
+        }
+    }
 }
 
 /// A data frame for the node: the payload with its LLC/SNAP header.
@@ -829,13 +852,8 @@ fn access_granted(sim: &mut Simulation, mac: ObjectId, _: u64) {
             mpdu = parts.pop_front().expect("at least one fragment");
             m.burst = parts;
         }
-        m.current = Some(Exchange {
-            mpdu,
-            attempts: 0,
-            waiting: Waiting::Access,
-            tx: TxVector::new(super::mode::WifiMode::OFDM_6MBPS, 20),
-            rts: false,
-        });
+        // The vector is chosen at each transmission.
+        m.current = Some(Exchange::new(mpdu, TxVector::new(super::mode::WifiMode::OFDM_6MBPS, 20)));
     }
     transmit_current(sim, mac);
 }
@@ -862,63 +880,80 @@ fn transmit_current(sim: &mut Simulation, mac: ObjectId) {
     let (Some(phy), Some(manager)) = (m.phy, m.manager) else { return };
     let Some(mut ex) = m.current.clone() else { return };
     let sifs = m.timing.sifs;
-    let slot = m.timing.slot;
     let (tx, rts) = choose_vector(sim, manager, &ex.mpdu);
     ex.tx = tx;
-    ex.rts = rts;
-    ex.attempts += 1;
-    if ex.attempts > 1 {
-        ex.mpdu.header.retry = true;
+    if !rts {
+        send_data(sim, mac, ex);
+        return;
     }
     let band = band_of(sim, phy);
-    let ack_tx = answer_vector(&tx, band);
-    let rts_tx = if rts {
-        sim.get_as_mut::<dyn WifiRemoteStationManager>(manager)
-            .map(|m| m.rts_vector(ex.mpdu.header.addr1))
-            .unwrap_or(tx)
-    } else {
-        tx
-    };
+    let rts_tx = sim
+        .get_as_mut::<dyn WifiRemoteStationManager>(manager)
+        .map(|m| m.rts_vector(ex.mpdu.header.addr1))
+        .unwrap_or(tx);
+    let cts_tx = answer_vector(&rts_tx, band);
+    let dur = |bytes: usize, v: &TxVector| phy::tx_duration(sim, phy, bytes, v).unwrap_or(Time::ZERO);
+    let nav = sifs * 3 + dur(14, &cts_tx) + dur(ex.mpdu.size(), &tx) + dur(14, &answer_vector(&tx, band));
+    let h =
+        WifiMacHeader::control(FrameKind::Rts, ex.mpdu.header.addr1, Some(ex.mpdu.header.addr2), micros(nav));
+    send_and_wait(sim, mac, phy, ex, control_frame(h), rts_tx, Waiting::Cts, cts_tx);
+}
+
+/// Sends the exchange's data frame (when access is granted, or SIFS after the CTS) and waits
+/// for its ACK (or, for a group frame, its end).
+fn send_data(sim: &mut Simulation, mac: ObjectId, mut ex: Exchange) {
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    let Some(phy) = m.phy else { return };
+    let sifs = m.timing.sifs;
+    let next_fragment = m.burst.front().map(Mpdu::size);
+    let tx = ex.tx;
+    ex.mpdu.header.retry |= ex.data_sent;
+    ex.data_sent = true;
+    let ack_tx = answer_vector(&tx, band_of(sim, phy));
     let dur = |bytes: usize, v: &TxVector| phy::tx_duration(sim, phy, bytes, v).unwrap_or(Time::ZERO);
     let ack_time = dur(14, &ack_tx);
     let group = ex.mpdu.is_group();
-    let (psdu, tx_used, waiting, response) = if rts {
-        let cts_tx = answer_vector(&rts_tx, band);
-        let nav = sifs * 3 + dur(14, &cts_tx) + dur(ex.mpdu.size(), &tx) + ack_time;
-        let h = WifiMacHeader::control(
-            FrameKind::Rts,
-            ex.mpdu.header.addr1,
-            Some(ex.mpdu.header.addr2),
-            micros(nav),
-        );
-        (control_frame(h), rts_tx, Waiting::Cts, cts_tx)
-    } else {
-        let next_fragment =
-            sim.get_as::<dyn WifiMac>(mac).ok().and_then(|m| m.mac().burst.front().map(Mpdu::size));
-        ex.mpdu.header.duration_us = match (group, next_fragment) {
-            (true, _) => 0,
-            // A fragment reserves the medium up to the ACK of the next one.
-            (false, Some(next)) if ex.mpdu.header.more_fragments => {
-                micros(sifs * 3 + ack_time * 2 + phy::tx_duration(sim, phy, next, &tx).unwrap_or(Time::ZERO))
-            }
-            (false, _) => micros(sifs + ack_time),
-        };
-        (ex.mpdu.psdu(), tx, if group { Waiting::TxEnd } else { Waiting::Ack }, ack_tx)
+    ex.mpdu.header.duration_us = match (group, next_fragment) {
+        (true, _) => 0,
+        // A fragment reserves the medium up to the ACK of the next one.
+        (false, Some(next)) if ex.mpdu.header.more_fragments => {
+            micros(sifs * 3 + ack_time * 2 + dur(next, &tx))
+        }
+        (false, _) => micros(sifs + ack_time),
     };
+    let waiting = if group { Waiting::TxEnd } else { Waiting::Ack };
+    let psdu = ex.mpdu.psdu();
+    send_and_wait(sim, mac, phy, ex, psdu, tx, waiting, ack_tx);
+}
+
+/// Sends `psdu` of the exchange and arms the timeout of what it waits for (`response`: the
+/// vector of the awaited CTS or ACK).
+#[allow(clippy::too_many_arguments)]
+fn send_and_wait(
+    sim: &mut Simulation,
+    mac: ObjectId,
+    phy: ObjectId,
+    mut ex: Exchange,
+    psdu: Packet,
+    tx: TxVector,
+    waiting: Waiting,
+    response: TxVector,
+) {
     ex.waiting = waiting;
-    let Ok(duration) = phy::send(sim, phy, psdu, tx_used) else {
+    let Ok(duration) = phy::send(sim, phy, psdu, tx) else {
         // A mode the PHY cannot send: the frame is dropped (the scenario check reports such
         // modes before a run).
         finish_exchange(sim, mac);
         return;
     };
     let now = sim.now();
+    let m = sim.get_as::<dyn WifiMac>(mac).expect("the MAC is sending").mac();
     let timeout = match waiting {
         Waiting::TxEnd => duration,
-        _ => duration + sifs + slot + preamble_and_header(&response),
+        _ => duration + m.timing.sifs + m.timing.slot + preamble_and_header(&response),
     };
     let ev = sim.schedule_call(timeout, response_timeout, mac, 0).expect("a delay >= 0");
-    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("the MAC is sending").mac_mut();
     m.medium_busy_until = m.medium_busy_until.max(now + duration);
     m.current = Some(ex);
     m.timeout_event = Some(ev);
@@ -961,25 +996,20 @@ fn response_timeout(sim: &mut Simulation, mac: ObjectId, _: u64) {
 fn attempt_failed(sim: &mut Simulation, mac: ObjectId) {
     let now = sim.now();
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
-    let Some(ex) = m.current.clone() else { return };
     let manager = m.manager;
-    // An unanswered RTS is a short frame (MaxSsrc); an unacknowledged data frame counts
-    // against the limit of its length (MaxSlrc when it is long enough for RTS/CTS).
+    let Some(mut ex) = m.current.clone() else { return };
     let rts_failed = ex.waiting == Waiting::Cts;
-    let limit = manager.and_then(|g| sim.get_as::<dyn WifiRemoteStationManager>(g).ok()).map_or(7, |g| {
-        if rts_failed {
-            g.core().max_ssrc
-        } else {
-            g.core().max_attempts(ex.mpdu.size())
-        }
-    });
+    let (long, max_ssrc, max_slrc) =
+        manager.and_then(|g| sim.get_as::<dyn WifiRemoteStationManager>(g).ok()).map_or((false, 7, 4), |g| {
+            (g.core().needs_rts(ex.mpdu.size()), g.core().max_ssrc, g.core().max_slrc)
+        });
     // Rate control learns from data frames only (ns-3 reports an RTS failure apart).
     if let Some(g) =
         manager.filter(|_| !rts_failed).and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok())
     {
         g.report_data_failed(ex.mpdu.header.addr1);
     }
-    if ex.attempts >= limit {
+    if ex.count_failure(rts_failed, long, max_ssrc, max_slrc) {
         let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
         m.burst.clear();
         m.mac_tx_drop.fire(now, &ex.mpdu.body);
@@ -988,10 +1018,8 @@ fn attempt_failed(sim: &mut Simulation, mac: ObjectId) {
     }
     let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
     m.cw = (2 * (m.cw + 1) - 1).min(m.timing.cw_max);
-    if let Some(c) = m.current.as_mut() {
-        c.waiting = Waiting::Access;
-        c.attempts = ex.attempts;
-    }
+    ex.waiting = Waiting::Access;
+    m.current = Some(ex);
     redraw(sim, mac);
 }
 
@@ -1193,8 +1221,7 @@ fn ack_received(sim: &mut Simulation, mac: ObjectId, ok: &RxOk) {
             sim.cancel(ev);
         }
         let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
-        m.current =
-            Some(Exchange { mpdu: next, attempts: 0, waiting: Waiting::Access, tx: ex.tx, rts: false });
+        m.current = Some(Exchange::new(next, ex.tx));
         let sifs = m.timing.sifs;
         sim.schedule(sifs, move |s| transmit_current(s, mac)).expect("SIFS >= 0");
         return;
@@ -1209,30 +1236,13 @@ fn cts_received(sim: &mut Simulation, mac: ObjectId) {
         return;
     }
     ex.waiting = Waiting::Ack;
-    if let Some(ev) = m.timeout_event.take() {
+    let (timeout, sifs) = (m.timeout_event.take(), m.timing.sifs);
+    if let Some(ev) = timeout {
         sim.cancel(ev);
     }
-    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
-    let sifs = m.timing.sifs;
-    let slot = m.timing.slot;
-    let Some(phy) = m.phy else { return };
     sim.schedule(sifs, move |s| {
-        let Ok(m) = s.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
-        let Some(mut ex) = m.current.clone() else { return };
-        let ack_tx = answer_vector(&ex.tx, band_of(s, phy));
-        let ack_time = phy::tx_duration(s, phy, 14, &ack_tx).unwrap_or(Time::ZERO);
-        ex.mpdu.header.duration_us = micros(sifs + ack_time);
-        let now = s.now();
-        let Ok(d) = phy::send(s, phy, ex.mpdu.psdu(), ex.tx) else { return };
-        let ev = s
-            .schedule_call(d + sifs + slot + preamble_and_header(&ack_tx), response_timeout, mac, 0)
-            .expect("a delay >= 0");
-        let m = s.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
-        m.medium_busy_until = m.medium_busy_until.max(now + d);
-        m.timeout_event = Some(ev);
-        if let Some(c) = m.current.as_mut() {
-            c.mpdu.header.duration_us = ex.mpdu.header.duration_us;
-        }
+        let Ok(Some(ex)) = s.get_as::<dyn WifiMac>(mac).map(|m| m.mac().current.clone()) else { return };
+        send_data(s, mac, ex);
     })
     .expect("SIFS >= 0");
 }
@@ -1528,3 +1538,35 @@ fn lose_association(sim: &mut Simulation, mac: ObjectId) {
 }
 
 iodsim_core::log_component!("WifiMac", "iodsim::wifi");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn exchange() -> Exchange {
+        let header = WifiMacHeader::control(FrameKind::Ack, Mac48Address::default(), None, 0);
+        let mpdu = Mpdu { header, body: Packet::from_vec(0, Vec::new()), enqueued: Time::ZERO };
+        Exchange::new(mpdu, TxVector::new(super::super::mode::WifiMode::OFDM_6MBPS, 20))
+    }
+
+    #[test]
+    fn unanswered_rts_and_unacknowledged_long_data_count_against_their_own_limits() {
+        // MaxSsrc 7, MaxSlrc 4: three lost RTS leave the long data frame its four attempts.
+        let mut ex = exchange();
+        for _ in 0..3 {
+            assert!(!ex.count_failure(true, true, 7, 4));
+        }
+        for _ in 0..3 {
+            assert!(!ex.count_failure(false, true, 7, 4));
+        }
+        assert!(ex.count_failure(false, true, 7, 4), "the fourth data failure drops it");
+        // A short frame counts every failure against MaxSsrc.
+        let mut ex = exchange();
+        assert!((0..6).all(|_| !ex.count_failure(false, false, 7, 4)));
+        assert!(ex.count_failure(false, false, 7, 4));
+        // Lost RTS alone reach MaxSsrc.
+        let mut ex = exchange();
+        assert!((0..6).all(|_| !ex.count_failure(true, true, 7, 4)));
+        assert!(ex.count_failure(true, true, 7, 4));
+    }
+}

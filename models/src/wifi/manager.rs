@@ -147,15 +147,6 @@ impl ManagerCore {
     pub fn needs_rts(&self, bytes: usize) -> bool {
         bytes as u64 > u64::from(self.rts_cts_threshold)
     }
-
-    /// How many transmissions a frame of `bytes` gets.
-    pub fn max_attempts(&self, bytes: usize) -> u32 {
-        if self.needs_rts(bytes) {
-            self.max_slrc
-        } else {
-            self.max_ssrc
-        }
-    }
 }
 
 /// A remote station manager (ns-3 `ns3::WifiRemoteStationManager`).
