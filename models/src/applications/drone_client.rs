@@ -31,7 +31,7 @@
 //! its send time, so the receiver's `Rx` record has the one-way delay, and an acknowledgement
 //! the round-trip time of the message it answers.
 
-use super::{AppCore, Application};
+use super::{stop_udp_sender, AppCore, Application};
 use crate::internet::{Datagram, UdpSocket};
 use crate::mobility::MobilityModel;
 use crate::network::address::IPV4_ADDRESS;
@@ -518,12 +518,7 @@ impl Application for DroneClientApplication {
         }
     }
     fn stop(&mut self, _me: ObjectId, sim: &mut Simulation) {
-        if let Some(e) = self.next.take() {
-            sim.cancel(e);
-        }
-        if let Some(s) = self.socket.take() {
-            let _ = UdpSocket::close(sim, s);
-        }
+        stop_udp_sender(sim, &mut self.next, &mut self.socket);
         self.state = ClientState::Closed;
     }
 }

@@ -1,7 +1,7 @@
 //! `ns3::UdpEchoClient` and `ns3::UdpEchoServer`: the client sends `MaxPackets` datagrams of
 //! `PacketSize` bytes every `Interval`; the server sends each one back.
 
-use super::{udp_socket, AppCore, Application};
+use super::{stop_udp_sender, udp_socket, AppCore, Application};
 use crate::internet::{Datagram, UdpSocket};
 use crate::network::address::IPV4_ADDRESS;
 use crate::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
@@ -114,12 +114,7 @@ impl Application for UdpEchoClient {
         self.next = sim.schedule_call(Time::ZERO, Self::send_next, me, 0).ok();
     }
     fn stop(&mut self, _me: ObjectId, sim: &mut Simulation) {
-        if let Some(e) = self.next.take() {
-            sim.cancel(e);
-        }
-        if let Some(s) = self.socket.take() {
-            let _ = UdpSocket::close(sim, s);
-        }
+        stop_udp_sender(sim, &mut self.next, &mut self.socket);
     }
 }
 

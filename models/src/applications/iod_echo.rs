@@ -9,7 +9,7 @@
 //! datagrams are `PacketSize + 8` bytes.
 
 use super::tcp_apps::{SeqTsHeader, TCP_PDU_HEADER};
-use super::{udp_socket, AppCore, Application};
+use super::{stop_udp_sender, udp_socket, AppCore, Application};
 use crate::internet::{Datagram, UdpSocket};
 use crate::network::address::IPV4_ADDRESS;
 use crate::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
@@ -117,12 +117,7 @@ impl Application for UdpEchoClientApplication {
         self.next = sim.schedule_call(Time::ZERO, Self::send_next, me, 0).ok();
     }
     fn stop(&mut self, _me: ObjectId, sim: &mut Simulation) {
-        if let Some(e) = self.next.take() {
-            sim.cancel(e);
-        }
-        if let Some(s) = self.socket.take() {
-            let _ = UdpSocket::close(sim, s);
-        }
+        stop_udp_sender(sim, &mut self.next, &mut self.socket);
     }
 }
 

@@ -36,7 +36,7 @@ pub use tcp_apps::{
 
 use crate::node::Node;
 use iodsim_core::registry::TypeBuilder;
-use iodsim_core::{register_interface, AttrKind, Object, ObjectError, ObjectId, Simulation, Time};
+use iodsim_core::{register_interface, AttrKind, EventId, Object, ObjectError, ObjectId, Simulation, Time};
 
 /// What every application has: its node and its start and stop times.
 #[derive(Clone, Copy, Debug)]
@@ -65,6 +65,21 @@ pub(crate) fn udp_socket(sim: &mut Simulation, app: &AppCore, me: ObjectId, name
     crate::internet::UdpSocket::create(sim, node)
         .map_err(|e| tracing::warn!(target: "iodsim::applications", "{name} {me}: {e}"))
         .ok()
+}
+
+/// Cancels the application's pending timer and closes its UDP socket: the stop of every
+/// application that sends on a UDP socket from a timer.
+pub(crate) fn stop_udp_sender(
+    sim: &mut Simulation,
+    next: &mut Option<EventId>,
+    socket: &mut Option<ObjectId>,
+) {
+    if let Some(e) = next.take() {
+        sim.cancel(e);
+    }
+    if let Some(s) = socket.take() {
+        let _ = crate::internet::UdpSocket::close(sim, s);
+    }
 }
 
 /// An application (ns-3 `ns3::Application`).

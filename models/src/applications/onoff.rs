@@ -1,7 +1,7 @@
 //! `ns3::OnOffApplication`: sends at `DataRate` during ON periods and is silent during OFF
 //! periods, their lengths drawn from random variables.
 
-use super::{udp_socket, AppCore, Application};
+use super::{stop_udp_sender, udp_socket, AppCore, Application};
 use crate::internet::UdpSocket;
 use crate::network::address::INET_SOCKET_ADDRESS;
 use crate::network::{InetSocketAddress, Packet, PacketUids};
@@ -125,12 +125,7 @@ impl Application for OnOffApplication {
         self.begin_on(me, sim);
     }
     fn stop(&mut self, _me: ObjectId, sim: &mut Simulation) {
-        if let Some(e) = self.next.take() {
-            sim.cancel(e);
-        }
-        if let Some(s) = self.socket.take() {
-            let _ = UdpSocket::close(sim, s);
-        }
+        stop_udp_sender(sim, &mut self.next, &mut self.socket);
     }
 }
 
