@@ -175,17 +175,7 @@ pub fn push_g6(out: &mut String, v: f64) {
 /// a shorter or closer representation, so rounding those digits rounds `v`, except when they
 /// end exactly on the boundary; then (and for ties) from the exact expansion, `{:.5e}`.
 fn six_digits(v: f64) -> ([u8; 6], i32) {
-    use std::fmt::Write as _;
-    let mut text = StackText::<40>::default();
-    let _ = write!(text, "{v:e}");
-    let (mantissa, exp) = text.as_str().split_once('e').expect("scientific format has an exponent");
-    let mut exp: i32 = exp.parse().expect("integer exponent");
-    // At most 17 digits; zeros after the last.
-    let (mut all, mut n) = ([b'0'; 17], 0);
-    for c in mantissa.bytes().filter(u8::is_ascii_digit) {
-        all[n] = c;
-        n += 1;
-    }
+    let (all, n, mut exp) = scientific_digits(format_args!("{v:e}"));
     let mut digits: [u8; 6] = all[..6].try_into().expect("six digits");
     let rest = &all[6..n.max(6)];
     let up = match rest.first() {
@@ -194,20 +184,15 @@ fn six_digits(v: f64) -> ([u8; 6], i32) {
         Some(&c) => c >= b'5',
     };
     if up {
-        let mut i = 5;
-        loop {
-            if digits[i] == b'9' {
-                digits[i] = b'0';
-                if i == 0 {
-                    // 9.99999|5… rounds to 10.0000: one more digit before the point.
-                    digits[0] = b'1';
-                    exp += 1;
-                    break;
-                }
-                i -= 1;
-            } else {
+        // One more at the sixth digit, carried; 9.99999|5… becomes 1.00000 one decade up.
+        match digits.iter().rposition(|&d| d != b'9') {
+            Some(i) => {
                 digits[i] += 1;
-                break;
+                digits[i + 1..].fill(b'0');
+            }
+            None => {
+                digits = *b"100000";
+                exp += 1;
             }
         }
     }
@@ -216,15 +201,23 @@ fn six_digits(v: f64) -> ([u8; 6], i32) {
 
 /// [`six_digits`] from the exact decimal expansion.
 fn exact_six_digits(v: f64) -> ([u8; 6], i32) {
+    let (all, _, exp) = scientific_digits(format_args!("{v:.5e}"));
+    (all[..6].try_into().expect("six digits"), exp)
+}
+
+/// The mantissa digits (at most 17, zeros after the last), their count and the exponent of a
+/// number formatted in Rust's `e` style (`d.ddde-x`).
+fn scientific_digits(formatted: std::fmt::Arguments<'_>) -> ([u8; 17], usize, i32) {
     use std::fmt::Write as _;
-    let mut text = StackText::<32>::default();
-    let _ = write!(text, "{v:.5e}");
+    let mut text = StackText::<40>::default();
+    let _ = text.write_fmt(formatted);
     let (mantissa, exp) = text.as_str().split_once('e').expect("scientific format has an exponent");
-    let mut digits = [0u8; 6];
-    for (d, c) in digits.iter_mut().zip(mantissa.bytes().filter(u8::is_ascii_digit)) {
-        *d = c;
+    let (mut digits, mut n) = ([b'0'; 17], 0);
+    for c in mantissa.bytes().filter(u8::is_ascii_digit) {
+        digits[n] = c;
+        n += 1;
     }
-    (digits, exp.parse().expect("integer exponent"))
+    (digits, n, exp.parse().expect("integer exponent"))
 }
 
 /// A fixed-capacity text buffer for formatting short numbers without allocating.
@@ -425,9 +418,14 @@ mod tests {
         for (v, s) in [
             (0.0, "0"),
             (12.345678, "12.3457"),
+            (1000.0, "1000"),
             (1e6, "1e+06"),
+            (0.0001, "0.0001"),
             (1.5e-5, "1.5e-05"),
+            (-3.25, "-3.25"),
             (999999.7, "1e+06"),
+            (60.0, "60"),
+            (45.000001, "45"),
             (-0.5, "-0.5"),
             (123456.4, "123456"),
             (0.000123456789, "0.000123457"),

@@ -9,7 +9,6 @@ mod routing;
 mod xml;
 
 pub use record::{Recorder, Sample, StateChange};
-pub use report::cpp_default;
 pub use results::{results_folder, write_atomic, AtomicFile};
 
 use crate::scenario::Scenario;

@@ -28,12 +28,6 @@ pub struct RunFacts<'a> {
     pub real_seconds: u64,
 }
 
-/// The C++ default stream format of a double (`%g` with 6 significant digits), which the
-/// reference uses for positions.
-pub fn cpp_default(v: f64) -> String {
-    iodsim_models::network::ascii::format_g6(v)
-}
-
 fn six_decimals(values: &[f64]) -> String {
     let parts: Vec<String> = values.iter().map(|v| format!("{v:.6}")).collect();
     format!("[{}]", parts.join(", "))
@@ -430,33 +424,4 @@ pub fn peripheral_states_csv(changes: &[StateChange]) -> String {
 
 fn secs(s: &Sample) -> f64 {
     s.t.as_secs_f64()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn numbers_print_like_the_cpp_default_stream() {
-        for (v, s) in [
-            (0.0, "0"),
-            (12.345678, "12.3457"),
-            (1000.0, "1000"),
-            (1e6, "1e+06"),
-            (0.0001, "0.0001"),
-            (1.5e-5, "1.5e-05"),
-            (-3.25, "-3.25"),
-            (999999.7, "1e+06"),
-            (60.0, "60"),
-            (-0.5, "-0.5"),
-            (123456.4, "123456"),
-            (0.000123456789, "0.000123457"),
-            (-2.5e-7, "-2.5e-07"),
-            (1.0e100, "1e+100"),
-            (45.000001, "45"),
-            (99999.95, "99999.9"),
-        ] {
-            assert_eq!(cpp_default(v), s, "{v}");
-        }
-    }
 }
