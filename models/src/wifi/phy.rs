@@ -837,13 +837,12 @@ pub fn configure(
     let standard =
         WifiPhyStandard::new(standard.standard(), band).map_err(|e| WifiPhyError::Channel(e.to_string()))?;
     let width = if s.width_mhz == 0 { standard.default_width_mhz() } else { s.width_mhz };
-    if !standard.standard().supports_width(width) {
-        let accepted = match standard.standard() {
-            WifiStandard::B => "22 MHz (its DSSS channels)".to_string(),
-            other => format!("OFDM channels of at most {} MHz", other.max_width_mhz()),
-        };
+    let widths = standard.standard().channel_widths();
+    if !widths.contains(&width) {
+        let accepted: Vec<String> = widths.iter().map(u16::to_string).collect();
         return Err(WifiPhyError::Channel(format!(
-            "ChannelSettings {s}: {standard} has no {width} MHz channels; it uses {accepted}"
+            "ChannelSettings {s}: {standard} has no {width} MHz channels; it uses {} MHz",
+            accepted.join(", ")
         )));
     }
     let operating = if s.number == 0 {

@@ -114,24 +114,16 @@ impl WifiStandard {
 }
 
 impl WifiStandard {
-    /// Whether the standard can operate on a channel of `width_mhz` (ns-3 finds no channel
-    /// otherwise): 802.11b only on its 22 MHz DSSS channels; the others on OFDM channels of at
-    /// most 20 MHz (a, g), 10 MHz (p), 40 MHz (n) or 160 MHz (ac, ax).
-    pub fn supports_width(self, width_mhz: u16) -> bool {
+    /// The channel widths the standard operates on (MHz; ns-3 finds no channel otherwise):
+    /// 802.11b its 22 MHz DSSS channels, 802.11p 10 and 5 MHz, a and g 20, n 20 and 40, ac and
+    /// ax 20 to 160.
+    pub fn channel_widths(self) -> &'static [u16] {
         match self {
-            WifiStandard::B => width_mhz == 22,
-            _ => width_mhz != 22 && width_mhz <= self.max_width_mhz(),
-        }
-    }
-
-    /// The widest channel the standard uses (MHz).
-    pub fn max_width_mhz(self) -> u16 {
-        match self {
-            WifiStandard::B => 22,
-            WifiStandard::A | WifiStandard::G => 20,
-            WifiStandard::P => 10,
-            WifiStandard::N => 40,
-            WifiStandard::Ac | WifiStandard::Ax => 160,
+            WifiStandard::B => &[22],
+            WifiStandard::P => &[10, 5],
+            WifiStandard::A | WifiStandard::G => &[20],
+            WifiStandard::N => &[20, 40],
+            WifiStandard::Ac | WifiStandard::Ax => &[20, 40, 80, 160],
         }
     }
 }

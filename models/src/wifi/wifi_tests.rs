@@ -438,10 +438,12 @@ fn bad_modes_and_channel_settings_are_refused_with_the_accepted_values() {
     assert!(e.contains("{14, 20, BAND_5GHZ, 0}"), "{e}");
     // Channels the band has but the standard does not use (ns-3 finds no channel either).
     for (standard, settings, accepted) in [
-        ("802.11a", "{38, 40, BAND_5GHZ, 0}", "at most 20 MHz"),
-        ("802.11p", "{36, 20, BAND_5GHZ, 0}", "at most 10 MHz"),
-        ("802.11b", "{1, 20, BAND_2_4GHZ, 0}", "22 MHz"),
-        ("802.11g", "{1, 22, BAND_2_4GHZ, 0}", "at most 20 MHz"),
+        ("802.11a", "{38, 40, BAND_5GHZ, 0}", "uses 20 MHz"),
+        ("802.11a", "{172, 10, BAND_5GHZ, 0}", "uses 20 MHz"),
+        ("802.11p", "{36, 20, BAND_5GHZ, 0}", "uses 10, 5 MHz"),
+        ("802.11b", "{1, 20, BAND_2_4GHZ, 0}", "uses 22 MHz"),
+        ("802.11g", "{1, 22, BAND_2_4GHZ, 0}", "uses 20 MHz"),
+        ("802.11n-5GHz", "{42, 80, BAND_5GHZ, 0}", "uses 20, 40 MHz"),
     ] {
         let cfg = WifiConfig::new(standard.parse().unwrap(), "ns3::AdhocWifiMac").phy_attr(
             "ChannelSettings",
