@@ -286,6 +286,14 @@ mod tests {
     /// payload and the preamble read one table).
     #[test]
     fn ofdm_numerology_follows_the_tx_vector_width() {
+        // By hand, a 14-byte ACK (134 bits, 24 data bits per BPSK 1/2 symbol: 6 symbols):
+        // 6 Mb/s on a 10 MHz vector is 3 Mb/s, 40 µs of preamble and 6 symbols of 8 µs; at
+        // 5 MHz 80 µs and 6 of 16 µs.
+        let ack =
+            |name: &str, width| ppdu_duration(14, &TxVector::new(m(name), width), WifiPhyBand::Band5GHz);
+        assert_eq!(ack("OfdmRate6Mbps", 10), Some(us(40 + 48)));
+        assert_eq!(ack("OfdmRate1_5MbpsBW5MHz", 5), Some(us(80 + 96)));
+        assert_eq!(ack("OfdmRate3MbpsBW10MHz", 20), Some(us(20 + 24)));
         for name in [
             "OfdmRate6Mbps",
             "OfdmRate54Mbps",
