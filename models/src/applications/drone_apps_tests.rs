@@ -439,6 +439,60 @@ fn tcp_storage_client_offloads_and_frees_what_is_acknowledged_and_the_server_ech
     assert_eq!(s.received_bytes(), 10_000 + 10 * 12);
 }
 
+/// The server resets the stub client's connection at 3.3 s; the client connects again 0.5 s
+/// later and goes on at one PDU a second, not two (the send timer of the broken connection
+/// ends with it).
+#[test]
+fn tcp_stub_client_reconnects_after_a_reset_without_doubling_its_rate() {
+    use crate::internet::{TcpL4Protocol, TcpSocket};
+    use crate::tcp::TcpState;
+    let mut w = world(1, false);
+    let server_addr = w.addresses[0].to_string();
+    let srv = w.sim.create_by_name("ns3::TcpEchoServerApplication", &[]).unwrap();
+    install_application(&mut w.sim, w.server_node, srv).unwrap();
+    let cli = w
+        .sim
+        .create_by_name(
+            "ns3::TcpStubClientApplication",
+            &[
+                ("Address", AttrInput::Str(&server_addr)),
+                ("PayloadSize", 100u32.into()),
+                ("StartTime", "1s".into()),
+            ],
+        )
+        .unwrap();
+    install_application(&mut w.sim, w.drones[0], cli).unwrap();
+    let sent = Rc::new(RefCell::new(Vec::new()));
+    let s2 = sent.clone();
+    let d = w.sim.get_as::<Node>(w.drones[0]).unwrap().id();
+    w.sim
+        .config()
+        .connect_without_context(
+            &format!("/NodeList/{d}/ApplicationList/0/$ns3::TcpStubClientApplication/Tx"),
+            move |t, _: &Packet| s2.borrow_mut().push(t),
+        )
+        .unwrap();
+    let server_node = w.server_node;
+    w.sim
+        .schedule_at(Time::from_millis(3300), move |sim| {
+            let tcp = sim.find_aggregate::<TcpL4Protocol>(server_node).unwrap();
+            let sockets = sim.get::<TcpL4Protocol>(tcp).unwrap().sockets().to_vec();
+            for s in sockets {
+                if sim.get::<TcpSocket>(s).unwrap().state() == TcpState::Established {
+                    TcpSocket::abort(sim, s).unwrap();
+                }
+            }
+        })
+        .unwrap();
+    w.sim.stop_at(Time::from_secs(10)).unwrap();
+    w.sim.run().unwrap();
+    let c = w.sim.get::<crate::applications::TcpStubClientApplication>(cli).unwrap();
+    assert!(c.is_connected(), "connected again");
+    let sent = sent.borrow();
+    let late = sent.iter().filter(|t| **t >= Time::from_secs(5)).count();
+    assert_eq!(late, 5, "one PDU a second from 5 s to 10 s: {sent:?}");
+}
+
 #[test]
 fn iod_udp_echo_client_sends_seq_ts_datagrams_and_times_the_echoes() {
     let mut w = world(1, false);

@@ -23,7 +23,7 @@ use crate::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
 use crate::peripherals::StoragePeripheral;
 use iodsim_core::registry::TypeBuilder;
 use iodsim_core::{
-    register_interface, register_type, AttrKind, Object, ObjectId, ObjectType, Simulation, Time,
+    register_interface, register_type, AttrKind, EventId, Object, ObjectId, ObjectType, Simulation, Time,
     TracedCallback, Unit,
 };
 use std::collections::VecDeque;
@@ -550,6 +550,8 @@ pub struct TcpStubClientApplication {
     payload_size: u16,
     tx_frequency: f64,
     link: ClientLink,
+    /// The next PDU's timer: one chain of sends per connection.
+    next: Option<EventId>,
     tx: TracedCallback<Packet>,
     rx: TracedCallback<Packet>,
 }
@@ -562,6 +564,7 @@ impl Default for TcpStubClientApplication {
             payload_size: 65_470,
             tx_frequency: 1.0,
             link: ClientLink::default(),
+            next: None,
             tx: TracedCallback::default(),
             rx: TracedCallback::default(),
         }
@@ -610,6 +613,9 @@ impl Application for TcpStubClientApplication {
     }
     fn stop(&mut self, _me: ObjectId, sim: &mut Simulation) {
         self.link.connected = false;
+        if let Some(e) = self.next.take() {
+            sim.cancel(e);
+        }
         if let Some(s) = self.link.socket.take() {
             let _ = TcpSocket::close(sim, s);
         }
@@ -657,9 +663,13 @@ impl TcpStubClientApplication {
 
     fn on_connected(sim: &mut Simulation, me: ObjectId, sock: ObjectId) {
         let now = sim.now();
-        if let Ok(a) = sim.get_mut::<TcpStubClientApplication>(me) {
-            a.link.connected = true;
-            a.ep.established.fire(now, &sock);
+        let Ok(a) = sim.get_mut::<TcpStubClientApplication>(me) else { return };
+        a.link.connected = true;
+        a.ep.established.fire(now, &sock);
+        // A new connection starts the sends again; the old chain (if any) ends.
+        let old = a.next.take();
+        if let Some(e) = old {
+            sim.cancel(e);
         }
         Self::send_next(sim, me, 0);
     }
@@ -680,8 +690,10 @@ impl TcpStubClientApplication {
             }
         }
         if frequency > 0.0 {
-            sim.schedule_call(Time::from_secs_f64(1.0 / frequency), Self::send_next, me, 0)
-                .expect("a positive delay");
+            let next = sim.schedule_call(Time::from_secs_f64(1.0 / frequency), Self::send_next, me, 0).ok();
+            if let Ok(a) = sim.get_mut::<TcpStubClientApplication>(me) {
+                a.next = next;
+            }
         }
     }
 
@@ -696,9 +708,13 @@ impl TcpStubClientApplication {
     /// A refused or broken connection is tried again after 0.5 s.
     fn on_error(sim: &mut Simulation, me: ObjectId, _sock: ObjectId, why: TcpFailure) {
         tracing::warn!(target: "iodsim::applications", "TcpStubClientApplication {me}: {why}; retrying");
-        if let Ok(a) = sim.get_mut::<TcpStubClientApplication>(me) {
+        let pending = sim.get_mut::<TcpStubClientApplication>(me).ok().and_then(|a| {
             a.link.connected = false;
             a.link.socket = None;
+            a.next.take()
+        });
+        if let Some(e) = pending {
+            sim.cancel(e);
         }
         sim.schedule_call(CONNECT_RETRY, Self::try_connect, me, 0).expect("a positive delay");
     }
