@@ -91,6 +91,7 @@
 pub mod attribute;
 pub mod config;
 pub mod data_rate;
+pub mod hash;
 pub mod introspect;
 pub mod log;
 pub mod object;

@@ -12,6 +12,7 @@ pub(crate) use builder::CasterFns;
 pub use builder::{Facet, TypeBuilder};
 
 use crate::attribute::{AttrInput, AttrKind, AttrValue, ObjectFactory, SetCtx, ValueError};
+use crate::hash::FastHash;
 use crate::object::Object;
 use crate::suggest;
 use crate::trace::ErasedTrace;
@@ -310,47 +311,6 @@ pub struct Registry {
     types: Vec<TypeInfo>,
     by_name: HashMap<&'static str, usize, FastHash>,
     by_rust: HashMap<RustTypeId, usize, FastHash>,
-}
-
-/// The registry's maps are read on every typed object access (`get_as`, casts to interfaces),
-/// with keys the program itself defines: a multiply-rotate hash (the "Fx" hash of rustc) costs a
-/// few instructions where the default SipHash costs a hundred.
-#[derive(Clone, Copy, Default)]
-pub(crate) struct FastHash;
-
-impl std::hash::BuildHasher for FastHash {
-    type Hasher = FxHasher;
-    fn build_hasher(&self) -> FxHasher {
-        FxHasher(0)
-    }
-}
-
-pub(crate) struct FxHasher(u64);
-
-impl std::hash::Hasher for FxHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut word = [0u8; 8];
-            word[..chunk.len()].copy_from_slice(chunk);
-            self.write_u64(u64::from_le_bytes(word));
-        }
-    }
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    fn write_u128(&mut self, v: u128) {
-        self.write_u64(v as u64);
-        self.write_u64((v >> 64) as u64);
-    }
-    fn write_usize(&mut self, v: usize) {
-        self.write_u64(v as u64);
-    }
-    fn write_u8(&mut self, v: u8) {
-        self.write_u64(u64::from(v));
-    }
-    fn finish(&self) -> u64 {
-        self.0
-    }
 }
 
 static REGISTRY: Lazy<Registry> = Lazy::new(|| match Registry::build() {

@@ -32,7 +32,7 @@
 //! spreading bottom over a finer rung when insertions double it (the Wi-Fi bench puts most
 //! insertions into bottom, ~80 entries long on average, and ran no faster with it).
 
-use crate::registry::FastHash;
+use crate::hash::FastHash;
 use crate::time::Time;
 use std::collections::{HashSet, VecDeque};
 

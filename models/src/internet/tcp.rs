@@ -91,7 +91,6 @@ use iodsim_core::{
 };
 use std::collections::HashMap;
 use std::fmt;
-use std::hash::{BuildHasherDefault, Hasher};
 
 use super::FIRST_EPHEMERAL_PORT;
 
@@ -227,32 +226,8 @@ struct Callbacks {
     error: Option<ErrorCallback>,
 }
 
-/// A small multiply-rotate hasher for the connection table (keys are a few integers; SipHash
-/// showed in profiles). Deterministic; the table is never iterated, so order cannot leak.
-#[derive(Default)]
-struct EndpointHasher(u64);
-
-impl Hasher for EndpointHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-    fn write_u16(&mut self, n: u16) {
-        self.write_u64(u64::from(n));
-    }
-    fn write_u32(&mut self, n: u32) {
-        self.write_u64(u64::from(n));
-    }
-    fn write_u64(&mut self, n: u64) {
-        self.0 = (self.0.rotate_left(5) ^ n).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-}
-
-type ConnectionTable = HashMap<(Endpoint, Endpoint), ObjectId, BuildHasherDefault<EndpointHasher>>;
+/// The connection table (never iterated, so the hash cannot leak into the order of anything).
+type ConnectionTable = HashMap<(Endpoint, Endpoint), ObjectId, iodsim_core::hash::FastHash>;
 
 // ---- the TCP layer of a node -------------------------------------------------------------------
 
