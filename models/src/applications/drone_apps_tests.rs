@@ -428,8 +428,18 @@ fn tcp_storage_client_offloads_and_frees_what_is_acknowledged_and_the_server_ech
         )
         .unwrap();
     install_application(&mut w.sim, d, cli).unwrap();
+    let echoed = Rc::new(RefCell::new(0usize));
+    let e2 = echoed.clone();
+    w.sim
+        .config()
+        .connect_without_context(
+            "/NodeList/0/ApplicationList/0/$ns3::TcpEchoServerApplication/Tx",
+            move |_, (p, _): &(Packet, crate::network::InetSocketAddress)| *e2.borrow_mut() += p.len(),
+        )
+        .unwrap();
     w.sim.stop_at(Time::from_secs(5)).unwrap();
     w.sim.run().unwrap();
+    assert_eq!(*echoed.borrow(), 10_000 + 10 * 12, "the server's Tx trace sees every echoed byte");
     let c = w.sim.get::<crate::applications::TcpStorageClientApplication>(cli).unwrap();
     assert_eq!(c.sent_pdus(), 10, "9 full PDUs and one of 784 bytes");
     assert_eq!(c.freed_bits(), 80_000, "everything acknowledged and freed");

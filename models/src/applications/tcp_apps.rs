@@ -184,6 +184,7 @@ impl ObjectType for TcpEchoServerApplication {
         .implements::<dyn Application>(|a| a, |a| a)
         .implements::<dyn TcpClientServerApplication>(|a| a, |a| a)
         .trace("Rx", "Bytes were received (the packet, the sender).", |a| &mut a.rx)
+        .trace("Tx", "Bytes were echoed (the packet, the peer).", |a| &mut a.tx)
     }
 }
 register_type!(TcpEchoServerApplication);
