@@ -10,13 +10,12 @@ use serde_json::Value;
 /// The model families iodsim does not have yet, by name pattern, with the capability that
 /// brings them; a scenario naming one gets "not supported yet" instead of "unknown type".
 const PLANNED: &[(&str, &str)] = &[
-    ("Minstrel", "Minstrel rate control"),
+    ("MinstrelHt", "Minstrel-HT rate control"),
     ("SpectrumWifi", "the spectrum Wi-Fi PHY"),
     ("Lte", "LTE"),
     ("Epc", "LTE"),
     ("Spectrum", "spectrum channels (LTE)"),
     ("RandomUdpApplication", "ns3::RandomUdpApplication (the reference's cannot run either)"),
-    ("Tcp", "TCP"),
     ("Antenna", "radio antennas"),
     ("Irs", "intelligent reflecting surfaces (out of scope)"),
 ];
@@ -88,4 +87,26 @@ pub fn factory(
         }
     }
     (d.items().len() == before).then_some(ObjectFactory { type_name: t.name, values })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use iodsim_core::ObjectType;
+
+    #[test]
+    fn planned_families_are_named_and_misspellings_get_a_suggestion() {
+        // The models' types are linked in through the crate's use of them.
+        let _ = iodsim_models::applications::TcpStorageClientApplication::NAME;
+        let reg = iodsim_core::registry::registry();
+        let lte = unknown_type_message(reg, "ns3::LteUeNetDevice");
+        assert!(lte.contains("not supported yet") && lte.contains("LTE"), "{lte}");
+        let ht = unknown_type_message(reg, "ns3::MinstrelHtWifiManager");
+        assert!(ht.contains("Minstrel-HT"), "{ht}");
+        // Modelled families get the nearest registered name, not "not supported".
+        let tcp = unknown_type_message(reg, "ns3::TcpStorgeClientApplication");
+        assert!(tcp.contains("did you mean \"ns3::TcpStorageClientApplication\""), "{tcp}");
+        let minstrel = unknown_type_message(reg, "ns3::MinstrelWifiManagr");
+        assert!(minstrel.contains("did you mean \"ns3::MinstrelWifiManager\""), "{minstrel}");
+    }
 }
