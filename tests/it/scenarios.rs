@@ -121,6 +121,28 @@ fn errors_name_the_json_pointer_the_value_and_what_was_expected() {
     assert!(e.to_string().starts_with("t.json: "), "{e}");
 }
 
+/// A station-manager mode the standard lacks is one error, at the macLayer attribute that set
+/// it, or (set by staticNs3Config) at the first device that got it; not one more per device.
+#[test]
+fn a_bad_wifi_mode_is_reported_once() {
+    let Some(file) = shared_scenarios().into_iter().find(|f| f.ends_with("paper_s1.json")) else { return };
+    let text = std::fs::read_to_string(&file).unwrap();
+    let data_mode = text.find("\"name\": \"DataMode\"").unwrap();
+    let in_layer = data_mode + text[data_mode..].find("\"DsssRate1Mbps\"").unwrap();
+    let in_static = text.find("\"DsssRate1Mbps\"").unwrap();
+    assert!(in_static < in_layer, "staticNs3Config comes first in the file");
+    for (at, pointer) in [
+        (in_layer, "/macLayer/0/remoteStationManager/attributes/0/value"),
+        (in_static, "/drones/0/netDevices/0"),
+    ] {
+        let bad = format!("{}\"VhtMcs7\"{}", &text[..at], &text[at + "\"DsssRate1Mbps\"".len()..]);
+        let e = build(&jsonc::parse(&bad).unwrap(), &file, Options::default()).err().unwrap();
+        let modes: Vec<_> = e.items.iter().filter(|d| d.message.contains("VhtMcs7")).collect();
+        assert_eq!(modes.len(), 1, "{e}");
+        assert_eq!(modes[0].pointer, pointer, "{e}");
+    }
+}
+
 /// `paper_s1.json` unmodified: the three drones associate with the ZSP's AP over 802.11n at
 /// 2.4 GHz (DSSS 1 Mb/s), find the telemetry server by broadcast HELLO, and stream UPDATEs to it
 /// every 0.3 s until the end (the paper's behaviour; the reference, with its shared random

@@ -152,14 +152,14 @@ pub fn build(doc: &Value, file: &Path, options: Options) -> Result<Scenario, Sce
         b.world(world);
     }
     b.stacks = Stacks::read(&mut b.d, &mut b.sim, doc);
-    for (group, key) in [(Group::Node, "nodes"), (Group::Drone, "drones"), (Group::Zsp, "ZSPs")] {
+    for group in [Group::Node, Group::Drone, Group::Zsp] {
+        let key = group.key();
         for (i, e) in b.d.array(doc, "", key, false).iter().enumerate() {
             b.entity(group, i, e, &format!("/{key}/{i}"));
         }
     }
     // The backbone, then the remotes' applications (the reference's order).
-    let remotes = b.remotes.clone();
-    b.backbone = b.stacks.backbone(&mut b.sim, &remotes);
+    b.backbone = b.stacks.backbone(&mut b.sim, &b.remotes);
     for (i, r) in b.d.array(doc, "", "remotes", false).iter().enumerate() {
         b.remote(i, r, &format!("/remotes/{i}"));
     }
@@ -190,6 +190,17 @@ enum Group {
     Node,
     Drone,
     Zsp,
+}
+
+impl Group {
+    /// The scenario's key of the group's entity list (also the trace files' group name).
+    fn key(self) -> &'static str {
+        match self {
+            Group::Node => "nodes",
+            Group::Drone => "drones",
+            Group::Zsp => "ZSPs",
+        }
+    }
 }
 
 struct Builder {
@@ -375,12 +386,7 @@ impl Builder {
         if let Some(m) = self.d.member(e, at, "mobilityModel", true) {
             self.mobility(node, m, &format!("{at}/mobilityModel"));
         }
-        let key = match group {
-            Group::Node => "nodes",
-            Group::Drone => "drones",
-            Group::Zsp => "ZSPs",
-        };
-        self.stacks.install_devices(&mut self.d, &mut self.sim, node, e, at, (key, index));
+        self.stacks.install_devices(&mut self.d, &mut self.sim, node, e, at, (group.key(), index));
         self.applications(node, e, at);
         if group == Group::Drone {
             self.drone_parts(node, e, at);

@@ -75,6 +75,9 @@ pub struct Stacks {
     pub wifi_devices: Vec<WifiDeviceInfo>,
     /// Per network layer, the node that got its gateway address.
     gateways: Vec<(usize, ObjectId)>,
+    /// (layer, attribute) of the station-manager modes already reported as wrong: one error
+    /// per setting, not one more per device.
+    bad_modes: Vec<(usize, String)>,
 }
 
 impl Stacks {
@@ -98,7 +101,7 @@ impl Stacks {
     }
 
     /// The station manager's modes must exist for the standard of the PHY layer at its index.
-    fn check_modes(&self, d: &mut Diagnostics) {
+    fn check_modes(&mut self, d: &mut Diagnostics) {
         for (k, mac) in self.mac.iter().enumerate() {
             let (Some(Mac { manager: Some(f), .. }), Some(Phy::Wifi { standard, .. })) =
                 (mac, self.phy.get(k))
@@ -113,6 +116,7 @@ impl Stacks {
                         format!("/macLayer/{k}/remoteStationManager/attributes/{i}/value"),
                         format!("{name}: {e} (phyLayer {k} is {standard})"),
                     );
+                    self.bad_modes.push((k, name.to_string()));
                 }
             }
         }
@@ -132,10 +136,8 @@ impl Stacks {
             let ptr = format!("{at}/netDevices/{i}");
             match d.string(dev, &ptr, "type", true) {
                 Some("wifi") => {
-                    if let Some(device) = self.wifi_device(d, sim, node, dev, &ptr) {
-                        self.wifi_devices.push(WifiDeviceInfo { device, stack: 0, group, entity, index: i });
-                        let k = dev.get("networkLayer").and_then(Value::as_u64).unwrap_or(0) as usize;
-                        self.wifi_devices.last_mut().expect("just pushed").stack = k;
+                    if let Some((device, stack)) = self.wifi_device(d, sim, node, dev, &ptr) {
+                        self.wifi_devices.push(WifiDeviceInfo { device, stack, group, entity, index: i });
                     }
                 }
                 Some("lte") => d.error(
@@ -159,7 +161,7 @@ impl Stacks {
         node: ObjectId,
         dev: &Value,
         at: &str,
-    ) -> Option<ObjectId> {
+    ) -> Option<(ObjectId, usize)> {
         let k = stack_index(d, dev, at, self.phy.len())?;
         let mac = d.member(dev, at, "macLayer", true)?;
         let f = factory(d, sim.registry(), mac, &format!("{at}/macLayer"), "ns3::WifiMac")?;
@@ -189,7 +191,12 @@ impl Stacks {
         let device = match install_wifi(sim, &[node], *channel, &cfg) {
             Ok(devs) => devs[0],
             Err(WifiInstallError::Mode { attribute, reason }) => {
-                d.error(at, format!("{attribute}: {reason} (set by staticNs3Config or macLayer {k})"));
+                // A mode of the layer's own attributes was reported at its path; one from
+                // staticNs3Config is reported at the first device that gets it.
+                if !self.bad_modes.iter().any(|(l, a)| *l == k && a == attribute) {
+                    d.error(at, format!("{attribute}: {reason} (set by staticNs3Config or macLayer {k})"));
+                    self.bad_modes.push((k, attribute.to_string()));
+                }
                 return None;
             }
             Err(e) => {
@@ -198,7 +205,7 @@ impl Stacks {
             }
         };
         self.ipv4(d, sim, node, device, k, at);
-        Some(device)
+        Some((device, k))
     }
 
     /// The next address of pool `k` on `device`, and the default route to the gateway.
@@ -413,12 +420,10 @@ fn read_net(d: &mut Diagnostics, layer: &Value, at: &str) -> Option<Net> {
     let mut parse = |key: &str| -> Option<String> { d.string(layer, at, key, true).map(str::to_owned) };
     let (address, mask, gateway) = (parse("address"), parse("mask"), parse("gateway"));
     let (address, mask, gateway) = (address?, mask?, gateway?);
-    let mut ok = true;
-    let mut addr = |key: &str, s: &str, d: &mut Diagnostics| match s.parse::<Ipv4Address>() {
+    let addr = |key: &str, s: &str, d: &mut Diagnostics| match s.parse::<Ipv4Address>() {
         Ok(a) => Some(a),
         Err(e) => {
             d.error(format!("{at}/{key}"), e.to_string());
-            ok = false;
             None
         }
     };
