@@ -26,8 +26,8 @@ use std::sync::Arc;
 /// One telemetry packet seen by an entity's IPv4 layer.
 #[derive(Clone, Debug)]
 pub struct Transfer {
-    /// `HELLO`, `HELLO_ACK`, `UPDATE`, `UPDATE_ACK` or `UNKNOWN`.
-    pub kind: &'static str,
+    /// The `cmd`; `Unknown` for any other string.
+    pub kind: MessageType,
     /// ns-3 node id of the entity.
     pub node_id: u32,
     /// Interface owning the local address, −1 if none.
@@ -110,7 +110,7 @@ struct PayloadMemo {
 }
 
 /// What a transfer records of a telemetry payload: type, `sn` and the text.
-type Telemetry = (&'static str, u64, Arc<str>);
+type Telemetry = (MessageType, u64, Arc<str>);
 
 impl PayloadMemo {
     const SLOTS: usize = 8;
@@ -211,7 +211,7 @@ fn attach_apps(sim: &mut Simulation, rec: &Rc<RefCell<NetRecorder>>, node: Objec
 /// The telemetry fields of a UDP payload, if it is a JSON object with a `cmd`.
 fn telemetry(bytes: &[u8]) -> Option<Telemetry> {
     let f = TelemetryFields::parse(bytes).ok()?;
-    let kind = MessageType::from_cmd(&f.cmd).map_or("UNKNOWN", MessageType::as_str);
+    let kind = MessageType::from_cmd(&f.cmd).unwrap_or(MessageType::Unknown);
     Some((kind, f.sn.unwrap_or(0), String::from_utf8_lossy(bytes).into()))
 }
 

@@ -6,6 +6,7 @@ use super::record::{Recorder, Sample, StateChange};
 use super::xml::XmlWriter;
 use iodsim_core::attribute::Vector;
 use iodsim_core::{ObjectId, Simulation, Time};
+use iodsim_models::applications::MessageType;
 use iodsim_models::mobility::MobilityModel;
 use iodsim_models::network::ascii::{push_g6, push_seconds_text, seconds_text};
 use iodsim_models::network::Ipv4Address;
@@ -184,8 +185,6 @@ fn peripherals(w: &mut XmlWriter, sim: &Simulation, drone: ObjectId) {
     w.close("Peripherals")
 }
 
-const KINDS: [&str; 5] = ["HELLO", "HELLO_ACK", "UPDATE", "UPDATE_ACK", "UNKNOWN"];
-
 fn transfers<'a>(w: &mut XmlWriter, name: &str, list: impl Iterator<Item = &'a Transfer>) {
     let list: Vec<&Transfer> = list.collect();
     if list.is_empty() {
@@ -199,7 +198,7 @@ fn transfers<'a>(w: &mut XmlWriter, name: &str, list: impl Iterator<Item = &'a T
         let id_end = text.len();
         let _ = write!(text, "{}", t.iface);
         let (id, iface) = text.split_at(id_end);
-        w.open("transfer", &[("type", t.kind), ("entityid", id), ("iface", iface)]);
+        w.open("transfer", &[("type", t.kind.as_str()), ("entityid", id), ("iface", iface)]);
         w.leaf("direction", if t.tx { "Tx" } else { "Rx" });
         w.leaf_plain("length", t.length);
         w.leaf_plain("time", t.time.as_nanos());
@@ -290,11 +289,15 @@ fn traffic(w: &mut XmlWriter, sim: &Simulation, node: ObjectId, net: &NetRecorde
     }
     transfers(w, "dataTx", all.iter().filter(|t| t.tx && t.iface < 0));
     transfers(w, "dataRx", all.iter().filter(|t| !t.tx && t.iface < 0));
+    // Bytes per direction and message type (ALL is in declaration order), in one pass.
+    let mut bytes = [[0usize; MessageType::ALL.len()]; 2];
+    for t in all {
+        bytes[usize::from(t.tx)][t.kind as usize] += t.length;
+    }
     for (name, tx) in [("cumulativeDataTx", true), ("cumulativeDataRx", false)] {
         w.open(name, &[]);
-        for kind in KINDS {
-            let bytes: usize = all.iter().filter(|t| t.tx == tx && t.kind == kind).map(|t| t.length).sum();
-            w.leaf_plain(kind, bytes);
+        for kind in MessageType::ALL {
+            w.leaf_plain(kind.as_str(), bytes[usize::from(tx)][kind as usize]);
         }
         w.close(name);
     }
@@ -304,7 +307,7 @@ fn traffic(w: &mut XmlWriter, sim: &Simulation, node: ObjectId, net: &NetRecorde
 /// receptions (from the sender's transmission of the same source, type and sequence number).
 pub fn transfers_csv(net: &NetRecorder, names: &[(ObjectId, String)]) -> String {
     use std::collections::HashMap;
-    let mut sent: HashMap<(Ipv4Address, &str, u64), Time> = HashMap::new();
+    let mut sent: HashMap<(Ipv4Address, MessageType, u64), Time> = HashMap::new();
     for (_, r) in &net.entities {
         for t in r.transfers.iter().filter(|t| t.tx) {
             sent.entry((t.source, t.kind, t.sn)).or_insert(t.time);
