@@ -24,7 +24,8 @@
 //!    (`L_SIG_FAILURE` or `PAYLOAD_DECODE_ERROR` on failure).
 //!
 //! A signal arriving during a reception: if it is stronger and the current PPDU is still in its
-//! 4 µs detection window, the PHY switches to it (as ns-3); if a `FrameCaptureModel`
+//! 4 µs detection window, the PHY switches to it (`PREAMBLE_DETECTION_PACKET_SWITCH`, as
+//! ns-3); if a `FrameCaptureModel`
 //! (`ns3::SimpleFrameCaptureModel`) is set and the new signal is `Margin` dB stronger within
 //! `CaptureWindow` of the current start, the PHY switches too (`FRAME_CAPTURE_PACKET_SWITCH`);
 //! otherwise the new signal is interference (`RXING`). Arrivals while transmitting are dropped
@@ -75,8 +76,10 @@ pub enum PhyDropReason {
     LSigFailure,
     /// The payload was not received.
     PayloadDecodeError,
-    /// The PHY switched to a stronger PPDU.
+    /// The PHY switched to a PPDU stronger by the frame capture model's margin.
     FrameCapturePacketSwitch,
+    /// The PHY switched to a stronger PPDU arriving within the preamble detection window.
+    PreambleDetectionPacketSwitch,
     /// A transmission started during the reception.
     ReceptionAbortedByTx,
 }
@@ -91,6 +94,7 @@ impl fmt::Display for PhyDropReason {
             PhyDropReason::LSigFailure => "L_SIG_FAILURE",
             PhyDropReason::PayloadDecodeError => "PAYLOAD_DECODE_ERROR",
             PhyDropReason::FrameCapturePacketSwitch => "FRAME_CAPTURE_PACKET_SWITCH",
+            PhyDropReason::PreambleDetectionPacketSwitch => "PREAMBLE_DETECTION_PACKET_SWITCH",
             PhyDropReason::ReceptionAbortedByTx => "RECEPTION_ABORTED_BY_TX",
         })
     }
@@ -389,7 +393,6 @@ pub struct YansWifiPhy {
     /// The two thresholds in watts (set with them; read for every busy check).
     cca_ed_w: f64,
     cca_sensitivity_w: f64,
-    rx_noise_figure: f64,
     antennas: u8,
     max_tx_streams: u8,
     max_rx_streams: u8,
@@ -438,7 +441,6 @@ impl Default for YansWifiPhy {
             cca_sensitivity: -82.0,
             cca_ed_w: dbm_to_w(-62.0),
             cca_sensitivity_w: dbm_to_w(-82.0),
-            rx_noise_figure: 7.0,
             antennas: 1,
             max_tx_streams: 1,
             max_rx_streams: 1,
@@ -485,7 +487,6 @@ impl Object for YansWifiPhy {
                 })?;
             }
         }
-        self.interference.set_noise_figure_db(self.rx_noise_figure);
         Ok(())
     }
 }
@@ -553,8 +554,8 @@ impl ObjectType for YansWifiPhy {
                 "Noise figure of the receiver.",
                 db().min(0.0),
                 7.0,
-                |p| p.rx_noise_figure,
-                |p, v| p.rx_noise_figure = v,
+                |p| p.interference.noise_figure_db(),
+                |p, v| p.interference.set_noise_figure_db(v),
             )
             .attr(
                 "Antennas",
@@ -862,7 +863,6 @@ pub fn configure(
     p.operating = Some(operating);
     // DSSS occupies 22 MHz but its noise is measured over the 20 MHz channel, as ns-3 does.
     p.interference.set_channel_width_hz(f64::from(operating.width_mhz.clamp(20, 160)) * 1e6);
-    p.interference.set_noise_figure_db(p.rx_noise_figure);
     p.channel = Some(channel);
     let endpoint = WifiEndpoint {
         phy,
@@ -1000,10 +1000,15 @@ fn receive(sim: &mut Simulation, phy: ObjectId, arrival: RxArrival) {
             now - cur.start <= c.window && arrival.rx_power_dbm >= cur.rx_power_dbm + c.margin_db
         });
         if (stronger_in_detection || captured) && detection_ok {
+            let reason = if stronger_in_detection {
+                PhyDropReason::PreambleDetectionPacketSwitch
+            } else {
+                PhyDropReason::FrameCapturePacketSwitch
+            };
             let old = p.rx.take().expect("a reception");
             sim.cancel(old.end_event);
             let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
-            p.phy_rx_drop.fire_with(now, || (old.ppdu.psdu.clone(), PhyDropReason::FrameCapturePacketSwitch));
+            p.phy_rx_drop.fire_with(now, || (old.ppdu.psdu.clone(), reason));
             start_reception(sim, phy, signal, ppdu, &arrival);
         } else {
             drop(p, PhyDropReason::Rxing);

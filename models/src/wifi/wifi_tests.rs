@@ -503,3 +503,45 @@ fn long_frames_go_in_acknowledged_fragments_and_are_reassembled() {
         assert_eq!(kinds, [(seq, 0, true, 500), (seq, 1, true, 500), (seq, 2, false, 492)]);
     }
 }
+
+/// A stronger frame within 4 µs of a reception's start takes the PHY over; the first is dropped
+/// as ns-3's PREAMBLE_DETECTION_PACKET_SWITCH (a frame capture model's switch is another reason).
+#[test]
+fn a_stronger_frame_in_the_detection_window_switches_the_reception() {
+    let mut sim = Simulation::new();
+    let (rx, weak, strong) =
+        (node_at(&mut sim, 0.0, 0.0), node_at(&mut sim, 60.0, 0.0), node_at(&mut sim, 3.0, 0.0));
+    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 5.18e9.into())]);
+    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac");
+    let devs = install_wifi(&mut sim, &[rx, weak, strong], ch, &cfg).unwrap();
+    let drops = Rc::new(RefCell::new(Vec::new()));
+    let d2 = drops.clone();
+    sim.config()
+        .connect_without_context(
+            "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/Phy/PhyRxDrop",
+            move |t, (_, why): &(Packet, PhyDropReason)| d2.borrow_mut().push((t, why.to_string())),
+        )
+        .unwrap();
+    let to = address_of(&sim, devs[0]);
+    for (dev, at_us) in [(devs[1], 1000), (devs[2], 1002)] {
+        let phy = sim.get::<WifiNetDevice>(dev).unwrap().phy().unwrap();
+        let from = address_of(&sim, dev);
+        sim.schedule_at(Time::from_micros(at_us), move |sim| {
+            let h = WifiMacHeader::control(FrameKind::Rts, to, Some(from), 100);
+            let mut psdu = Packet::from_vec(0, Vec::new());
+            psdu.push_header(&h);
+            psdu.push_trailer(&WifiMacTrailer::default());
+            phy::send(sim, phy, psdu, TxVector::new(WifiMode::OFDM_6MBPS, 20)).unwrap();
+        })
+        .unwrap();
+    }
+    sim.stop_at(Time::from_millis(2)).unwrap();
+    sim.run().unwrap();
+    let drops = drops.borrow();
+    assert!(
+        drops
+            .iter()
+            .any(|(t, why)| *t > Time::from_micros(1002) && why == "PREAMBLE_DETECTION_PACKET_SWITCH"),
+        "{drops:?}"
+    );
+}
