@@ -38,7 +38,7 @@ use super::manager::WifiRemoteStationManager;
 use super::mode::non_ht_modes;
 use super::phy::{self, PhyEvent, PhyListener, RxOk, YansWifiPhy};
 use super::standard::{WifiPhyBand, WifiPhyStandard};
-use super::timing::{answer_vector, preamble_and_header, MacTiming, TxVector};
+use super::timing::{answer_vector, ppdu_duration, preamble_and_header, MacTiming, TxVector};
 use crate::network::headers::Header;
 use crate::network::{Mac48Address, Packet};
 use iodsim_core::attribute::Unit;
@@ -376,9 +376,13 @@ impl MacCore {
             return aifs;
         }
         let ack = self.manager_core(sim).map(|m| m.vector(m.default_mode()));
-        let ack_time =
-            ack.and_then(|tx| self.phy.and_then(|p| phy::tx_duration(sim, p, 14, &tx))).unwrap_or(Time::ZERO);
+        let ack_time = ack.map_or(Time::ZERO, |tx| airtime(CONTROL_RESPONSE_BYTES, &tx, self.band()));
         self.timing.sifs + ack_time + aifs
+    }
+
+    /// The band the MAC's PHY works in (that of the standard it was wired with).
+    fn band(&self) -> WifiPhyBand {
+        self.standard.map_or(WifiPhyBand::Band5GHz, |s| s.band())
     }
 
     fn manager_core<'a>(&self, sim: &'a Simulation) -> Option<&'a super::manager::ManagerCore> {
@@ -879,45 +883,51 @@ fn transmit_current(sim: &mut Simulation, mac: ObjectId) {
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
     let (Some(phy), Some(manager)) = (m.phy, m.manager) else { return };
     let Some(mut ex) = m.current.clone() else { return };
-    let sifs = m.timing.sifs;
+    let (sifs, band) = (m.timing.sifs, m.band());
     let (tx, rts) = choose_vector(sim, manager, &ex.mpdu);
     ex.tx = tx;
     if !rts {
         send_data(sim, mac, ex);
         return;
     }
-    let band = band_of(sim, phy);
     let rts_tx = sim
         .get_as_mut::<dyn WifiRemoteStationManager>(manager)
         .map(|m| m.rts_vector(ex.mpdu.header.addr1))
         .unwrap_or(tx);
     let cts_tx = answer_vector(&rts_tx, band);
-    let dur = |bytes: usize, v: &TxVector| phy::tx_duration(sim, phy, bytes, v).unwrap_or(Time::ZERO);
-    let nav = sifs * 3 + dur(14, &cts_tx) + dur(ex.mpdu.size(), &tx) + dur(14, &answer_vector(&tx, band));
+    let response = |v: &TxVector| airtime(CONTROL_RESPONSE_BYTES, &answer_vector(v, band), band);
+    let nav = sifs * 3 + response(&rts_tx) + airtime(ex.mpdu.size(), &tx, band) + response(&tx);
     let h =
         WifiMacHeader::control(FrameKind::Rts, ex.mpdu.header.addr1, Some(ex.mpdu.header.addr2), micros(nav));
     send_and_wait(sim, mac, phy, ex, control_frame(h), rts_tx, Waiting::Cts, cts_tx);
 }
+
+/// Airtime of a PSDU of `bytes` sent with `tx` in `band` (zero for a vector the band lacks).
+fn airtime(bytes: usize, tx: &TxVector, band: WifiPhyBand) -> Time {
+    ppdu_duration(bytes, tx, band).unwrap_or(Time::ZERO)
+}
+
+/// ACK and CTS: frame control, duration and receiver address (10 bytes), and the FCS.
+const CONTROL_RESPONSE_BYTES: usize = 14;
 
 /// Sends the exchange's data frame (when access is granted, or SIFS after the CTS) and waits
 /// for its ACK (or, for a group frame, its end).
 fn send_data(sim: &mut Simulation, mac: ObjectId, mut ex: Exchange) {
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
     let Some(phy) = m.phy else { return };
-    let sifs = m.timing.sifs;
+    let (sifs, band) = (m.timing.sifs, m.band());
     let next_fragment = m.burst.front().map(Mpdu::size);
     let tx = ex.tx;
     ex.mpdu.header.retry |= ex.data_sent;
     ex.data_sent = true;
-    let ack_tx = answer_vector(&tx, band_of(sim, phy));
-    let dur = |bytes: usize, v: &TxVector| phy::tx_duration(sim, phy, bytes, v).unwrap_or(Time::ZERO);
-    let ack_time = dur(14, &ack_tx);
+    let ack_tx = answer_vector(&tx, band);
+    let ack_time = airtime(CONTROL_RESPONSE_BYTES, &ack_tx, band);
     let group = ex.mpdu.is_group();
     ex.mpdu.header.duration_us = match (group, next_fragment) {
         (true, _) => 0,
         // A fragment reserves the medium up to the ACK of the next one.
         (false, Some(next)) if ex.mpdu.header.more_fragments => {
-            micros(sifs * 3 + ack_time * 2 + dur(next, &tx))
+            micros(sifs * 3 + ack_time * 2 + airtime(next, &tx, band))
         }
         (false, _) => micros(sifs + ack_time),
     };
@@ -1068,7 +1078,7 @@ fn receive(sim: &mut Simulation, mac: ObjectId, ok: RxOk) {
     };
     let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
     m.use_eifs = false;
-    let (me, nav_until, sifs, phy) = (m.address, m.nav_until, m.timing.sifs, m.phy);
+    let (me, nav_until, sifs, band) = (m.address, m.nav_until, m.timing.sifs, m.band());
     if header.addr1 != me && !header.addr1.is_group() {
         // Virtual carrier sense: another exchange reserves the medium.
         if header.duration_us > 0 && header.duration_us <= 32_767 {
@@ -1081,8 +1091,8 @@ fn receive(sim: &mut Simulation, mac: ObjectId, ok: RxOk) {
         FrameKind::Cts => cts_received(sim, mac),
         FrameKind::Rts => {
             if nav_until <= now {
-                let cts_tx = rx_answer_vector(sim, mac, &ok.tx);
-                let cts_time = phy.and_then(|p| phy::tx_duration(sim, p, 14, &cts_tx)).unwrap_or(Time::ZERO);
+                let cts_tx = answer_vector(&ok.tx, band);
+                let cts_time = airtime(CONTROL_RESPONSE_BYTES, &cts_tx, band);
                 let nav = Time::from_micros(i64::from(header.duration_us)) - sifs - cts_time;
                 let h =
                     WifiMacHeader::control(FrameKind::Cts, header.addr2, None, micros(nav.max(Time::ZERO)));
@@ -1091,7 +1101,7 @@ fn receive(sim: &mut Simulation, mac: ObjectId, ok: RxOk) {
         }
         _ => {
             if !header.addr1.is_group() {
-                let ack_tx = rx_answer_vector(sim, mac, &ok.tx);
+                let ack_tx = answer_vector(&ok.tx, band);
                 respond(
                     sim,
                     mac,
@@ -1113,16 +1123,6 @@ fn receive(sim: &mut Simulation, mac: ObjectId, ok: RxOk) {
             }
         }
     }
-}
-
-fn rx_answer_vector(sim: &Simulation, mac: ObjectId, solicit: &TxVector) -> TxVector {
-    let phy = sim.get_as::<dyn WifiMac>(mac).ok().and_then(|m| m.mac().phy);
-    answer_vector(solicit, phy.map_or(WifiPhyBand::Band5GHz, |p| band_of(sim, p)))
-}
-
-/// The band `phy` works in (5 GHz if it is gone).
-fn band_of(sim: &Simulation, phy: ObjectId) -> WifiPhyBand {
-    sim.get::<YansWifiPhy>(phy).map_or(WifiPhyBand::Band5GHz, YansWifiPhy::band)
 }
 
 /// Remembers the last sequence and fragment number per sender; a retry of it is a duplicate.

@@ -1159,13 +1159,6 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
     notify_busy(sim, phy);
 }
 
-/// The duration of a PSDU of `bytes` sent with `tx` by `phy` (its band decides the signal
-/// extension).
-pub fn tx_duration(sim: &Simulation, phy: ObjectId, bytes: usize, tx: &TxVector) -> Option<Time> {
-    let band = sim.get::<YansWifiPhy>(phy).ok()?.band();
-    ppdu_duration(bytes, tx, band)
-}
-
 iodsim_core::log_component!("WifiPhy", "iodsim::wifi");
 
 #[cfg(test)]
