@@ -861,8 +861,10 @@ pub fn configure(
     })?;
     p.standard = standard;
     p.operating = Some(operating);
-    // DSSS occupies 22 MHz but its noise is measured over the 20 MHz channel, as ns-3 does.
-    p.interference.set_channel_width_hz(f64::from(operating.width_mhz.clamp(20, 160)) * 1e6);
+    // DSSS occupies 22 MHz but its noise is measured over the 20 MHz channel, as ns-3 does;
+    // 802.11p's 10 and 5 MHz channels over their own width.
+    let noise_width_mhz = if operating.width_mhz == 22 { 20 } else { operating.width_mhz };
+    p.interference.set_channel_width_hz(f64::from(noise_width_mhz) * 1e6);
     p.channel = Some(channel);
     let endpoint = WifiEndpoint {
         phy,

@@ -545,3 +545,31 @@ fn a_stronger_frame_in_the_detection_window_switches_the_reception() {
         "{drops:?}"
     );
 }
+
+/// The noise floor is kTB over the channel's width: 10 MHz for 802.11p's default channel (20 MHz
+/// for 802.11b's 22 MHz DSSS channel, as ns-3, is checked by the 802.11b tests' SNR figures).
+#[test]
+fn the_noise_of_a_10_mhz_channel_is_measured_over_10_mhz() {
+    let mut sim = Simulation::new();
+    let (a, b) = (node_at(&mut sim, 0.0, 0.0), node_at(&mut sim, 20.0, 0.0));
+    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 5.86e9.into())]);
+    let cfg = WifiConfig::new("802.11p".parse().unwrap(), "ns3::AdhocWifiMac")
+        .manager("ns3::ConstantRateWifiManager", constant("OfdmRate6MbpsBW10MHz"));
+    let devs = install_wifi(&mut sim, &[a, b], ch, &cfg).unwrap();
+    let noise = Rc::new(RefCell::new(Vec::new()));
+    let n2 = noise.clone();
+    sim.config()
+        .connect_without_context(
+            "/NodeList/1/DeviceList/0/$ns3::WifiNetDevice/Phy/MonitorSnifferRx",
+            move |_, m: &MonitorInfo| n2.borrow_mut().push(m.noise_dbm.unwrap()),
+        )
+        .unwrap();
+    let to = address_of(&sim, devs[1]);
+    traffic(&mut sim, devs[0], to, 200, Time::from_millis(10), Time::from_millis(1), Time::from_millis(50));
+    sim.stop_at(Time::from_secs(1)).unwrap();
+    sim.run().unwrap();
+    let expected = 10.0 * (1.380_649e-23 * 290.0 * 10e6f64).log10() + 30.0 + 7.0;
+    let noise = noise.borrow();
+    assert!(!noise.is_empty());
+    assert!(noise.iter().all(|n| (n - expected).abs() < 1e-9), "{noise:?} vs {expected}");
+}
