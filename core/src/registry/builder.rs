@@ -93,6 +93,12 @@ impl<T: ?Sized + Facet> TypeBuilder<T> {
         self
     }
 
+    /// Applies `declare` to the builder: declarations shared by several types (an attribute
+    /// each declares with its own default) written once.
+    pub fn declare(self, declare: impl FnOnce(Self) -> Self) -> Self {
+        declare(self)
+    }
+
     /// A deprecated name that still resolves to this type (ns-3 `AddDeprecatedName`).
     pub fn alias(mut self, old_name: &'static str) -> Self {
         self.info.aliases.push(old_name);

@@ -20,6 +20,7 @@ impl ObjectType for LoopbackNetDevice {
             .group("Internet")
             .parent::<dyn NetDevice>()
             .implements::<dyn NetDevice>(|d| d, |d| d)
+            .declare(|t| crate::link::mtu_attribute(t, 65535))
     }
 }
 register_type!(LoopbackNetDevice);

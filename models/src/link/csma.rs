@@ -133,6 +133,7 @@ impl ObjectType for CsmaNetDevice {
             .group("Csma")
             .parent::<dyn NetDevice>()
             .implements::<dyn NetDevice>(|d| d, |d| d)
+            .declare(|t| crate::link::mtu_attribute(t, 1500))
             .attr("SendEnable", "Whether the device sends.", AttrKind::Bool, true, |d| d.send_enable, |d, v| d.send_enable = v)
             .attr("ReceiveEnable", "Whether the device receives.", AttrKind::Bool, true, |d| d.receive_enable, |d, v| d.receive_enable = v)
             .attr_text("InterframeGap", "Idle time after each frame.", AttrKind::time().min(0.0), "0s", |d| d.interframe_gap, |d, v| d.interframe_gap = v)

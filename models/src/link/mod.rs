@@ -207,17 +207,25 @@ pub trait NetDevice: Object {
     }
 }
 
+/// The `Mtu` attribute, which each device type declares with its own default as in ns-3 (1500
+/// bytes for CSMA and point-to-point, 2296 for Wi-Fi, 65535 for the loopback device).
+pub(crate) fn mtu_attribute<T: NetDevice + iodsim_core::ObjectType>(
+    t: TypeBuilder<T>,
+    default: u16,
+) -> TypeBuilder<T> {
+    t.attr(
+        "Mtu",
+        "Largest payload the device carries.",
+        AttrKind::uint16(Unit::Byte).min(68.0),
+        default,
+        |d| d.core().mtu,
+        |d, v| d.core_mut().mtu = v,
+    )
+}
+
 fn describe_net_device(t: TypeBuilder<dyn NetDevice>) -> TypeBuilder<dyn NetDevice> {
     t.help("A network device of a node.")
         .group("Network")
-        .attr(
-            "Mtu",
-            "Largest payload the device carries.",
-            AttrKind::uint16(Unit::Byte).min(68.0),
-            1500u16,
-            |d| d.core().mtu,
-            |d, v| d.core_mut().mtu = v,
-        )
         .attr_read_only(
             "IfIndex",
             "Index of the device in its node's DeviceList.",

@@ -47,6 +47,7 @@ impl ObjectType for PointToPointNetDevice {
             .group("PointToPoint")
             .parent::<dyn NetDevice>()
             .implements::<dyn NetDevice>(|d| d, |d| d)
+            .declare(|t| crate::link::mtu_attribute(t, 1500))
             .attr_text(
                 "DataRate",
                 "Rate at which frames are sent.",

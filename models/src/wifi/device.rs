@@ -56,6 +56,7 @@ impl ObjectType for WifiNetDevice {
             .group("Wifi")
             .parent::<dyn NetDevice>()
             .implements::<dyn NetDevice>(|d| d, |d| d)
+            .declare(|t| crate::link::mtu_attribute(t, 2296))
             .pointer("Phy", "The PHY.", "ns3::YansWifiPhy", |d| d.phy, |d, v| d.phy = v)
             .pointer("Mac", "The MAC.", "ns3::WifiMac", |d| d.mac, |d, v| d.mac = v)
             .pointer(
@@ -287,14 +288,11 @@ fn install_one(
     }
     let mac = sim.create_by_name(&cfg.mac_type, &mac_attrs)?;
     sim.get_as::<dyn WifiMac>(mac)?;
-    let device = sim
-        .insert(WifiNetDevice {
-            phy: Some(phy),
-            mac: Some(mac),
-            manager: Some(manager),
-            ..Default::default()
-        })?
-        .id();
+    // Created through the factory, so that its attributes (Mtu) take their defaults and
+    // `Config::set_default` values.
+    let device = sim.create::<WifiNetDevice>()?.id();
+    let d = sim.get_mut::<WifiNetDevice>(device)?;
+    (d.phy, d.mac, d.manager) = (Some(phy), Some(mac), Some(manager));
     add_device(sim, node, device)?;
     let address = sim.get::<WifiNetDevice>(device)?.core.address;
     let p = sim.get_mut::<YansWifiPhy>(phy)?;

@@ -573,3 +573,22 @@ fn the_noise_of_a_10_mhz_channel_is_measured_over_10_mhz() {
     assert!(!noise.is_empty());
     assert!(noise.iter().all(|n| (n - expected).abs() < 1e-9), "{noise:?} vs {expected}");
 }
+
+/// A Wi-Fi device's MTU is ns-3's 2296 bytes, and `Config::set_default` reaches it (the device
+/// is built through the object factory).
+#[test]
+fn wifi_devices_take_their_mtu_default_and_config_defaults() {
+    let mtu_of = |set: Option<&str>| {
+        let mut sim = Simulation::new();
+        if let Some(v) = set {
+            sim.set_default("ns3::WifiNetDevice::Mtu", v).unwrap();
+        }
+        let a = node_at(&mut sim, 0.0, 0.0);
+        let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[]);
+        let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac");
+        let dev = install_wifi(&mut sim, &[a], ch, &cfg).unwrap()[0];
+        sim.get::<WifiNetDevice>(dev).unwrap().core().mtu
+    };
+    assert_eq!(mtu_of(None), 2296);
+    assert_eq!(mtu_of(Some("1000")), 1000);
+}
