@@ -547,8 +547,18 @@ fn iod_udp_echo_client_sends_seq_ts_datagrams_and_times_the_echoes() {
 
 /// A host behind a NAT relay and a server that has no route to the host's network: UDP echoes
 /// and a TCP transfer work only through the translation.
-#[test]
-fn nat_relay_translates_udp_and_tcp_both_ways() {
+/// A host behind a NAT relay (10.1.0.0/24 inside, 200.0.0.0/8 outside, CSMA both) and a
+/// server outside that knows nothing of the inside network.
+struct NatWorld {
+    sim: Simulation,
+    host: ObjectId,
+    relay: ObjectId,
+    server: ObjectId,
+    a_in: Vec<Ipv4Address>,
+    a_out: Vec<Ipv4Address>,
+}
+
+fn nat_world() -> NatWorld {
     use crate::internet::{add_route, ipv4_of, Route};
     use crate::network::Ipv4Mask;
     let mut sim = Simulation::new();
@@ -583,23 +593,39 @@ fn nat_relay_translates_udp_and_tcp_both_ways() {
         )
         .unwrap();
     install_application(&mut sim, relay, nat).unwrap();
-    let echo = sim.create_by_name("ns3::UdpEchoServer", &[("Port", 9u32.into())]).unwrap();
-    install_application(&mut sim, server, echo).unwrap();
-    let server_addr = a_out[0].to_string();
-    let client = sim
+    NatWorld { sim, host, relay, server, a_in, a_out }
+}
+
+/// An echo client on `w`'s host sending `size`-byte datagrams to port 9 of the server (which
+/// runs the echo server), ten of them from 1 s.
+fn echo_through_nat(w: &mut NatWorld, size: u32) -> ObjectId {
+    let echo = w.sim.create_by_name("ns3::UdpEchoServer", &[("Port", 9u32.into())]).unwrap();
+    install_application(&mut w.sim, w.server, echo).unwrap();
+    let server_addr = w.a_out[0].to_string();
+    let client = w
+        .sim
         .create_by_name(
             "ns3::UdpEchoClientApplication",
             &[
                 ("RemoteAddress", AttrInput::Str(&server_addr)),
                 ("RemotePort", 9u32.into()),
-                ("PacketSize", 100u32.into()),
+                ("PacketSize", size.into()),
                 ("StartTime", "1s".into()),
                 ("StopTime", "1.95s".into()),
                 ("Interval", "100ms".into()),
             ],
         )
         .unwrap();
-    install_application(&mut sim, host, client).unwrap();
+    install_application(&mut w.sim, w.host, client).unwrap();
+    client
+}
+
+#[test]
+fn nat_relay_translates_udp_and_tcp_both_ways() {
+    use crate::internet::ipv4_of;
+    let mut w = nat_world();
+    let client = echo_through_nat(&mut w, 100);
+    let NatWorld { mut sim, host, relay, server, a_in, a_out } = w;
     let sink_at = format!("0.0.0.0:{}", 5000);
     let sink = sim
         .create_by_name(
@@ -653,4 +679,16 @@ fn nat_relay_translates_udp_and_tcp_both_ways() {
         sim.get::<crate::internet::Ipv4L3Protocol>(relay_ip).unwrap().nat().unwrap().mappings().to_vec();
     assert_eq!(table.len(), 2, "one mapping for the UDP client, one for the TCP connection: {table:?}");
     assert!(table.iter().all(|m| m.internal == a_in[0]));
+}
+
+/// Datagrams larger than the MTU cross the NAT both ways: the relay reassembles the fragments,
+/// translates the whole datagram (its UDP checksum covers every fragment) and fragments it again.
+#[test]
+fn nat_relay_translates_fragmented_datagrams() {
+    let mut w = nat_world();
+    let client = echo_through_nat(&mut w, 4000);
+    w.sim.stop_at(Time::from_secs(3)).unwrap();
+    w.sim.run().unwrap();
+    let c = w.sim.get::<crate::applications::UdpEchoClientApplication>(client).unwrap();
+    assert_eq!((c.sent(), c.echoes()), (10, 10), "every 4000-byte echo came back through the NAT");
 }

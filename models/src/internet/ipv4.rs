@@ -662,26 +662,30 @@ fn receive(sim: &mut Simulation, ip: ObjectId, rx: Received) {
     if packet.len() > h.payload_size as usize {
         packet.remove_at_end(packet.len() - h.payload_size as usize);
     }
+    // Fragments for this node are reassembled, and so are those arriving on a NAT's internal
+    // side: the NAT translates whole datagrams (only the first fragment has the transport
+    // header, whose checksum covers them all); the datagram is fragmented again on its way out.
+    let behind_nat = p.nat.as_ref().is_some_and(|n| n.internal == i);
+    let fragment = h.more_fragments || h.fragment_offset > 0;
+    let (h, mut packet) = if fragment && (behind_nat || p.accepts(h.destination, i)) {
+        match reassemble(p, &h, packet, now) {
+            Some(whole) => whole,
+            None => return,
+        }
+    } else {
+        (h, packet)
+    };
     // A reply to a translated connection: back to its internal host.
     let external_address = p.address(i).map(|a| a.local);
     if let Some(nat) = p.nat.as_mut().filter(|n| n.external == i && external_address == Some(h.destination)) {
-        let unfragmented = !h.more_fragments && h.fragment_offset == 0;
         let mut h2 = h.clone();
-        if unfragmented && nat.inbound(&mut h2, &mut packet) {
+        if nat.inbound(&mut h2, &mut packet) {
             p.nat_in.fire_with(now, || (h2.clone(), packet.clone()));
             forward(sim, ip, h2, packet, i);
             return;
         }
     }
     if p.accepts(h.destination, i) {
-        let (h, packet) = if h.more_fragments || h.fragment_offset > 0 {
-            match reassemble(p, &h, packet, now) {
-                Some(whole) => whole,
-                None => return,
-            }
-        } else {
-            (h, packet)
-        };
         p.local_deliver.fire_with(now, || (h.clone(), packet.clone(), i));
         local_deliver(sim, ip, Delivery { header: h, packet, interface: i });
         return;
