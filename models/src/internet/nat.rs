@@ -3,12 +3,12 @@
 //!
 //! A UDP or TCP packet the node forwards from its internal interface out of its external one
 //! leaves with the external interface's address and a NAT port as its source (one port per
-//! internal (address, port, protocol), from 1 upwards, wrapping at 65535, never expiring); a
-//! packet arriving on the external interface for that address and a mapped port is translated
-//! back and forwarded to the internal host. Checksums are recomputed (the reference leaves them
+//! internal (address, port, protocol), from 1 up to 65535 and then from 1 again, never
+//! expiring); a packet arriving on the external interface for that address and a mapped port
+//! is translated back and forwarded to the internal host. Checksums are recomputed (the reference leaves them
 //! stale, which ns-3's disabled checksums hide). Other packets pass unchanged.
 
-use crate::network::headers::{ip_protocol, Ipv4Header, TcpHeader, UdpHeader};
+use crate::network::headers::{ip_protocol, Header, Ipv4Header, TcpHeader, UdpHeader};
 use crate::network::{Ipv4Address, Packet};
 
 /// One translation: the internal endpoint and its port on the external address.
@@ -55,7 +55,7 @@ impl Nat {
             return m.nat_port;
         }
         let nat_port = self.next_port;
-        self.next_port = if self.next_port == u16::MAX - 1 { 1 } else { self.next_port + 1 };
+        self.next_port = self.next_port.checked_add(1).unwrap_or(1);
         self.mappings.push(NatMapping { protocol, internal, internal_port, nat_port });
         nat_port
     }
@@ -85,39 +85,48 @@ impl Nat {
 fn rewrite(
     h: &mut Ipv4Header,
     p: &mut Packet,
-    mut map: impl FnMut(u8, u16, u16) -> Option<(bool, Ipv4Address, u16)>,
+    map: impl FnMut(u8, u16, u16) -> Option<(bool, Ipv4Address, u16)>,
 ) -> bool {
     match h.protocol {
-        ip_protocol::UDP => {
-            let Ok(mut u) = p.pop_header::<UdpHeader>() else { return false };
-            let Some((source, addr, port)) = map(ip_protocol::UDP, u.destination_port, u.source_port) else {
-                p.push_header(&u);
-                return false;
-            };
-            if source {
-                (h.source, u.source_port) = (addr, port);
-            } else {
-                (h.destination, u.destination_port) = (addr, port);
-            }
-            u.compute_checksum(h.source, h.destination, p);
-            p.push_header(&u);
-            true
-        }
-        ip_protocol::TCP => {
-            let Ok(mut t) = p.pop_header::<TcpHeader>() else { return false };
-            let Some((source, addr, port)) = map(ip_protocol::TCP, t.destination_port, t.source_port) else {
-                p.push_header(&t);
-                return false;
-            };
-            if source {
-                (h.source, t.source_port) = (addr, port);
-            } else {
-                (h.destination, t.destination_port) = (addr, port);
-            }
-            t.compute_checksum(h.source, h.destination, p);
-            p.push_header(&t);
-            true
-        }
+        ip_protocol::UDP => rewrite_ports(
+            h,
+            p,
+            map,
+            |u: &mut UdpHeader| (&mut u.source_port, &mut u.destination_port),
+            UdpHeader::compute_checksum,
+        ),
+        ip_protocol::TCP => rewrite_ports(
+            h,
+            p,
+            map,
+            |t: &mut TcpHeader| (&mut t.source_port, &mut t.destination_port),
+            TcpHeader::compute_checksum,
+        ),
         _ => false,
     }
+}
+
+/// [`rewrite`] for the transport header `T`, given its (source, destination) ports and its
+/// checksum computation.
+fn rewrite_ports<T: Header>(
+    h: &mut Ipv4Header,
+    p: &mut Packet,
+    mut map: impl FnMut(u8, u16, u16) -> Option<(bool, Ipv4Address, u16)>,
+    ports: fn(&mut T) -> (&mut u16, &mut u16),
+    checksum: fn(&mut T, Ipv4Address, Ipv4Address, &Packet),
+) -> bool {
+    let Ok(mut t) = p.pop_header::<T>() else { return false };
+    let (source_port, destination_port) = ports(&mut t);
+    let Some((source, addr, port)) = map(h.protocol, *destination_port, *source_port) else {
+        p.push_header(&t);
+        return false;
+    };
+    if source {
+        (h.source, *source_port) = (addr, port);
+    } else {
+        (h.destination, *destination_port) = (addr, port);
+    }
+    checksum(&mut t, h.source, h.destination, p);
+    p.push_header(&t);
+    true
 }
