@@ -8,7 +8,7 @@
 //! intends; the reference appends `PacketSize − 4` zeros after the 12-byte header, so its
 //! datagrams are `PacketSize + 8` bytes.
 
-use super::tcp_apps::{SeqTsHeader, TCP_PDU_HEADER};
+use super::tcp_apps::SeqTsHeader;
 use super::{stop_udp_sender, udp_socket, AppCore, Application};
 use crate::internet::{Datagram, UdpSocket};
 use crate::network::address::IPV4_ADDRESS;
@@ -136,7 +136,7 @@ impl UdpEchoClientApplication {
             let Some(sock) = a.socket else { return };
             // PacketSize bytes in all: the header, then zeros (virtual: they cost no memory).
             let mut packet =
-                Packet::zeros(sim.extension_mut::<PacketUids>(), a.size as usize - TCP_PDU_HEADER);
+                Packet::zeros(sim.extension_mut::<PacketUids>(), a.size as usize - SeqTsHeader::SIZE);
             packet.push_header(&SeqTsHeader::now(sim, a.seq));
             a.tx.fire(sim.now(), &packet);
             match UdpSocket::send(sim, sock, packet) {

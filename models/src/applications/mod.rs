@@ -31,7 +31,7 @@ pub use onoff::OnOffApplication;
 pub use sink::{PacketSink, SinkProtocol};
 pub use tcp_apps::{
     tcp_pdu, SeqTsHeader, TcpClientServerApplication, TcpEchoServerApplication, TcpEndpoint,
-    TcpStorageClientApplication, TcpStubClientApplication, TCP_PDU_HEADER,
+    TcpStorageClientApplication, TcpStubClientApplication,
 };
 
 use crate::node::Node;

@@ -28,9 +28,6 @@ use iodsim_core::{
 };
 use std::collections::VecDeque;
 
-/// Size of the client PDU header.
-pub const TCP_PDU_HEADER: usize = 12;
-
 /// The 12-byte header in front of the reference's echo and TCP client payloads (ns-3's
 /// `SeqTsHeader`): a sequence number and the creation time in nanoseconds, big-endian.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,6 +39,9 @@ pub struct SeqTsHeader {
 }
 
 impl SeqTsHeader {
+    /// Its size in bytes.
+    pub const SIZE: usize = 12;
+
     /// The header of payload `seq` created now.
     pub fn now(sim: &Simulation, seq: u32) -> SeqTsHeader {
         SeqTsHeader { seq, created: sim.now() }
@@ -50,17 +50,17 @@ impl SeqTsHeader {
 
 impl Header for SeqTsHeader {
     fn serialized_size(&self) -> usize {
-        TCP_PDU_HEADER
+        Self::SIZE
     }
     fn serialize(&self, b: &mut [u8]) {
         b[..4].copy_from_slice(&self.seq.to_be_bytes());
         b[4..12].copy_from_slice(&(self.created.as_nanos().max(0) as u64).to_be_bytes());
     }
     fn deserialize(b: &[u8]) -> Result<(Self, usize), HeaderError> {
-        HeaderError::need("SeqTsHeader", TCP_PDU_HEADER, b)?;
+        HeaderError::need("SeqTsHeader", Self::SIZE, b)?;
         let seq = u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
         let t = u64::from_be_bytes(b[4..12].try_into().expect("8 bytes"));
-        Ok((SeqTsHeader { seq, created: Time::from_nanos(t as i64) }, TCP_PDU_HEADER))
+        Ok((SeqTsHeader { seq, created: Time::from_nanos(t as i64) }, Self::SIZE))
     }
 }
 
