@@ -1105,11 +1105,13 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let (mut cuts, mut chunks) = std::mem::take(&mut p.scratch);
     let mut memo = std::mem::take(&mut p.memo);
     let p = sim.get::<YansWifiPhy>(phy).expect("looked up above");
-    if p.interference.sinr_chunks_into(rx.signal, &mut cuts, &mut chunks).is_err() {
-        chunks.clear();
-    }
-    let (header, payload) =
-        if rx.decodable { success_probability(sim, p, &rx, &chunks, &mut memo) } else { (0.0, 0.0) };
+    // A signal the interference helper no longer knows cannot be decoded (never expected).
+    let known = p.interference.sinr_chunks_into(rx.signal, &mut cuts, &mut chunks).is_ok();
+    let (header, payload) = if rx.decodable && known {
+        success_probability(sim, p, &rx, &chunks, &mut memo)
+    } else {
+        (0.0, 0.0)
+    };
     let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
     p.memo = memo;
     p.rx = None;
