@@ -277,7 +277,6 @@ fn install_one(
     let mobility = sim.find_aggregate::<dyn MobilityModel>(node).ok_or(WifiInstallError::NoMobility(node))?;
     let standard = cfg.standard;
     let manager = sim.create_by_name(&cfg.manager_type, &inputs(&cfg.manager_attributes))?;
-    check_manager_modes(sim, manager, &standard)?;
     let detection = sim.create::<ThresholdPreambleDetectionModel>()?.id();
     let error_model = sim.create_by_name("ns3::NistErrorRateModel", &[])?;
     let phy = sim.create_with::<YansWifiPhy>(&inputs(&cfg.phy_attributes))?.id();
@@ -303,6 +302,8 @@ fn install_one(
     let p = sim.get::<YansWifiPhy>(phy)?;
     let (phy_standard, gi, streams) =
         (p.standard(), if p.short_guard_interval() { 400 } else { 800 }, p.max_tx_streams());
+    // Against the band the channel settings chose, not the standard's default one.
+    check_manager_modes(sim, manager, &phy_standard)?;
     let core = sim.get_as_mut::<dyn WifiRemoteStationManager>(manager)?.core_mut();
     core.standard = Some(phy_standard);
     core.width_mhz = operating.width_mhz;

@@ -1107,11 +1107,8 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let p = sim.get::<YansWifiPhy>(phy).expect("looked up above");
     // A signal the interference helper no longer knows cannot be decoded (never expected).
     let known = p.interference.sinr_chunks_into(rx.signal, &mut cuts, &mut chunks).is_ok();
-    let (header, payload) = if rx.decodable && known {
-        success_probability(sim, p, &rx, &chunks, &mut memo)
-    } else {
-        (0.0, 0.0)
-    };
+    let (header, payload) =
+        if rx.decodable && known { success_probability(sim, p, &rx, &chunks, &mut memo) } else { (0.0, 0.0) };
     let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
     p.memo = memo;
     p.rx = None;

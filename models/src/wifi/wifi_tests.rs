@@ -452,6 +452,15 @@ fn bad_modes_and_channel_settings_are_refused_with_the_accepted_values() {
         let e = install_wifi(&mut sim, &[a], ch, &cfg).unwrap_err().to_string();
         assert!(e.contains(settings) && e.contains(accepted), "{standard}: {e}");
     }
+    // Modes are checked in the band the channel settings choose: no DSSS for 802.11n at 5 GHz.
+    let cfg = WifiConfig::new("802.11n-2.4GHz".parse().unwrap(), "ns3::AdhocWifiMac")
+        .manager("ns3::ConstantRateWifiManager", constant("DsssRate1Mbps"))
+        .phy_attr(
+            "ChannelSettings",
+            AttrValue::Custom(Box::new("{36, 20, BAND_5GHZ, 0}".parse::<ChannelSettings>().unwrap())),
+        );
+    let e = install_wifi(&mut sim, &[a], ch, &cfg).unwrap_err().to_string();
+    assert!(e.contains("DsssRate1Mbps") && e.contains("5GHz"), "{e}");
     let e = sim
         .create_by_name("ns3::YansWifiPhy", &[("ChannelSettings", "{36, 20, BAND_9GHZ, 0}".into())])
         .unwrap_err();
