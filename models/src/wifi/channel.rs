@@ -43,10 +43,7 @@
 //! let mut sim = Simulation::new();
 //! let loss = sim.create_by_name("ns3::FriisPropagationLossModel", &[("Frequency", 2.4e9.into())]).unwrap();
 //! let delay = sim.create_by_name("ns3::ConstantSpeedPropagationDelayModel", &[]).unwrap();
-//! let channel = YansWifiChannel::create(&mut sim, &[]).unwrap();
-//! let ch = sim.get_mut::<YansWifiChannel>(channel).unwrap();
-//! ch.set_loss_model(Some(loss));
-//! ch.set_delay_model(Some(delay));
+//! let channel = YansWifiChannel::with_models(&mut sim, loss, delay).unwrap();
 //! // Two PHYs 100 m apart (the PHY ids are opaque to the channel; mobility ids stand in here).
 //! let (a, b) = (mobility_at(&mut sim, 0.0), mobility_at(&mut sim, 100.0));
 //! for m in [a, b] {
@@ -280,6 +277,19 @@ impl YansWifiChannel {
         let id = sim.create_with::<YansWifiChannel>(attrs)?.id();
         sim.push_root(CHANNEL_LIST, id);
         Ok(id)
+    }
+
+    /// A channel in the `ChannelList` with the given loss (head of the chain) and delay models.
+    pub fn with_models(
+        sim: &mut Simulation,
+        loss: ObjectId,
+        delay: ObjectId,
+    ) -> Result<ObjectId, FactoryError> {
+        let ch = YansWifiChannel::create(sim, &[])?;
+        let c = sim.get_mut::<YansWifiChannel>(ch).expect("just created");
+        c.set_loss_model(Some(loss));
+        c.set_delay_model(Some(delay));
+        Ok(ch)
     }
 
     /// The loss model at the head of the chain.

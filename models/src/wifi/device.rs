@@ -244,11 +244,7 @@ impl YansWifiChannel {
     pub fn create_default(sim: &mut Simulation) -> Result<ObjectId, FactoryError> {
         let loss = sim.create_by_name("ns3::LogDistancePropagationLossModel", &[])?;
         let delay = sim.create_by_name("ns3::ConstantSpeedPropagationDelayModel", &[])?;
-        let ch = YansWifiChannel::create(sim, &[])?;
-        let c = sim.get_mut::<YansWifiChannel>(ch).expect("just created");
-        c.set_loss_model(Some(loss));
-        c.set_delay_model(Some(delay));
-        Ok(ch)
+        YansWifiChannel::with_models(sim, loss, delay)
     }
 }
 

@@ -315,10 +315,7 @@ fn simultaneous_arrivals_follow_attachment_order() {
     sim.push_root("TestWifiOrder", log);
     let friis = sim.create_by_name("ns3::FriisPropagationLossModel", &[]).unwrap();
     let delay = sim.create_by_name("ns3::ConstantSpeedPropagationDelayModel", &[]).unwrap();
-    let channel = YansWifiChannel::create(&mut sim, &[]).unwrap();
-    let c = sim.get_mut::<YansWifiChannel>(channel).unwrap();
-    c.set_loss_model(Some(friis));
-    c.set_delay_model(Some(delay));
+    let channel = YansWifiChannel::with_models(&mut sim, friis, delay).unwrap();
     let mut phys = Vec::new();
     for x in [0.0, 30.0, -30.0, 0.0, 30.0] {
         let mobility = at(&mut sim, x);

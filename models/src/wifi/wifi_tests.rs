@@ -57,11 +57,7 @@ fn channel_with(sim: &mut Simulation, loss: &str, attrs: &[(&str, AttrValue)]) -
     let inputs: Vec<_> = attrs.iter().map(|(k, v)| (*k, v.clone().into())).collect();
     let loss = sim.create_by_name(loss, &inputs).unwrap();
     let delay = sim.create_by_name("ns3::ConstantSpeedPropagationDelayModel", &[]).unwrap();
-    let ch = YansWifiChannel::create(sim, &[]).unwrap();
-    let c = sim.get_mut::<YansWifiChannel>(ch).unwrap();
-    c.set_loss_model(Some(loss));
-    c.set_delay_model(Some(delay));
-    ch
+    YansWifiChannel::with_models(sim, loss, delay).unwrap()
 }
 
 fn constant(data: &str) -> Vec<(String, AttrValue)> {

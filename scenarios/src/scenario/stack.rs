@@ -375,10 +375,7 @@ fn read_wifi_phy(d: &mut Diagnostics, sim: &mut Simulation, layer: &Value, at: &
                 return None;
             }
         };
-    let ch = YansWifiChannel::create(sim, &[]).expect("the channel type is registered");
-    let c = sim.get_mut::<YansWifiChannel>(ch).expect("just created");
-    c.set_loss_model(Some(loss));
-    c.set_delay_model(Some(delay));
+    let ch = YansWifiChannel::with_models(sim, loss, delay).expect("the channel type is registered");
     let attributes = phy.values.into_iter().map(|(n, v)| (n.to_string(), v)).collect();
     Some(Phy::Wifi { standard, attributes, channel: ch })
 }
