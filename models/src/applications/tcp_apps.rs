@@ -396,6 +396,8 @@ pub struct TcpStorageClientApplication {
     ep: TcpEndpoint,
     payload_size: u16,
     link: ClientLink,
+    /// The node's storage peripheral, found at start.
+    storage: Option<ObjectId>,
     tx: TracedCallback<Packet>,
     rx: TracedCallback<Packet>,
     freed_bits: u64,
@@ -408,6 +410,7 @@ impl Default for TcpStorageClientApplication {
             ep: TcpEndpoint::default(),
             payload_size: 65_470,
             link: ClientLink::default(),
+            storage: None,
             tx: TracedCallback::default(),
             rx: TracedCallback::default(),
             freed_bits: 0,
@@ -453,6 +456,7 @@ impl Application for TcpStorageClientApplication {
             error: Self::on_error,
             received: Self::on_data,
         };
+        self.storage = self.app.node.and_then(|n| super::drone_client::storage_of(sim, n));
         self.link.socket = connect_link(sim, (me, self.app.node), remote, cb);
     }
     fn stop(&mut self, _me: ObjectId, sim: &mut Simulation) {
@@ -474,8 +478,7 @@ impl TcpStorageClientApplication {
     }
 
     fn storage(sim: &Simulation, me: ObjectId) -> Option<ObjectId> {
-        let node = sim.get::<TcpStorageClientApplication>(me).ok()?.app.node?;
-        super::drone_client::storage_of(sim, node)
+        sim.get::<TcpStorageClientApplication>(me).ok()?.storage
     }
 
     fn on_connected(sim: &mut Simulation, me: ObjectId, sock: ObjectId) {
