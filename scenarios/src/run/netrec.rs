@@ -115,12 +115,12 @@ type Telemetry = (MessageType, u64, Arc<str>);
 impl PayloadMemo {
     const SLOTS: usize = 8;
 
-    fn telemetry(&mut self, uid: u64, bytes: &[u8]) -> Option<Telemetry> {
-        if let Some((_, _, t)) = self.entries.iter().find(|(u, b, _)| *u == uid && b == bytes) {
+    fn telemetry(&mut self, uid: u64, bytes: Vec<u8>) -> Option<Telemetry> {
+        if let Some((_, _, t)) = self.entries.iter().find(|(u, b, _)| *u == uid && *b == bytes) {
             return t.clone();
         }
-        let t = telemetry(bytes);
-        let entry = (uid, bytes.to_vec(), t.clone());
+        let t = telemetry(&bytes);
+        let entry = (uid, bytes, t.clone());
         if self.entries.len() < Self::SLOTS {
             self.entries.push(entry);
         } else {
@@ -231,8 +231,11 @@ fn transfer_of(
         return None;
     }
     p.pop_header::<UdpHeader>().ok()?;
-    let bytes = p.to_bytes();
-    let (kind, sn, payload) = memo.telemetry(p.uid(), &bytes)?;
+    if !starts_like_an_object(&p) {
+        return None;
+    }
+    let length = p.len();
+    let (kind, sn, payload) = memo.telemetry(p.uid(), p.to_bytes())?;
     let local = if tx { ip.source } else { ip.destination };
     let iface = locals.iter().find(|(_, a)| *a == local).map_or(-1, |(i, _)| i64::from(*i));
     Some(Transfer {
@@ -240,13 +243,30 @@ fn transfer_of(
         node_id,
         iface,
         tx,
-        length: bytes.len(),
+        length,
         time,
         source: ip.source,
         destination: ip.destination,
         sn,
         payload,
     })
+}
+
+/// Whether the payload's first byte other than JSON whitespace is `{` (without copying it: the
+/// other datagrams, echo zeros among them, are not telemetry).
+fn starts_like_an_object(p: &Packet) -> bool {
+    let mut verdict = None;
+    p.for_each_run(|run| {
+        if verdict.is_none() {
+            verdict = match run {
+                Ok(bytes) => {
+                    bytes.iter().find(|b| !matches!(b, b' ' | b'\t' | b'\n' | b'\r')).map(|&b| b == b'{')
+                }
+                Err(_) => Some(false),
+            };
+        }
+    });
+    verdict == Some(true)
 }
 
 impl NetRecorder {
