@@ -39,30 +39,23 @@ struct Capture {
 
 impl Capture {
     fn record(&mut self, time: Time, packet: &Packet) {
-        if self.failed.is_some() {
-            return;
-        }
-        let Some(w) = self.writer.as_mut() else { return };
         if let Some(me) = self.own_address {
             let Ok(eth) = packet.peek_header::<EthernetHeader>() else { return };
             if eth.source != me && PacketType::classify(eth.destination, me) == PacketType::OtherHost {
                 return;
             }
         }
-        if let Err(e) = w.write_packet(time, packet) {
-            tracing::warn!(target: "iodsim::helpers", "{e}; later packets are not recorded");
-            self.failed = Some(e);
-        }
+        self.write(|w| w.write_packet(time, packet));
     }
-}
 
-impl Capture {
     fn record_bytes(&mut self, time: Time, bytes: &[u8]) {
-        if self.failed.is_some() {
-            return;
-        }
-        let Some(w) = self.writer.as_mut() else { return };
-        if let Err(e) = w.write_bytes(time, bytes) {
+        self.write(|w| w.write_bytes(time, bytes));
+    }
+
+    /// Writes with `write` unless an earlier write failed; the first failure is kept.
+    fn write(&mut self, write: impl FnOnce(&mut PcapWriter) -> Result<(), PcapError>) {
+        let (Some(w), None) = (self.writer.as_mut(), self.failed.as_ref()) else { return };
+        if let Err(e) = write(w) {
             tracing::warn!(target: "iodsim::helpers", "{e}; later packets are not recorded");
             self.failed = Some(e);
         }
