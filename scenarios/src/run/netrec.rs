@@ -144,62 +144,57 @@ fn attach_apps(sim: &mut Simulation, rec: &Rc<RefCell<NetRecorder>>, node: Objec
         let Ok(t) = sim.type_of(app) else { continue };
         let type_name = t.name;
         let base = format!("/NodeList/{node_id}/ApplicationList/{k}/${type_name}");
-        let push =
-            move |rec: &Rc<RefCell<NetRecorder>>, tx: bool, time: Time, p: &Packet, rtt: Option<Time>| {
-                let header = seq_ts(p);
-                let delay =
-                    rtt.or_else(|| (!tx).then_some(()).and(header.map(|(_, created)| time - created)));
-                rec.borrow_mut().app_packets.push(AppPacket {
-                    node_id,
-                    app: k,
-                    type_name,
-                    tx,
-                    seq: header.map(|(s, _)| s),
-                    bytes: p.len(),
-                    time,
-                    delay,
-                });
-            };
+        // `stream`: a TCP server's chunks need not start at a PDU header (bytes only).
+        let push = move |rec: &Rc<RefCell<NetRecorder>>,
+                         tx: bool,
+                         time: Time,
+                         p: &Packet,
+                         rtt: Option<Time>,
+                         stream: bool| {
+            let header = if stream { None } else { seq_ts(p) };
+            let delay = rtt.or_else(|| (!tx).then_some(()).and(header.map(|(_, created)| time - created)));
+            rec.borrow_mut().app_packets.push(AppPacket {
+                node_id,
+                app: k,
+                type_name,
+                tx,
+                seq: header.map(|(s, _)| s),
+                bytes: p.len(),
+                time,
+                delay,
+            });
+        };
+        let clients = [
+            "ns3::UdpEchoClientApplication",
+            "ns3::TcpStorageClientApplication",
+            "ns3::TcpStubClientApplication",
+        ];
+        if clients.contains(&type_name) {
+            let r = rec.clone();
+            let _ = sim.config().connect_without_context(&format!("{base}/Tx"), move |t, p: &Packet| {
+                push(&r, true, t, p, None, false)
+            });
+        }
+        let r = rec.clone();
         match type_name {
             "ns3::UdpEchoClientApplication" => {
-                let r = rec.clone();
-                let _ = sim.config().connect_without_context(&format!("{base}/Tx"), move |t, p: &Packet| {
-                    push(&r, true, t, p, None)
-                });
-                let r = rec.clone();
                 let _ = sim
                     .config()
                     .connect_without_context(&format!("{base}/Rx"), move |t, (p, rtt): &(Packet, Time)| {
-                        push(&r, false, t, p, Some(*rtt))
+                        push(&r, false, t, p, Some(*rtt), false)
                     });
             }
+            // The echo: a round trip when the chunk starts with a PDU header.
             "ns3::TcpStorageClientApplication" | "ns3::TcpStubClientApplication" => {
-                let r = rec.clone();
-                let _ = sim.config().connect_without_context(&format!("{base}/Tx"), move |t, p: &Packet| {
-                    push(&r, true, t, p, None)
-                });
-                // The echo: a round trip when the chunk starts with a PDU header.
-                let r = rec.clone();
                 let _ = sim.config().connect_without_context(&format!("{base}/Rx"), move |t, p: &Packet| {
-                    push(&r, false, t, p, None)
+                    push(&r, false, t, p, None, false)
                 });
             }
             "ns3::TcpEchoServerApplication" => {
-                // Stream chunks: bytes only (a chunk need not start at a PDU).
-                let r = rec.clone();
                 let _ = sim.config().connect_without_context(
                     &format!("{base}/Rx"),
                     move |t, (p, _): &(Packet, iodsim_models::network::InetSocketAddress)| {
-                        r.borrow_mut().app_packets.push(AppPacket {
-                            node_id,
-                            app: k,
-                            type_name,
-                            tx: false,
-                            seq: None,
-                            bytes: p.len(),
-                            time: t,
-                            delay: None,
-                        });
+                        push(&r, false, t, p, None, true)
                     },
                 );
             }
