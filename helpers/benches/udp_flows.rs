@@ -24,11 +24,11 @@
 //! printing `Simulator::GetEventCount()` at the end. (ns-3's `UdpClient` puts its 12-byte
 //! sequence/timestamp header inside the 512 bytes, so the frames have the same size.)
 
-use common::env_or;
+use common::{env_or, start_flows, Flows};
 use iodsim_core::{ObjectId, Simulation, Time};
-use iodsim_models::internet::{assign_addresses, install_internet_stack, Datagram, UdpSocket};
+use iodsim_models::internet::{assign_addresses, install_internet_stack};
 use iodsim_models::link::install_csma;
-use iodsim_models::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
+use iodsim_models::network::{InetSocketAddress, Ipv4Address};
 use iodsim_models::Node;
 use std::time::Instant;
 
@@ -39,32 +39,6 @@ const SIZE: usize = 512;
 const PORT: u16 = 9;
 
 /// What the run needs in its events: the destination and the end of the traffic.
-#[derive(Default)]
-struct Flows {
-    server: Option<InetSocketAddress>,
-    stop: Time,
-    sent: u64,
-    received: u64,
-    received_bytes: u64,
-}
-
-fn send_one(sim: &mut Simulation, client: ObjectId, _: u64) {
-    let flows = sim.extension_mut::<Flows>();
-    let (to, stop) = (flows.server.expect("set before the run"), flows.stop);
-    flows.sent += 1;
-    let p = Packet::zeros(sim.extension_mut::<PacketUids>(), SIZE);
-    UdpSocket::send_to(sim, client, p, to).expect("the server is on the bus");
-    if sim.now() + INTERVAL < stop {
-        sim.schedule_call(INTERVAL, send_one, client, 0).expect("positive delay");
-    }
-}
-
-fn count(sim: &mut Simulation, _: ObjectId, d: Datagram) {
-    let flows = sim.extension_mut::<Flows>();
-    flows.received += 1;
-    flows.received_bytes += d.packet.len() as u64;
-}
-
 fn main() {
     let flows = env_or("IODSIM_BENCH_FLOWS", 100) as usize;
     let seconds = env_or("IODSIM_BENCH_SECONDS", 60) as i64;
@@ -81,25 +55,17 @@ fn main() {
     let network: Ipv4Address = "10.1.0.0".parse().expect("address");
     let addresses =
         assign_addresses(&mut sim, &devices, network, "/16".parse().expect("mask")).expect("addresses");
-    let server = UdpSocket::create(&mut sim, nodes[0]).expect("socket");
-    UdpSocket::bind(&mut sim, server, InetSocketAddress::new(Ipv4Address::ANY, PORT)).expect("bind");
-    UdpSocket::set_recv_callback(&mut sim, server, server, count).expect("callback");
     let first = Time::from_secs(1);
-    {
-        let f = sim.extension_mut::<Flows>();
-        f.server = Some(InetSocketAddress::new(addresses[0], PORT));
-        f.stop = first + Time::from_secs(seconds);
-    }
-    for (i, &node) in nodes.iter().enumerate().skip(1) {
-        let client = UdpSocket::create(&mut sim, node).expect("socket");
-        let at = first + Time::from_micros(100 * (i as i64 - 1));
-        sim.schedule_call(at, send_one, client, 0).expect("positive delay");
-    }
+    let clients =
+        nodes.iter().enumerate().skip(1).map(|(i, &n)| (n, first + Time::from_micros(100 * (i as i64 - 1))));
+    let server = InetSocketAddress::new(addresses[0], PORT);
+    start_flows(&mut sim, nodes[0], server, clients, INTERVAL, SIZE, first + Time::from_secs(seconds));
     let built = start.elapsed();
     sim.run().expect("run");
     let wall = start.elapsed();
 
     let f = sim.extension::<Flows>().expect("set above");
+    assert_eq!(f.refused, 0, "every client reaches the server on the bus");
     println!("udp_flows: {flows} UDP flows of {SIZE}-byte datagrams every 10 ms over one 100 Mbps CSMA bus, {seconds} s");
     println!("  datagrams sent      {}", f.sent);
     println!("  datagrams received  {} ({} bytes)", f.received, f.received_bytes);

@@ -25,12 +25,12 @@
 //! `MaxPackets` 600, `Interval` 100 ms, `PacketSize` 200, started at `2 s + (i - 1) ms`;
 //! `Simulator::Stop(Seconds(62.1))`. Optimised build, no tracing; time with `/usr/bin/time -v`.
 
-use common::env_or;
+use common::{env_or, start_flows, Flows};
 use iodsim_core::attribute::{AttrValue, Vector};
 use iodsim_core::{ObjectId, Simulation, Time};
-use iodsim_models::internet::{assign_addresses, install_internet_stack, Datagram, UdpSocket};
+use iodsim_models::internet::{assign_addresses, install_internet_stack};
 use iodsim_models::mobility::MobilityModel;
-use iodsim_models::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
+use iodsim_models::network::InetSocketAddress;
 use iodsim_models::wifi::{install_wifi, WifiConfig, WifiMode, WifiPhyStandard, YansWifiChannel};
 use iodsim_models::Node;
 use std::time::Instant;
@@ -40,30 +40,6 @@ mod common;
 const INTERVAL: Time = Time::from_millis(100);
 const SIZE: usize = 200;
 const PORT: u16 = 9;
-
-#[derive(Default)]
-struct Flows {
-    server: Option<InetSocketAddress>,
-    stop: Time,
-    sent: u64,
-    received: u64,
-}
-
-fn send_one(sim: &mut Simulation, client: ObjectId, _: u64) {
-    let flows = sim.extension_mut::<Flows>();
-    let (to, stop) = (flows.server.expect("set before the run"), flows.stop);
-    flows.sent += 1;
-    let p = Packet::zeros(sim.extension_mut::<PacketUids>(), SIZE);
-    // A station that is not associated drops the datagram (counted as lost).
-    let _ = UdpSocket::send_to(sim, client, p, to);
-    if sim.now() + INTERVAL < stop {
-        sim.schedule_call(INTERVAL, send_one, client, 0).expect("positive delay");
-    }
-}
-
-fn count(sim: &mut Simulation, _: ObjectId, _: Datagram) {
-    sim.extension_mut::<Flows>().received += 1;
-}
 
 fn node_at(sim: &mut Simulation, p: Vector) -> ObjectId {
     let n = Node::create(sim).expect("node").id();
@@ -112,19 +88,10 @@ fn main() {
         "/16".parse().expect("mask"),
     )
     .expect("addresses");
-    let server = UdpSocket::create(&mut sim, ap).expect("socket");
-    UdpSocket::bind(&mut sim, server, InetSocketAddress::new(Ipv4Address::ANY, PORT)).expect("bind");
-    UdpSocket::set_recv_callback(&mut sim, server, server, count).expect("callback");
     let first = Time::from_secs(2);
-    {
-        let f = sim.extension_mut::<Flows>();
-        f.server = Some(InetSocketAddress::new(addresses[0], PORT));
-        f.stop = first + Time::from_secs(seconds);
-    }
-    for (i, &node) in stas.iter().enumerate() {
-        let client = UdpSocket::create(&mut sim, node).expect("socket");
-        sim.schedule_call(first + Time::from_millis(i as i64), send_one, client, 0).expect("positive delay");
-    }
+    let clients = stas.iter().enumerate().map(|(i, &n)| (n, first + Time::from_millis(i as i64)));
+    let server = InetSocketAddress::new(addresses[0], PORT);
+    start_flows(&mut sim, ap, server, clients, INTERVAL, SIZE, first + Time::from_secs(seconds));
     sim.stop_at(first + Time::from_secs(seconds) + Time::from_millis(100)).expect("stop");
     let built = start.elapsed();
     sim.run().expect("run");
