@@ -186,6 +186,13 @@ pub struct StaState {
     timer: Option<EventId>,
 }
 
+impl StaState {
+    /// When beacons have been missing this long, the association is lost.
+    fn beacon_loss_limit(&self) -> Time {
+        self.beacon_interval * i64::from(self.max_missed_beacons)
+    }
+}
+
 impl Default for StaState {
     fn default() -> Self {
         StaState {
@@ -1505,8 +1512,7 @@ fn send_assoc_request(sim: &mut Simulation, mac: ObjectId, _: u64) {
 fn schedule_beacon_watch(sim: &mut Simulation, mac: ObjectId) {
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
     let Role::Sta(s) = &m.role else { return };
-    let limit = s.beacon_interval * i64::from(s.max_missed_beacons);
-    let due = s.last_beacon + limit;
+    let due = s.last_beacon + s.beacon_loss_limit();
     let after = (due - sim.now()).max(Time::ZERO);
     set_sta_timer(sim, mac, after, beacon_watch);
 }
@@ -1519,8 +1525,7 @@ fn beacon_watch(sim: &mut Simulation, mac: ObjectId, _: u64) {
     if !matches!(s.link, StaLink::Associated(..)) {
         return;
     }
-    let limit = s.beacon_interval * i64::from(s.max_missed_beacons);
-    if now - s.last_beacon >= limit {
+    if now - s.last_beacon >= s.beacon_loss_limit() {
         lose_association(sim, mac);
     } else {
         schedule_beacon_watch(sim, mac);

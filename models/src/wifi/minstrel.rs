@@ -113,6 +113,16 @@ impl ObjectType for MinstrelWifiManager {
 register_type!(MinstrelWifiManager);
 
 impl MinstrelWifiManager {
+    /// Counts the attempt of the rate last chosen for `peer`, and its success.
+    fn record(&mut self, peer: Mac48Address, ok: bool) {
+        if let Some(p) = self.peers.iter_mut().find(|p| p.address == peer) {
+            if let Some(k) = p.pending.take() {
+                p.rates[k].attempts += 1;
+                p.rates[k].successes += u32::from(ok);
+            }
+        }
+    }
+
     /// The modes it chooses among: the standard's non-HT modes, slowest first.
     fn ensure_modes(&mut self) {
         if !self.modes.is_empty() {
@@ -209,19 +219,10 @@ impl WifiRemoteStationManager for MinstrelWifiManager {
     }
 
     fn report_data_ok(&mut self, peer: Mac48Address, _ack_snr: f64, _data_snr: f64) {
-        if let Some(p) = self.peers.iter_mut().find(|p| p.address == peer) {
-            if let Some(k) = p.pending.take() {
-                p.rates[k].attempts += 1;
-                p.rates[k].successes += 1;
-            }
-        }
+        self.record(peer, true);
     }
 
     fn report_data_failed(&mut self, peer: Mac48Address) {
-        if let Some(p) = self.peers.iter_mut().find(|p| p.address == peer) {
-            if let Some(k) = p.pending.take() {
-                p.rates[k].attempts += 1;
-            }
-        }
+        self.record(peer, false);
     }
 }
