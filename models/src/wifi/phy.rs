@@ -1060,9 +1060,11 @@ fn success_probability(
     let tx = &rx.ppdu.tx;
     let model = p.error_rate_model.and_then(|m| sim.get_as::<dyn ErrorRateModel>(m).ok());
     let (hmode, rates) = (header_mode(tx), chunk_rates(tx));
-    let chunk = |mode: WifiMode, rate: f64, memo: &mut ChunkMemo, sinr: f64, d: Time| -> f64 {
+    let antennas = p.antennas;
+    // The PHY header is one stream; the payload has the vector's.
+    let chunk = |mode: WifiMode, rate: f64, streams: u8, memo: &mut ChunkMemo, sinr: f64, d: Time| -> f64 {
         let params = TxParams { mode, width_mhz: tx.width_mhz, gi_ns: tx.gi_ns, nss: tx.nss };
-        let nbits = (d.as_secs_f64() * rate).round() as u64;
+        let (sinr, nbits) = awgn_chunk(sinr, d, rate, streams, antennas);
         memo.get_or(params, sinr, nbits, || match model {
             Some(m) => m.chunk_success_rate(&params, sinr, nbits),
             None => super::error_rate::nist_success_rate(&params, sinr, nbits),
@@ -1085,10 +1087,20 @@ fn success_probability(
     let header_to = (header_from + us(header_len)).min(rx.end);
     let payload_from = (rx.start + preamble_and_header(tx)).min(rx.end);
     let header =
-        window_success(chunks, header_from, header_to, |sinr, d| chunk(hmode, rates.0, memo, sinr, d));
-    let payload =
-        window_success(chunks, payload_from, rx.end, |sinr, d| chunk(tx.mode, rates.1, memo, sinr, d));
+        window_success(chunks, header_from, header_to, |sinr, d| chunk(hmode, rates.0, 1, memo, sinr, d));
+    let payload = window_success(chunks, payload_from, rx.end, |sinr, d| {
+        chunk(tx.mode, rates.1, tx.nss.max(1), memo, sinr, d)
+    });
     (header, payload)
+}
+
+/// What the (AWGN) error model is asked about a chunk of `d` at `rate` bit/s with `streams`
+/// spatial streams on `antennas` receive antennas, as ns-3's InterferenceHelper: the SINR with
+/// the diversity gain `antennas / streams` when there are more antennas than streams, and the
+/// bits (truncated) divided by the streams, so that a MIMO chunk errs as a SISO one.
+fn awgn_chunk(sinr: f64, d: Time, rate: f64, streams: u8, antennas: u8) -> (f64, u64) {
+    let gain = if antennas > streams { f64::from(antennas) / f64::from(streams) } else { 1.0 };
+    (sinr * gain, (rate * d.as_secs_f64()) as u64 / u64::from(streams))
 }
 
 /// The bit rates (bit/s) of a PPDU's PHY header and payload: the header goes at its mode's own
@@ -1165,6 +1177,21 @@ iodsim_core::log_component!("WifiPhy", "iodsim::wifi");
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn chunks_get_the_diversity_gain_and_per_stream_bits_of_ns3() {
+        let us = Time::from_micros;
+        // 100 µs at 65 Mb/s: 6500 bits; SISO and no spare antenna: as they are.
+        assert_eq!(awgn_chunk(10.0, us(100), 65e6, 1, 1), (10.0, 6500));
+        // Two antennas, one stream: 3 dB more SINR.
+        assert_eq!(awgn_chunk(10.0, us(100), 65e6, 1, 2), (20.0, 6500));
+        // Two streams on two antennas: no gain, half the bits per stream.
+        assert_eq!(awgn_chunk(10.0, us(100), 130e6, 2, 2), (10.0, 6500));
+        // Four antennas, two streams: gain 2.
+        assert_eq!(awgn_chunk(10.0, us(100), 130e6, 2, 4), (20.0, 6500));
+        // Fractions of a bit are dropped, as ns-3's integer conversion does.
+        assert_eq!(awgn_chunk(1.0, Time::from_nanos(1500), 1e6, 1, 1).1, 1);
+    }
 
     #[test]
     fn headers_are_counted_at_their_own_rate() {
