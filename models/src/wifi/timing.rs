@@ -16,8 +16,10 @@
 //!   choice; the 4x LTF is 12.8 µs plus the GI); symbols of 12.8 µs plus the GI.
 //!
 //! The payload bits of OFDM-family PPDUs are the 16 SERVICE bits, the PSDU and 6 tail bits per
-//! BCC encoder (one per 600 Mb/s or part thereof, as ns-3 computes). HT, VHT and HE PPDUs in the
-//! 2.4 GHz band carry the 6 µs signal extension too.
+//! BCC encoder ([`bcc_encoders`]: one for non-HT and HE; for HT one per 320 Mb/s (350 with the
+//! short GI) or part, for VHT one per 540 Mb/s (600) with the standard's exceptions, as ns-3),
+//! over the (possibly fractional) data bits per symbol rate × symbol, as ns-3. HT, VHT and HE
+//! PPDUs in the 2.4 GHz band carry the 6 µs signal extension too.
 //!
 //! ```
 //! use iodsim_core::Time;
@@ -155,10 +157,9 @@ pub fn payload_duration(bytes: usize, tx: &TxVector, band: WifiPhyBand) -> Optio
                 ModulationClass::He => 12_800 + u64::from(tx.gi_ns),
                 _ => 3_200 + u64::from(tx.gi_ns),
             };
-            // Data bits per symbol; rates are exact multiples for every defined mode.
-            let ndbps = (rate * symbol_ns).div_ceil(1_000_000_000);
-            let encoders = rate.div_ceil(600_000_000).max(1);
-            let symbols = (16 + bits + 6 * encoders).div_ceil(ndbps);
+            // Data bits per symbol (fractional for some HE modes, as in ns-3).
+            let ndbps = rate as f64 * symbol_ns as f64 / 1e9;
+            let symbols = ((16 + bits + 6 * bcc_encoders(tx, rate)) as f64 / ndbps).ceil() as u64;
             let extension = match (class, band) {
                 (ModulationClass::Ofdm, _) => 0,
                 (_, WifiPhyBand::Band2_4GHz) => 6_000,
@@ -166,6 +167,41 @@ pub fn payload_duration(bytes: usize, tx: &TxVector, band: WifiPhyBand) -> Optio
             };
             Some(Time::from_nanos((symbols * symbol_ns + extension) as i64))
         }
+    }
+}
+
+/// The BCC encoders of a payload at `rate` bit/s (IEEE 802.11-2016 tables 19-27 to 19-41 and
+/// 21-30 to 21-61, as ns-3's `GetNumberBccEncoders`): one for non-HT and HE (whose high rates
+/// use LDPC); HT one per 320 Mb/s (350 with the short GI) or part; VHT one per 540 Mb/s (600)
+/// or part, except where the tables say otherwise.
+pub fn bcc_encoders(tx: &TxVector, rate: u64) -> u64 {
+    let per_encoder = |long_gi: f64, short_gi: f64| {
+        let max = if tx.gi_ns == 800 { long_gi } else { short_gi };
+        (rate as f64 / max).ceil().max(1.0) as u64
+    };
+    match tx.mode.modulation_class() {
+        ModulationClass::Ht => per_encoder(320e6, 350e6),
+        ModulationClass::Vht => {
+            // (width, streams, MCS) -> encoders, where the rule gives one fewer.
+            const EXCEPTIONS: [((u16, u8, u8), u64); 13] = [
+                ((80, 7, 2), 3),
+                ((80, 7, 7), 6),
+                ((80, 7, 8), 6),
+                ((80, 8, 7), 6),
+                ((160, 4, 7), 6),
+                ((160, 5, 8), 8),
+                ((160, 6, 7), 8),
+                ((160, 7, 3), 4),
+                ((160, 7, 4), 6),
+                ((160, 7, 5), 7),
+                ((160, 7, 7), 9),
+                ((160, 7, 8), 12),
+                ((160, 7, 9), 12),
+            ];
+            let key = (tx.rate_width_mhz(), tx.nss, tx.mode.mcs().unwrap_or(0));
+            EXCEPTIONS.iter().find(|(k, _)| *k == key).map_or_else(|| per_encoder(540e6, 600e6), |(_, n)| *n)
+        }
+        _ => 1,
     }
 }
 
@@ -317,6 +353,30 @@ mod tests {
                 assert_eq!(header_rate, Some(24 * 1_000_000_000 / symbol as u64), "{name} on {width} MHz");
             }
         }
+    }
+
+    #[test]
+    fn bcc_encoders_follow_the_standard_tables() {
+        let v = |mode: &str, width, gi, nss| {
+            let mut tx = TxVector::new(m(mode), width);
+            (tx.gi_ns, tx.nss) = (gi, nss);
+            bcc_encoders(&tx, tx.data_rate().unwrap())
+        };
+        // HtMcs31 at 40 MHz: 540 Mb/s, two encoders (one per 320 Mb/s); 600 Mb/s with the short GI.
+        assert_eq!(v("HtMcs31", 40, 800, 4), 2);
+        assert_eq!(v("HtMcs31", 40, 400, 4), 2);
+        assert_eq!(v("HtMcs7", 20, 800, 1), 1);
+        // VHT: 80 MHz, 7 streams, MCS 7 is 6 encoders (the rule gives 4).
+        assert_eq!(v("VhtMcs7", 80, 800, 7), 6);
+        // VhtMcs9 at 160 MHz, two streams: 1560 Mb/s, three (one per 540 Mb/s).
+        assert_eq!(v("VhtMcs9", 160, 800, 2), 3);
+        // HE: one encoder, whatever the rate (HeMcs11 at 80 MHz is 600.5 Mb/s).
+        assert_eq!(v("HeMcs11", 80, 800, 1), 1);
+        assert_eq!(v("OfdmRate54Mbps", 20, 800, 1), 1);
+        // 1617 bytes at HtMcs31, 40 MHz (2160 bits per 4 µs symbol): 16 + 12936 + 2·6 bits need
+        // 7 symbols (one encoder's tail would fit in 6).
+        let ht = TxVector { nss: 4, ..TxVector::new(m("HtMcs31"), 40) };
+        assert_eq!(payload_duration(1617, &ht, WifiPhyBand::Band5GHz), Some(us(28)));
     }
 
     #[test]
