@@ -166,14 +166,12 @@ pub struct ChannelSettings {
     pub primary20: u8,
 }
 
+/// The band of `ChannelSettings` that means "the standard's".
+const UNSPECIFIED_BAND: &str = "BAND_UNSPECIFIED";
+
 impl fmt::Display for ChannelSettings {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let band = match self.band {
-            None => "BAND_UNSPECIFIED",
-            Some(WifiPhyBand::Band2_4GHz) => "BAND_2_4GHZ",
-            Some(WifiPhyBand::Band5GHz) => "BAND_5GHZ",
-            Some(WifiPhyBand::Band6GHz) => "BAND_6GHZ",
-        };
+        let band = self.band.map_or(UNSPECIFIED_BAND, WifiPhyBand::settings_name);
         write!(f, "{{{}, {}, {band}, {}}}", self.number, self.width_mhz, self.primary20)
     }
 }
@@ -190,14 +188,15 @@ impl FromStr for ChannelSettings {
             return Err(bad());
         }
         let band = match parts[2] {
-            "BAND_UNSPECIFIED" => None,
-            "BAND_2_4GHZ" => Some(WifiPhyBand::Band2_4GHz),
-            "BAND_5GHZ" => Some(WifiPhyBand::Band5GHz),
-            "BAND_6GHZ" => Some(WifiPhyBand::Band6GHz),
-            other => {
-                return Err(format!(
-                    "unknown band \"{other}\" in channel settings; expected BAND_UNSPECIFIED, BAND_2_4GHZ, BAND_5GHZ or BAND_6GHZ"
-                ))
+            UNSPECIFIED_BAND => None,
+            name => {
+                Some(WifiPhyBand::ALL.into_iter().find(|b| b.settings_name() == name).ok_or_else(|| {
+                    let names: Vec<&str> = WifiPhyBand::ALL.iter().map(|b| b.settings_name()).collect();
+                    format!(
+                        "unknown band \"{name}\" in channel settings; expected {UNSPECIFIED_BAND}, {}",
+                        names.join(", ")
+                    )
+                })?)
             }
         };
         Ok(ChannelSettings {

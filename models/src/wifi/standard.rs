@@ -155,6 +155,14 @@ impl WifiPhyBand {
         }
     }
 
+    /// Every band.
+    pub const ALL: [WifiPhyBand; 3] = [WifiPhyBand::Band2_4GHz, WifiPhyBand::Band5GHz, WifiPhyBand::Band6GHz];
+
+    /// The name in ns-3's `ChannelSettings` strings (`BAND_2_4GHZ`).
+    pub fn settings_name(self) -> &'static str {
+        self.ns3_name().strip_prefix("WIFI_PHY_").expect("every ns-3 band name starts so")
+    }
+
     /// The suffix used in scenario strings (`2.4GHz`).
     pub fn label(self) -> &'static str {
         match self {
