@@ -1144,16 +1144,12 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
         notify_busy(sim, phy);
         return;
     }
-    // SNR for the MAC and the sniffer: signal over noise plus the time-averaged interference.
+    // SNR for the MAC and the sniffer: signal over the noise and the interference present when
+    // the reception started (ns-3's CalculateNoiseInterferenceW), the first chunk's.
     let signal_w = dbm_to_w(rx.rx_power_dbm);
-    let total: f64 = chunks.iter().map(|c| c.duration().as_secs_f64()).sum();
-    let mean_interference = if total > 0.0 {
-        chunks.iter().map(|c| c.interference_w * c.duration().as_secs_f64()).sum::<f64>() / total
-    } else {
-        0.0
-    };
+    let interference_at_start = chunks.first().map_or(0.0, |c| c.interference_w);
     p.scratch = (cuts, chunks);
-    let noise_w = p.interference.noise_floor_w() + mean_interference;
+    let noise_w = p.interference.noise_floor_w() + interference_at_start;
     let frequency_mhz = p.frequency_mhz();
     p.phy_rx_end.fire(now, &psdu);
     let tx = rx.ppdu.tx;

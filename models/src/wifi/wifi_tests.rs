@@ -509,6 +509,20 @@ fn long_frames_go_in_acknowledged_fragments_and_are_reassembled() {
     }
 }
 
+/// `dev`'s PHY sends an RTS to `to` at `at_us` µs, straight (no MAC access).
+fn send_rts_at(sim: &mut Simulation, dev: ObjectId, to: Mac48Address, at_us: i64) {
+    let phy = sim.get::<WifiNetDevice>(dev).unwrap().phy().unwrap();
+    let from = address_of(sim, dev);
+    sim.schedule_at(Time::from_micros(at_us), move |sim| {
+        let h = WifiMacHeader::control(FrameKind::Rts, to, Some(from), 100);
+        let mut psdu = Packet::from_vec(0, Vec::new());
+        psdu.push_header(&h);
+        psdu.push_trailer(&WifiMacTrailer::default());
+        phy::send(sim, phy, psdu, TxVector::new(WifiMode::OFDM_6MBPS, 20)).unwrap();
+    })
+    .unwrap();
+}
+
 /// A stronger frame within 4 µs of a reception's start takes the PHY over; the first is dropped
 /// as ns-3's PREAMBLE_DETECTION_PACKET_SWITCH (a frame capture model's switch is another reason).
 #[test]
@@ -528,18 +542,8 @@ fn a_stronger_frame_in_the_detection_window_switches_the_reception() {
         )
         .unwrap();
     let to = address_of(&sim, devs[0]);
-    for (dev, at_us) in [(devs[1], 1000), (devs[2], 1002)] {
-        let phy = sim.get::<WifiNetDevice>(dev).unwrap().phy().unwrap();
-        let from = address_of(&sim, dev);
-        sim.schedule_at(Time::from_micros(at_us), move |sim| {
-            let h = WifiMacHeader::control(FrameKind::Rts, to, Some(from), 100);
-            let mut psdu = Packet::from_vec(0, Vec::new());
-            psdu.push_header(&h);
-            psdu.push_trailer(&WifiMacTrailer::default());
-            phy::send(sim, phy, psdu, TxVector::new(WifiMode::OFDM_6MBPS, 20)).unwrap();
-        })
-        .unwrap();
-    }
+    send_rts_at(&mut sim, devs[1], to, 1000);
+    send_rts_at(&mut sim, devs[2], to, 1002);
     sim.stop_at(Time::from_millis(2)).unwrap();
     sim.run().unwrap();
     let drops = drops.borrow();
@@ -596,4 +600,34 @@ fn wifi_devices_take_their_mtu_default_and_config_defaults() {
     };
     assert_eq!(mtu_of(None), 2296);
     assert_eq!(mtu_of(Some("1000")), 1000);
+}
+
+/// The noise a received frame is reported with (sniffer, SNR for the MAC) is the floor plus the
+/// interference present when it started, as ns-3: an interferer arriving later does not count.
+#[test]
+fn the_reported_noise_is_the_one_at_the_start_of_the_reception() {
+    let mut sim = Simulation::new();
+    let (rx, near, far) =
+        (node_at(&mut sim, 0.0, 0.0), node_at(&mut sim, 3.0, 0.0), node_at(&mut sim, 60.0, 0.0));
+    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 5.18e9.into())]);
+    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac");
+    let devs = install_wifi(&mut sim, &[rx, near, far], ch, &cfg).unwrap();
+    let noise = Rc::new(RefCell::new(Vec::new()));
+    let n2 = noise.clone();
+    sim.config()
+        .connect_without_context(
+            "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/Phy/MonitorSnifferRx",
+            move |_, m: &MonitorInfo| n2.borrow_mut().push(m.noise_dbm.unwrap()),
+        )
+        .unwrap();
+    let to = address_of(&sim, devs[0]);
+    // The near RTS (52 µs) is received; the far one starts 20 µs into it and interferes.
+    send_rts_at(&mut sim, devs[1], to, 1000);
+    send_rts_at(&mut sim, devs[2], to, 1020);
+    sim.stop_at(Time::from_millis(2)).unwrap();
+    sim.run().unwrap();
+    let floor = 10.0 * (1.380_649e-23 * 290.0 * 20e6f64).log10() + 30.0 + 7.0;
+    let noise = noise.borrow();
+    assert_eq!(noise.len(), 1, "the near RTS is received: {noise:?}");
+    assert!((noise[0] - floor).abs() < 1e-9, "{} vs the floor {floor}", noise[0]);
 }
