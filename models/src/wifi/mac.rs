@@ -972,6 +972,9 @@ fn send_and_wait(
     let ev = sim.schedule_call(timeout, response_timeout, mac, 0).expect("a delay >= 0");
     let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("the MAC is sending").mac_mut();
     m.medium_busy_until = m.medium_busy_until.max(now + duration);
+    // EIFS follows a failed reception until the medium is next used: after our own frame the
+    // next access waits AIFS (ns-3 anchors EIFS to the failed reception's end).
+    m.use_eifs = false;
     m.current = Some(ex);
     m.timeout_event = Some(ev);
 }

@@ -631,3 +631,56 @@ fn the_reported_noise_is_the_one_at_the_start_of_the_reception() {
     assert_eq!(noise.len(), 1, "the near RTS is received: {noise:?}");
     assert!((noise[0] - floor).abs() < 1e-9, "{} vs the floor {floor}", noise[0]);
 }
+
+/// After a frame it could not decode a station waits EIFS, but only until it transmits itself
+/// (ns-3 anchors EIFS to the failed reception's end): the frame after our own (unacknowledged)
+/// one waits AIFS; with a zero backoff, exactly AIFS after the first ends.
+#[test]
+fn eifs_ends_with_our_own_transmission() {
+    let mut sim = Simulation::new();
+    let (a, c) = (node_at(&mut sim, 0.0, 0.0), node_at(&mut sim, 260.0, 0.0));
+    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 5.18e9.into())]);
+    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac")
+        .manager("ns3::ConstantRateWifiManager", constant("OfdmRate6Mbps"))
+        .mac_attr("Backoff", AttrValue::String("ns3::ConstantRandomVariable[Constant=0]".into()));
+    let devs = install_wifi(&mut sim, &[a, c], ch, &cfg).unwrap();
+    let tx = Rc::new(RefCell::new(Vec::new()));
+    let t2 = tx.clone();
+    sim.config()
+        .connect_without_context(
+            "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/Phy/PhyTxBegin",
+            move |t, _: &(Packet, f64)| t2.borrow_mut().push(t),
+        )
+        .unwrap();
+    let drops = Rc::new(RefCell::new(Vec::new()));
+    let d2 = drops.clone();
+    sim.config()
+        .connect_without_context(
+            "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/Phy/PhyRxDrop",
+            move |_, (_, why): &(Packet, PhyDropReason)| d2.borrow_mut().push(why.to_string()),
+        )
+        .unwrap();
+    // C's 54 Mb/s frame reaches A at about -80 dBm (14 dB SNR): detected, header decoded,
+    // payload lost.
+    let phy_c = sim.get::<WifiNetDevice>(devs[1]).unwrap().phy().unwrap();
+    let (to, from) = (address_of(&sim, devs[0]), address_of(&sim, devs[1]));
+    sim.schedule_at(Time::from_micros(1000), move |sim| {
+        let mut psdu = Packet::from_vec(0, vec![0; 200]);
+        psdu.push_header(&WifiMacHeader::control(FrameKind::Rts, to, Some(from), 0));
+        psdu.push_trailer(&WifiMacTrailer::default());
+        phy::send(sim, phy_c, psdu, TxVector::new("OfdmRate54Mbps".parse().unwrap(), 20)).unwrap();
+    })
+    .unwrap();
+    // Two broadcast frames from A at 2 ms (no ACK: nothing received in between).
+    let (start, one_ns) = (Time::from_millis(2), Time::from_nanos(1));
+    traffic(&mut sim, devs[0], Mac48Address::BROADCAST, 100, one_ns, start, start + one_ns * 2);
+    sim.stop_at(Time::from_millis(5)).unwrap();
+    sim.run().unwrap();
+    assert_eq!(*drops.borrow(), ["PAYLOAD_DECODE_ERROR"]);
+    let tx = tx.borrow();
+    assert_eq!(tx.len(), 2, "{tx:?}");
+    // The second starts AIFS after the first ends (zero backoff), not EIFS.
+    let size = 100 + 8 + 24 + 4; // payload, LLC/SNAP, MAC header, FCS
+    let first = ppdu_duration(size, &TxVector::new(WifiMode::OFDM_6MBPS, 20), WifiPhyBand::Band5GHz).unwrap();
+    assert_eq!(tx[1] - tx[0], first + Time::from_micros(16 + 2 * 9), "{tx:?}");
+}
