@@ -224,6 +224,16 @@ impl InterferenceHelper {
         self.noise_w
     }
 
+    /// The noise floor over `width_hz` instead of the channel's width (a PPDU narrower than the
+    /// channel is measured over its own width).
+    pub fn noise_floor_over_w(&self, width_hz: f64) -> f64 {
+        if width_hz == self.width_hz {
+            self.noise_w
+        } else {
+            noise_floor_w(width_hz, self.noise_figure_db)
+        }
+    }
+
     /// Records a signal on `[start, end)` at `power_w` and returns its id; a malformed signal
     /// (`end < start`, a negative or non-finite power) is an error and is not recorded.
     ///
@@ -305,7 +315,7 @@ impl InterferenceHelper {
             return Err(InterferenceError::Window { id, signal: (s.start, s.end), window: (from, to) });
         }
         let mut out = Vec::new();
-        self.chunks_into(&s, from, to, &mut Vec::new(), &mut out);
+        self.chunks_into(&s, from, to, self.noise_w, &mut Vec::new(), &mut out);
         Ok(out)
     }
 
@@ -314,17 +324,26 @@ impl InterferenceHelper {
     pub fn sinr_chunks_into(
         &self,
         id: SignalId,
+        noise_w: f64,
         cuts: &mut Vec<Time>,
         out: &mut Vec<SinrChunk>,
     ) -> Result<(), InterferenceError> {
         let s = *self.signal(id)?;
-        self.chunks_into(&s, s.start, s.end, cuts, out);
+        self.chunks_into(&s, s.start, s.end, noise_w, cuts, out);
         Ok(())
     }
 
     /// The chunks of `s` within `[from, to)` (inside the signal) into `out`, both vectors
-    /// cleared first: cut at every start and end of another signal.
-    fn chunks_into(&self, s: &Signal, from: Time, to: Time, cuts: &mut Vec<Time>, out: &mut Vec<SinrChunk>) {
+    /// cleared first: cut at every start and end of another signal; the SINR over `noise`.
+    fn chunks_into(
+        &self,
+        s: &Signal,
+        from: Time,
+        to: Time,
+        noise: f64,
+        cuts: &mut Vec<Time>,
+        out: &mut Vec<SinrChunk>,
+    ) {
         cuts.clear();
         out.clear();
         cuts.extend([from, to]);
@@ -337,7 +356,6 @@ impl InterferenceHelper {
         }
         cuts.sort_unstable();
         cuts.dedup();
-        let noise = self.noise_floor_w();
         out.extend(cuts.windows(2).map(|w| {
             let interference_w = self.power_at_w(w[0], Some(s.id));
             SinrChunk { start: w[0], end: w[1], interference_w, sinr: s.power_w / (noise + interference_w) }

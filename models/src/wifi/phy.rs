@@ -695,6 +695,13 @@ impl fmt::Display for WifiPhyError {
 impl std::error::Error for WifiPhyError {}
 
 impl YansWifiPhy {
+    /// The noise floor a PPDU sent with `tx` is measured against: over the narrower of the
+    /// PPDU and the channel (ns-3's measurement channel width), so a non-HT PPDU on a 40 MHz
+    /// channel is measured over its 20 MHz.
+    fn noise_for(&self, tx: &TxVector) -> f64 {
+        let width_hz = (f64::from(tx.rate_width_mhz()) * 1e6).min(self.interference.channel_width_hz());
+        self.interference.noise_floor_over_w(width_hz)
+    }
     /// The standard the PHY was configured for.
     pub fn standard(&self) -> WifiPhyStandard {
         self.standard
@@ -983,7 +990,7 @@ fn receive(sim: &mut Simulation, phy: ObjectId, arrival: RxArrival) {
     let (capture, detection_ok) = {
         let Ok(p) = sim.get::<YansWifiPhy>(phy) else { return };
         let capture = p.frame_capture.and_then(|m| sim.get::<SimpleFrameCaptureModel>(m).ok().copied());
-        let noise = p.interference.noise_floor_w() + p.interference.power_at_w(now, None);
+        let noise = p.noise_for(&ppdu.tx) + p.interference.power_at_w(now, None);
         let sinr_db = ratio_to_db(power_w / noise);
         (capture, p.detected(sim, sinr_db, arrival.rx_power_dbm))
     };
@@ -1117,7 +1124,8 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let mut memo = std::mem::take(&mut p.memo);
     let p = sim.get::<YansWifiPhy>(phy).expect("looked up above");
     // A signal the interference helper no longer knows cannot be decoded (never expected).
-    let known = p.interference.sinr_chunks_into(rx.signal, &mut cuts, &mut chunks).is_ok();
+    let noise_floor_w = p.noise_for(&rx.ppdu.tx);
+    let known = p.interference.sinr_chunks_into(rx.signal, noise_floor_w, &mut cuts, &mut chunks).is_ok();
     let (header, payload) =
         if rx.decodable && known { success_probability(sim, p, &rx, &chunks, &mut memo) } else { (0.0, 0.0) };
     let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
@@ -1149,7 +1157,7 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let signal_w = dbm_to_w(rx.rx_power_dbm);
     let interference_at_start = chunks.first().map_or(0.0, |c| c.interference_w);
     p.scratch = (cuts, chunks);
-    let noise_w = p.interference.noise_floor_w() + interference_at_start;
+    let noise_w = noise_floor_w + interference_at_start;
     let frequency_mhz = p.frequency_mhz();
     p.phy_rx_end.fire(now, &psdu);
     let tx = rx.ppdu.tx;

@@ -684,3 +684,47 @@ fn eifs_ends_with_our_own_transmission() {
     let first = ppdu_duration(size, &TxVector::new(WifiMode::OFDM_6MBPS, 20), WifiPhyBand::Band5GHz).unwrap();
     assert_eq!(tx[1] - tx[0], first + Time::from_micros(16 + 2 * 9), "{tx:?}");
 }
+
+/// On a 40 MHz channel a non-HT PPDU is measured over its 20 MHz and an HT40 one over 40 MHz
+/// (ns-3's measurement channel width): the reported noise differs by 3 dB.
+#[test]
+fn the_noise_is_measured_over_the_narrower_of_the_ppdu_and_the_channel() {
+    let noise_of = |mode: &str| {
+        let mut sim = Simulation::new();
+        let (a, b) = (node_at(&mut sim, 0.0, 0.0), node_at(&mut sim, 10.0, 0.0));
+        let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 5.19e9.into())]);
+        let cfg = WifiConfig::new("802.11n-5GHz".parse().unwrap(), "ns3::AdhocWifiMac")
+            .manager("ns3::ConstantRateWifiManager", constant(mode))
+            .phy_attr(
+                "ChannelSettings",
+                AttrValue::Custom(Box::new("{38, 40, BAND_5GHZ, 0}".parse::<ChannelSettings>().unwrap())),
+            );
+        let devs = install_wifi(&mut sim, &[a, b], ch, &cfg).unwrap();
+        let noise = Rc::new(RefCell::new(Vec::new()));
+        let n2 = noise.clone();
+        sim.config()
+            .connect_without_context(
+                "/NodeList/1/DeviceList/0/$ns3::WifiNetDevice/Phy/MonitorSnifferRx",
+                move |_, m: &MonitorInfo| n2.borrow_mut().push(m.noise_dbm.unwrap()),
+            )
+            .unwrap();
+        let to = address_of(&sim, devs[1]);
+        traffic(
+            &mut sim,
+            devs[0],
+            to,
+            200,
+            Time::from_millis(10),
+            Time::from_millis(1),
+            Time::from_millis(30),
+        );
+        sim.stop_at(Time::from_millis(100)).unwrap();
+        sim.run().unwrap();
+        let noise = noise.borrow().clone();
+        assert!(!noise.is_empty() && noise.iter().all(|n| *n == noise[0]), "{mode}: {noise:?}");
+        noise[0]
+    };
+    let ktb = |mhz: f64| 10.0 * (1.380_649e-23 * 290.0 * mhz * 1e6).log10() + 30.0 + 7.0;
+    assert!((noise_of("OfdmRate6Mbps") - ktb(20.0)).abs() < 1e-9);
+    assert!((noise_of("HtMcs0") - ktb(40.0)).abs() < 1e-9);
+}
