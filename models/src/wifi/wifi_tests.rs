@@ -523,24 +523,56 @@ fn send_rts_at(sim: &mut Simulation, dev: ObjectId, to: Mac48Address, at_us: i64
     .unwrap();
 }
 
-/// A stronger frame within 4 µs of a reception's start takes the PHY over; the first is dropped
-/// as ns-3's PREAMBLE_DETECTION_PACKET_SWITCH (a frame capture model's switch is another reason).
-#[test]
-fn a_stronger_frame_in_the_detection_window_switches_the_reception() {
+/// Nodes on a line at `xs` (m), each with a Wi-Fi device of `cfg`, on one Friis channel.
+fn wifi_line(xs: &[f64], frequency_hz: f64, cfg: &WifiConfig) -> (Simulation, Vec<ObjectId>) {
     let mut sim = Simulation::new();
-    let (rx, weak, strong) =
-        (node_at(&mut sim, 0.0, 0.0), node_at(&mut sim, 60.0, 0.0), node_at(&mut sim, 3.0, 0.0));
-    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 5.18e9.into())]);
-    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac");
-    let devs = install_wifi(&mut sim, &[rx, weak, strong], ch, &cfg).unwrap();
+    let nodes: Vec<ObjectId> = xs.iter().map(|&x| node_at(&mut sim, x, 0.0)).collect();
+    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", frequency_hz.into())]);
+    let devs = install_wifi(&mut sim, &nodes, ch, cfg).unwrap();
+    (sim, devs)
+}
+
+/// The noise (dBm) of every frame the PHY of node `node` reports receiving.
+fn sniffed_noise(sim: &mut Simulation, node: usize) -> Rc<RefCell<Vec<f64>>> {
+    let noise = Rc::new(RefCell::new(Vec::new()));
+    let n2 = noise.clone();
+    sim.config()
+        .connect_without_context(
+            &format!("/NodeList/{node}/DeviceList/0/$ns3::WifiNetDevice/Phy/MonitorSnifferRx"),
+            move |_, m: &MonitorInfo| n2.borrow_mut().push(m.noise_dbm.unwrap()),
+        )
+        .unwrap();
+    noise
+}
+
+/// Every drop of the PHY of node `node`: when, and why.
+fn phy_drops(sim: &mut Simulation, node: usize) -> Rc<RefCell<Vec<(Time, String)>>> {
     let drops = Rc::new(RefCell::new(Vec::new()));
     let d2 = drops.clone();
     sim.config()
         .connect_without_context(
-            "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/Phy/PhyRxDrop",
+            &format!("/NodeList/{node}/DeviceList/0/$ns3::WifiNetDevice/Phy/PhyRxDrop"),
             move |t, (_, why): &(Packet, PhyDropReason)| d2.borrow_mut().push((t, why.to_string())),
         )
         .unwrap();
+    drops
+}
+
+/// kTB over `mhz` with the default 7 dB noise figure (dBm).
+fn ktb_dbm(mhz: f64) -> f64 {
+    10.0 * (1.380_649e-23 * 290.0 * mhz * 1e6).log10() + 30.0 + 7.0
+}
+
+fn adhoc(standard: &str) -> WifiConfig {
+    WifiConfig::new(standard.parse().unwrap(), "ns3::AdhocWifiMac")
+}
+
+/// A stronger frame within 4 µs of a reception's start takes the PHY over; the first is dropped
+/// as ns-3's PREAMBLE_DETECTION_PACKET_SWITCH (a frame capture model's switch is another reason).
+#[test]
+fn a_stronger_frame_in_the_detection_window_switches_the_reception() {
+    let (mut sim, devs) = wifi_line(&[0.0, 60.0, 3.0], 5.18e9, &adhoc("802.11a"));
+    let drops = phy_drops(&mut sim, 0);
     let to = address_of(&sim, devs[0]);
     send_rts_at(&mut sim, devs[1], to, 1000);
     send_rts_at(&mut sim, devs[2], to, 1002);
@@ -559,26 +591,14 @@ fn a_stronger_frame_in_the_detection_window_switches_the_reception() {
 /// for 802.11b's 22 MHz DSSS channel, as ns-3, is checked by the 802.11b tests' SNR figures).
 #[test]
 fn the_noise_of_a_10_mhz_channel_is_measured_over_10_mhz() {
-    let mut sim = Simulation::new();
-    let (a, b) = (node_at(&mut sim, 0.0, 0.0), node_at(&mut sim, 20.0, 0.0));
-    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 5.86e9.into())]);
-    let cfg = WifiConfig::new("802.11p".parse().unwrap(), "ns3::AdhocWifiMac")
-        .manager("ns3::ConstantRateWifiManager", constant("OfdmRate6MbpsBW10MHz"));
-    let devs = install_wifi(&mut sim, &[a, b], ch, &cfg).unwrap();
-    let noise = Rc::new(RefCell::new(Vec::new()));
-    let n2 = noise.clone();
-    sim.config()
-        .connect_without_context(
-            "/NodeList/1/DeviceList/0/$ns3::WifiNetDevice/Phy/MonitorSnifferRx",
-            move |_, m: &MonitorInfo| n2.borrow_mut().push(m.noise_dbm.unwrap()),
-        )
-        .unwrap();
+    let cfg = adhoc("802.11p").manager("ns3::ConstantRateWifiManager", constant("OfdmRate6MbpsBW10MHz"));
+    let (mut sim, devs) = wifi_line(&[0.0, 20.0], 5.86e9, &cfg);
+    let noise = sniffed_noise(&mut sim, 1);
     let to = address_of(&sim, devs[1]);
     traffic(&mut sim, devs[0], to, 200, Time::from_millis(10), Time::from_millis(1), Time::from_millis(50));
     sim.stop_at(Time::from_secs(1)).unwrap();
     sim.run().unwrap();
-    let expected = 10.0 * (1.380_649e-23 * 290.0 * 10e6f64).log10() + 30.0 + 7.0;
-    let noise = noise.borrow();
+    let (noise, expected) = (noise.borrow(), ktb_dbm(10.0));
     assert!(!noise.is_empty());
     assert!(noise.iter().all(|n| (n - expected).abs() < 1e-9), "{noise:?} vs {expected}");
 }
@@ -606,28 +626,15 @@ fn wifi_devices_take_their_mtu_default_and_config_defaults() {
 /// interference present when it started, as ns-3: an interferer arriving later does not count.
 #[test]
 fn the_reported_noise_is_the_one_at_the_start_of_the_reception() {
-    let mut sim = Simulation::new();
-    let (rx, near, far) =
-        (node_at(&mut sim, 0.0, 0.0), node_at(&mut sim, 3.0, 0.0), node_at(&mut sim, 60.0, 0.0));
-    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 5.18e9.into())]);
-    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac");
-    let devs = install_wifi(&mut sim, &[rx, near, far], ch, &cfg).unwrap();
-    let noise = Rc::new(RefCell::new(Vec::new()));
-    let n2 = noise.clone();
-    sim.config()
-        .connect_without_context(
-            "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/Phy/MonitorSnifferRx",
-            move |_, m: &MonitorInfo| n2.borrow_mut().push(m.noise_dbm.unwrap()),
-        )
-        .unwrap();
+    let (mut sim, devs) = wifi_line(&[0.0, 3.0, 60.0], 5.18e9, &adhoc("802.11a"));
+    let noise = sniffed_noise(&mut sim, 0);
     let to = address_of(&sim, devs[0]);
     // The near RTS (52 µs) is received; the far one starts 20 µs into it and interferes.
     send_rts_at(&mut sim, devs[1], to, 1000);
     send_rts_at(&mut sim, devs[2], to, 1020);
     sim.stop_at(Time::from_millis(2)).unwrap();
     sim.run().unwrap();
-    let floor = 10.0 * (1.380_649e-23 * 290.0 * 20e6f64).log10() + 30.0 + 7.0;
-    let noise = noise.borrow();
+    let (noise, floor) = (noise.borrow(), ktb_dbm(20.0));
     assert_eq!(noise.len(), 1, "the near RTS is received: {noise:?}");
     assert!((noise[0] - floor).abs() < 1e-9, "{} vs the floor {floor}", noise[0]);
 }
@@ -637,13 +644,10 @@ fn the_reported_noise_is_the_one_at_the_start_of_the_reception() {
 /// one waits AIFS; with a zero backoff, exactly AIFS after the first ends.
 #[test]
 fn eifs_ends_with_our_own_transmission() {
-    let mut sim = Simulation::new();
-    let (a, c) = (node_at(&mut sim, 0.0, 0.0), node_at(&mut sim, 260.0, 0.0));
-    let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 5.18e9.into())]);
-    let cfg = WifiConfig::new("802.11a".parse().unwrap(), "ns3::AdhocWifiMac")
+    let cfg = adhoc("802.11a")
         .manager("ns3::ConstantRateWifiManager", constant("OfdmRate6Mbps"))
         .mac_attr("Backoff", AttrValue::String("ns3::ConstantRandomVariable[Constant=0]".into()));
-    let devs = install_wifi(&mut sim, &[a, c], ch, &cfg).unwrap();
+    let (mut sim, devs) = wifi_line(&[0.0, 260.0], 5.18e9, &cfg);
     let tx = Rc::new(RefCell::new(Vec::new()));
     let t2 = tx.clone();
     sim.config()
@@ -652,14 +656,7 @@ fn eifs_ends_with_our_own_transmission() {
             move |t, _: &(Packet, f64)| t2.borrow_mut().push(t),
         )
         .unwrap();
-    let drops = Rc::new(RefCell::new(Vec::new()));
-    let d2 = drops.clone();
-    sim.config()
-        .connect_without_context(
-            "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/Phy/PhyRxDrop",
-            move |_, (_, why): &(Packet, PhyDropReason)| d2.borrow_mut().push(why.to_string()),
-        )
-        .unwrap();
+    let drops = phy_drops(&mut sim, 0);
     // C's 54 Mb/s frame reaches A at about -80 dBm (14 dB SNR): detected, header decoded,
     // payload lost.
     let phy_c = sim.get::<WifiNetDevice>(devs[1]).unwrap().phy().unwrap();
@@ -676,7 +673,8 @@ fn eifs_ends_with_our_own_transmission() {
     traffic(&mut sim, devs[0], Mac48Address::BROADCAST, 100, one_ns, start, start + one_ns * 2);
     sim.stop_at(Time::from_millis(5)).unwrap();
     sim.run().unwrap();
-    assert_eq!(*drops.borrow(), ["PAYLOAD_DECODE_ERROR"]);
+    let reasons: Vec<String> = drops.borrow().iter().map(|(_, why)| why.clone()).collect();
+    assert_eq!(reasons, ["PAYLOAD_DECODE_ERROR"]);
     let tx = tx.borrow();
     assert_eq!(tx.len(), 2, "{tx:?}");
     // The second starts AIFS after the first ends (zero backoff), not EIFS.
@@ -690,24 +688,12 @@ fn eifs_ends_with_our_own_transmission() {
 #[test]
 fn the_noise_is_measured_over_the_narrower_of_the_ppdu_and_the_channel() {
     let noise_of = |mode: &str| {
-        let mut sim = Simulation::new();
-        let (a, b) = (node_at(&mut sim, 0.0, 0.0), node_at(&mut sim, 10.0, 0.0));
-        let ch = channel_with(&mut sim, "ns3::FriisPropagationLossModel", &[("Frequency", 5.19e9.into())]);
-        let cfg = WifiConfig::new("802.11n-5GHz".parse().unwrap(), "ns3::AdhocWifiMac")
-            .manager("ns3::ConstantRateWifiManager", constant(mode))
-            .phy_attr(
-                "ChannelSettings",
-                AttrValue::Custom(Box::new("{38, 40, BAND_5GHZ, 0}".parse::<ChannelSettings>().unwrap())),
-            );
-        let devs = install_wifi(&mut sim, &[a, b], ch, &cfg).unwrap();
-        let noise = Rc::new(RefCell::new(Vec::new()));
-        let n2 = noise.clone();
-        sim.config()
-            .connect_without_context(
-                "/NodeList/1/DeviceList/0/$ns3::WifiNetDevice/Phy/MonitorSnifferRx",
-                move |_, m: &MonitorInfo| n2.borrow_mut().push(m.noise_dbm.unwrap()),
-            )
-            .unwrap();
+        let cfg = adhoc("802.11n-5GHz").manager("ns3::ConstantRateWifiManager", constant(mode)).phy_attr(
+            "ChannelSettings",
+            AttrValue::Custom(Box::new("{38, 40, BAND_5GHZ, 0}".parse::<ChannelSettings>().unwrap())),
+        );
+        let (mut sim, devs) = wifi_line(&[0.0, 10.0], 5.19e9, &cfg);
+        let noise = sniffed_noise(&mut sim, 1);
         let to = address_of(&sim, devs[1]);
         traffic(
             &mut sim,
@@ -724,7 +710,6 @@ fn the_noise_is_measured_over_the_narrower_of_the_ppdu_and_the_channel() {
         assert!(!noise.is_empty() && noise.iter().all(|n| *n == noise[0]), "{mode}: {noise:?}");
         noise[0]
     };
-    let ktb = |mhz: f64| 10.0 * (1.380_649e-23 * 290.0 * mhz * 1e6).log10() + 30.0 + 7.0;
-    assert!((noise_of("OfdmRate6Mbps") - ktb(20.0)).abs() < 1e-9);
-    assert!((noise_of("HtMcs0") - ktb(40.0)).abs() < 1e-9);
+    assert!((noise_of("OfdmRate6Mbps") - ktb_dbm(20.0)).abs() < 1e-9);
+    assert!((noise_of("HtMcs0") - ktb_dbm(40.0)).abs() < 1e-9);
 }
