@@ -404,6 +404,22 @@ fn drone_free_data_and_store_data_use_the_storage() {
     assert_eq!(storage(d1), 1_000_000 - bits(&tx));
 }
 
+/// A TCP echo server on the server node and a `client_type` client of `payload`-byte PDUs on
+/// the first drone, connecting to it at 1 s: (server, client).
+fn tcp_echo_pair(w: &mut World, client_type: &str, payload: u32) -> (ObjectId, ObjectId) {
+    let server_addr = w.addresses[0].to_string();
+    let srv = w.sim.create_by_name("ns3::TcpEchoServerApplication", &[]).unwrap();
+    install_application(&mut w.sim, w.server_node, srv).unwrap();
+    let attrs = [
+        ("Address", AttrInput::Str(&server_addr)),
+        ("PayloadSize", payload.into()),
+        ("StartTime", "1s".into()),
+    ];
+    let cli = w.sim.create_by_name(client_type, &attrs).unwrap();
+    install_application(&mut w.sim, w.drones[0], cli).unwrap();
+    (srv, cli)
+}
+
 #[test]
 fn tcp_storage_client_offloads_and_frees_what_is_acknowledged_and_the_server_echoes() {
     let mut w = world(1, false);
@@ -413,21 +429,7 @@ fn tcp_storage_client_offloads_and_frees_what_is_acknowledged_and_the_server_ech
         {"name": "Capacity", "value": 1_000_000}, {"name": "InitialRemainingCapacity", "value": 920_000}]});
     let recipe = w.sim.registry().factory_from_json(&json, "ns3::DronePeripheral").unwrap();
     install_peripherals(&mut w.sim, d, &[recipe]).unwrap();
-    let server_addr = w.addresses[0].to_string();
-    let srv = w.sim.create_by_name("ns3::TcpEchoServerApplication", &[]).unwrap();
-    install_application(&mut w.sim, w.server_node, srv).unwrap();
-    let cli = w
-        .sim
-        .create_by_name(
-            "ns3::TcpStorageClientApplication",
-            &[
-                ("Address", AttrInput::Str(&server_addr)),
-                ("PayloadSize", 1024u32.into()),
-                ("StartTime", "1s".into()),
-            ],
-        )
-        .unwrap();
-    install_application(&mut w.sim, d, cli).unwrap();
+    let (srv, cli) = tcp_echo_pair(&mut w, "ns3::TcpStorageClientApplication", 1024);
     let echoed = Rc::new(RefCell::new(0usize));
     let e2 = echoed.clone();
     w.sim
@@ -457,21 +459,7 @@ fn tcp_stub_client_reconnects_after_a_reset_without_doubling_its_rate() {
     use crate::internet::{TcpL4Protocol, TcpSocket};
     use crate::tcp::TcpState;
     let mut w = world(1, false);
-    let server_addr = w.addresses[0].to_string();
-    let srv = w.sim.create_by_name("ns3::TcpEchoServerApplication", &[]).unwrap();
-    install_application(&mut w.sim, w.server_node, srv).unwrap();
-    let cli = w
-        .sim
-        .create_by_name(
-            "ns3::TcpStubClientApplication",
-            &[
-                ("Address", AttrInput::Str(&server_addr)),
-                ("PayloadSize", 100u32.into()),
-                ("StartTime", "1s".into()),
-            ],
-        )
-        .unwrap();
-    install_application(&mut w.sim, w.drones[0], cli).unwrap();
+    let (_, cli) = tcp_echo_pair(&mut w, "ns3::TcpStubClientApplication", 100);
     let sent = Rc::new(RefCell::new(Vec::new()));
     let s2 = sent.clone();
     let d = w.sim.get_as::<Node>(w.drones[0]).unwrap().id();
