@@ -4,7 +4,8 @@
 //!   a pseudo-random delay, until 10 million events have run; also with one event far in the
 //!   future pending (a stop time: it stretches the queue's first rung);
 //! - 10,000 aligned periodic timers (bursts of simultaneous events), until 10 million events;
-//! - 1,000,000 events with pseudo-random times scheduled up front, then run.
+//! - 1,000,000 events with pseudo-random times scheduled up front, then run; and the same again
+//!   in the simulation that ran them (its queue has the memory: no page faults on fresh memory).
 //!
 //! Each workload runs with the allocation-free `schedule_call` form and with closures that
 //! capture 16 bytes (one small allocation per event). Times include scheduling the initial
@@ -54,22 +55,41 @@ fn hold_closure(sim: &mut Simulation, state: u64, extra: u64) {
 /// Runs one workload unless the command line names others (`cargo bench --bench scheduler --
 /// "up front"` runs the workloads whose names contain "up front").
 fn measure(name: &str, setup: impl FnOnce(&mut Simulation)) {
+    measure_in(name, Simulation::new(), setup);
+}
+
+/// Whether the command line asks for the workload `name`.
+fn wanted(name: &str) -> bool {
     let filters: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
-    if !filters.is_empty() && !filters.iter().any(|f| name.contains(f.as_str())) {
+    filters.is_empty() || filters.iter().any(|f| name.contains(f.as_str()))
+}
+
+fn measure_in(name: &str, mut sim: Simulation, setup: impl FnOnce(&mut Simulation)) {
+    if !wanted(name) {
         return;
     }
-    let mut sim = Simulation::new();
+    let executed_before = sim.events_executed();
     // Scheduling counts: a queue can defer its sorting work from insertion to removal.
     let start = Instant::now();
     setup(&mut sim);
     let scheduled = start.elapsed().as_secs_f64();
     sim.run().unwrap();
     let secs = start.elapsed().as_secs_f64();
-    let events = sim.events_executed();
+    let events = sim.events_executed() - executed_before;
     println!(
         "{name:<48} {events:>10} events {secs:>7.3} s {:>7.2} M events/s  (initial scheduling {scheduled:.3} s)",
         events as f64 / secs / 1e6
     );
+}
+
+/// 1,000,000 events at pseudo-random times within the next second.
+fn upfront_calls(sim: &mut Simulation) {
+    let mut s = 7;
+    for _ in 0..UPFRONT {
+        s = next(s);
+        let delay = Time::from_nanos((s >> 24) as i64 % 1_000_000_000);
+        sim.schedule_call(delay, |_, _, _| {}, ObjectId::NONE, s).unwrap();
+    }
 }
 
 fn peak_rss_kib() -> u64 {
@@ -111,14 +131,16 @@ fn main() {
             sim.schedule_call(Time::ZERO, periodic, target, i).unwrap();
         }
     });
-    measure("1M scheduled up front, schedule_call", |sim| {
-        let mut s = 7;
-        for _ in 0..UPFRONT {
-            s = next(s);
-            sim.schedule_call(Time::from_nanos((s >> 24) as i64 % 1_000_000_000), |_, _, _| {}, target, s)
-                .unwrap();
-        }
-    });
+    measure("1M scheduled up front, schedule_call", upfront_calls);
+    // The same again in a simulation that has run it once: its queue keeps the memory, so
+    // this is the cost without the kernel's page faults on fresh memory.
+    let name = "1M scheduled up front again, schedule_call";
+    if wanted(name) {
+        let mut sim = Simulation::new();
+        upfront_calls(&mut sim);
+        sim.run().unwrap();
+        measure_in(name, sim, upfront_calls);
+    }
     measure("1M scheduled up front, closure (16-byte capture)", |sim| {
         let mut s = 7;
         for i in 0..UPFRONT {

@@ -15,6 +15,12 @@
 //!   outermost rung that has not passed it, in O(1);
 //! - **bottom**: the next bucket, sorted, popped from the front in O(1).
 //!
+//! A rung built from top leaves far entries in top when nearly all the others would fall into
+//! its first bucket (a stop time or a far timer: every scenario has one), so that its buckets
+//! fit the near entries; and an insertion finds its rung from the innermost one out. Both keep
+//! insertions cheap when the ladder is deep: with one far event pending, the hold model ran at
+//! 16 M events/s before and 25 M after (without one, 28 M).
+//!
 //! Each entry moves a bounded number of times, so insertion and removal are O(1) amortized, and
 //! the tiers are read and written sequentially: a million events scheduled up front are
 //! appended to top and sorted by two linear passes, not inserted one by one into a structure
@@ -98,16 +104,24 @@ struct Rung<A> {
     shift: u32,
     /// The next bucket to hand out; the ones before it are gone.
     current: usize,
+    /// Later times belong to an outer rung (or to top): the end of the bucket this rung spreads.
+    end: u64,
 }
 
 impl<A> Rung<A> {
     fn empty() -> Rung<A> {
-        Rung { buckets: Vec::new(), count: 0, start: 0, shift: 0, current: 0 }
+        Rung { buckets: Vec::new(), count: 0, start: 0, shift: 0, current: 0, end: 0 }
     }
     /// Start of the first bucket not yet handed out: every later time belongs to this rung.
     #[inline]
     fn current_start(&self) -> u64 {
         self.bound(self.current)
+    }
+    /// Where the times this rung takes begin: the start of its next bucket, or its end once
+    /// every bucket is handed out (the last bucket can reach past the end).
+    #[inline]
+    fn open_from(&self) -> u64 {
+        self.current_start().min(self.end)
     }
     /// Start of bucket `k` (the end of the rung for `k == count`), saturated at the last instant:
     /// a rung over the whole time range ends past it.
@@ -194,7 +208,14 @@ impl<A> Scheduler<A> {
             self.top_min = self.top_min.min(t);
             self.top_max = self.top_max.max(t);
             self.top.push(entry);
-        } else if let Some(rung) = self.rungs[..self.depth].iter_mut().find(|r| t >= r.current_start()) {
+        } else if self.depth > 0 && t >= self.rungs[self.depth - 1].open_from() {
+            // Innermost first: most insertions land near the present, and a far stop time can
+            // make the ladder deep. Rung 0 ends at `top_start`, so the search ends there.
+            let mut d = self.depth - 1;
+            while t >= self.rungs[d].end {
+                d -= 1;
+            }
+            let rung = &mut self.rungs[d];
             let b = rung.index(t);
             rung.buckets[b].push(entry);
         } else {
@@ -322,12 +343,25 @@ impl<A> Scheduler<A> {
                     self.top_start = 0;
                     return false;
                 }
-                let entries = std::mem::take(&mut self.top);
-                let (start, end) = (self.top_min, self.top_max.saturating_add(1));
+                let mut entries = std::mem::take(&mut self.top);
+                let (start, last) = (self.top_min, self.top_max.saturating_add(1));
+                let end = first_rung_end(&entries, start, last);
+                // The far entries (beyond `end`) stay in top. (Order within a bucket does not
+                // matter: buckets are sorted when they become bottom.)
+                let mut far = Vec::new();
+                let mut i = 0;
+                while end < last && i < entries.len() {
+                    if entries[i].time >= end {
+                        far.push(entries.swap_remove(i));
+                    } else {
+                        i += 1;
+                    }
+                }
                 self.top = self.push_rung(entries, start, end);
-                let rung = &self.rungs[0];
-                self.top_start = rung.bound(rung.count);
-                (self.top_min, self.top_max) = (u64::MAX, 0);
+                (self.top_min, self.top_max) =
+                    far.iter().fold((u64::MAX, 0), |(lo, hi), e| (lo.min(e.time), hi.max(e.time)));
+                self.top.extend(far);
+                self.top_start = end;
                 continue;
             }
             let d = self.depth - 1;
@@ -344,7 +378,7 @@ impl<A> Scheduler<A> {
             if rung.buckets[b].len() > SPREAD_ABOVE && rung.shift > 0 && self.depth < MAX_RUNGS {
                 let entries = std::mem::take(&mut rung.buckets[b]);
                 let start = entries.iter().map(|e| e.time).min().unwrap_or(rung.start);
-                let end = rung.current_start();
+                let end = rung.open_from();
                 let emptied = self.push_rung(entries, start, end);
                 self.rungs[d].buckets[b] = emptied;
                 continue;
@@ -360,10 +394,7 @@ impl<A> Scheduler<A> {
     /// Spreads `entries` (times in `[start, end)`) over a new innermost rung; returns their
     /// vector, emptied, for reuse.
     fn push_rung(&mut self, mut entries: Vec<Entry<A>>, start: u64, end: u64) -> Vec<Entry<A>> {
-        let wanted = (entries.len() / ENTRIES_PER_BUCKET).clamp(1, MAX_BUCKETS).next_power_of_two();
-        let span = (end - start).max(1);
-        let shift = span.div_ceil(wanted as u64).next_power_of_two().trailing_zeros();
-        let count = (((span - 1) >> shift) + 1) as usize;
+        let (shift, count) = rung_shape(entries.len(), start, end);
         if self.rungs.len() == self.depth {
             self.rungs.push(Rung::empty());
         }
@@ -371,7 +402,7 @@ impl<A> Scheduler<A> {
         if rung.buckets.len() < count {
             rung.buckets.resize_with(count, Vec::new);
         }
-        (rung.count, rung.start, rung.shift, rung.current) = (count, start, shift, 0);
+        (rung.count, rung.start, rung.shift, rung.current, rung.end) = (count, start, shift, 0, end);
         // Count first, so that each bucket grows once.
         self.counts.clear();
         self.counts.resize(count, 0);
@@ -388,6 +419,47 @@ impl<A> Scheduler<A> {
         self.depth += 1;
         entries
     }
+}
+
+/// Bucket width (as a shift) and bucket count of a rung for `n` entries over `[start, end)`.
+fn rung_shape(n: usize, start: u64, end: u64) -> (u32, usize) {
+    let wanted = (n / ENTRIES_PER_BUCKET).clamp(1, MAX_BUCKETS).next_power_of_two();
+    let span = (end - start).max(1);
+    // A span over nearly the whole time range needs two buckets of 2^63.
+    let shift = span.div_ceil(wanted as u64).checked_next_power_of_two().map_or(63, u64::trailing_zeros);
+    (shift, (((span - 1) >> shift) + 1) as usize)
+}
+
+/// Where the first rung spread from top should end. Usually at top's end; but when most
+/// entries would fall into the first bucket (a stop time or a few timers far beyond the rest),
+/// the far ones stay in top and the rung covers only the near ones, tightly: otherwise the
+/// rung's buckets are far too wide, every near insertion lands in one of its finer rungs instead
+/// of being appended to top, and the ladder gets deep (measured: 10k pending events with one
+/// far event ran at 16 M events/s instead of 28). Decided on a sample of at most ~1000 entries.
+fn first_rung_end<A>(entries: &[Entry<A>], start: u64, mut end: u64) -> u64 {
+    let step = (entries.len() / 1024).max(1);
+    for _ in 0..MAX_RUNGS {
+        let (shift, count) = rung_shape(entries.len(), start, end);
+        if count <= 1 {
+            break;
+        }
+        let first_end = start.saturating_add(1 << shift);
+        let (mut inside, mut first) = (0usize, 0usize);
+        for e in entries.iter().step_by(step).filter(|e| e.time < end) {
+            inside += 1;
+            first += usize::from(e.time < first_end);
+        }
+        if first * 2 <= inside {
+            break;
+        }
+        // Most are near: shrink to the first bucket, and to its last entry if all of them are.
+        end = if first == inside {
+            entries.iter().map(|e| e.time).filter(|&t| t < first_end).max().map_or(first_end, |t| t + 1)
+        } else {
+            first_end
+        };
+    }
+    end
 }
 
 fn unbiased(time: u64) -> Time {
@@ -420,10 +492,17 @@ mod tests {
 
     #[test]
     fn extreme_times_keep_their_order() {
+        // A few (one bucket's worth over the whole range) and enough to be spread over rungs,
+        // crowded at both ends.
+        for rounds in [1, 40] {
+            extreme_times_in_order(rounds);
+        }
+    }
+
+    fn extreme_times_in_order(rounds: usize) {
         let mut s = Scheduler::default();
         let times = [i64::MAX, i64::MIN, 0, i64::MAX - 1, -1, i64::MAX, 1 << 40, i64::MIN + 1];
-        // Enough of them to be spread over rungs, and crowded at both ends.
-        for round in 0..40 {
+        for round in 0..rounds {
             for &t in &times {
                 s.insert(Time::from_nanos(t), 0, round);
             }
@@ -436,7 +515,7 @@ mod tests {
             last = key;
             n += 1;
         }
-        assert_eq!(n, 40 * times.len());
+        assert_eq!(n, rounds * times.len());
     }
 
     #[test]
@@ -485,6 +564,64 @@ mod tests {
         let b = s.insert(Time::from_secs(1), 0, 1);
         assert!(s.is_pending(b));
         assert_eq!(s.pop().map(|d| d.action), Some(1));
+    }
+
+    /// The hold model (every event run schedules one more, a little later), with and without a
+    /// stop time far beyond the rest: rungs are built, crowded and exhausted over and over, and
+    /// insertions land in every tier.
+    #[test]
+    fn hold_model_runs_in_order_with_a_far_event_pending() {
+        let next = |x: u64| x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let delay = |x: u64| Time::from_nanos(((x >> 33) % 1_000_000) as i64);
+        for far in [false, true] {
+            let mut s = Scheduler::default();
+            if far {
+                s.insert(Time::from_secs(1_000_000), 0, 0);
+            }
+            // Each event carries its own pseudo-random sequence, as the scheduler bench.
+            let mut x = 1;
+            for _ in 0..10_000 {
+                x = next(x);
+                s.insert(delay(x), 0, x);
+            }
+            let mut last = (Time::ZERO, 0);
+            for _ in 0..300_000 {
+                let d = s.pop().unwrap();
+                let key = (d.id.time(), d.id.seq());
+                assert!(key > last, "{key:?} after {last:?}");
+                last = key;
+                let x = next(d.action);
+                s.insert(d.id.time() + delay(x), 0, x);
+            }
+            assert_eq!(s.len(), 10_000 + usize::from(far));
+        }
+    }
+
+    /// A rung's last bucket reaches past the rung's end (buckets have power-of-two widths). Once
+    /// it is handed out, a time between the two belongs to the rung outside, not among the
+    /// sorted entries, nor in a finer rung spread from that bucket: either would run it before
+    /// an earlier entry of the outer rung.
+    #[test]
+    fn a_time_past_an_exhausted_rung_goes_to_the_rung_outside() {
+        // 47 entries in the last bucket are sorted; 49 are spread over a finer rung.
+        for crowd in [47, 49] {
+            let mut s = Scheduler::default();
+            let t = Time::from_nanos;
+            // Rung 0 over [0, 4096) in buckets of 512; its bucket [1024, 1536) is spread over a
+            // rung of 64 ns buckets from 1030, whose last one, from 1478, ends at 1542.
+            let mut times = vec![0, 1030, 1031, 1537, 4095];
+            times.extend(1480..1480 + crowd);
+            for &time in &times {
+                s.insert(t(time), 0, time);
+            }
+            let popped: Vec<i64> = (0..4).map(|_| s.pop().unwrap().action).collect();
+            assert_eq!(popped, [0, 1030, 1031, 1480]);
+            s.insert(t(1540), 0, 1540);
+            let rest: Vec<i64> = std::iter::from_fn(|| s.pop().map(|d| d.action)).collect();
+            let mut expected: Vec<i64> = (1481..1480 + crowd).chain([1537, 1540, 4095]).collect();
+            expected.sort();
+            assert_eq!(rest, expected, "{crowd} in the last bucket");
+        }
     }
 
     #[derive(Clone, Debug)]
