@@ -12,12 +12,11 @@ use iodsim_models::internet::{assign_addresses, install_internet_stack, Datagram
 use iodsim_models::link::{install_csma, install_point_to_point};
 use iodsim_models::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
 use iodsim_models::Node;
-use std::path::{Path, PathBuf};
+use iodsim_tests::ScratchDir;
+use std::path::Path;
 
-fn out_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("iodsim-it-network-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn out_dir(name: &str) -> ScratchDir {
+    ScratchDir::new(&format!("network-{name}"))
 }
 
 /// Per frame, the requested fields (first occurrence), checksums verified by tshark.
@@ -141,7 +140,6 @@ fn udp_over_csma_decodes_in_tshark_with_arp_and_good_checksums() {
     let all = tshark_fields(&promisc, &["frame.protocols", "udp.checksum.status"]);
     assert_eq!(all.len(), 6);
     assert!(all[2..].iter().all(|f| f[0] == "eth:ethertype:ip:udp:data" && good(&f[1])), "{all:?}");
-    std::fs::remove_dir_all(dir).ok();
 }
 
 #[test]
@@ -193,7 +191,6 @@ fn udp_over_point_to_point_decodes_as_ppp_with_good_checksums() {
     let times = |f: &Path| tshark_fields(f, &["frame.time_epoch"]).concat();
     assert_eq!(times(&pa), ["2.000000000", "2.007372800"]);
     assert_eq!(times(&pb), ["2.003686400", "2.003686400"]);
-    std::fs::remove_dir_all(dir).ok();
 }
 
 #[test]
@@ -241,7 +238,6 @@ fn ascii_trace_of_the_first_tutorial_exchange_is_ns3s() {
         let lines: Vec<String> = text.lines().map(str::to_owned).collect();
         assert_eq!(lines, expected.as_slice(), "{}", file.display());
     }
-    std::fs::remove_dir_all(dir).ok();
 }
 
 #[test]
@@ -297,7 +293,6 @@ fn ascii_trace_on_a_bus_shows_whole_frames_received() {
                 .contains("ns3::UdpHeader (length: 108 9 > 49153) Payload (size=100) ns3::EthernetTrailer"),
         "{echo_in}"
     );
-    std::fs::remove_dir_all(dir).ok();
 }
 
 #[test]
@@ -333,7 +328,6 @@ fn global_routes_carry_udp_across_mixed_links_and_captures_show_ttl() {
     assert_eq!(frames.len(), 2);
     assert_eq!(frames[0][..3], ["10.0.1.1", "10.0.3.2", "62"], "two routers on the way: {frames:?}");
     assert!(frames.iter().all(|f| good(&f[3]) && good(&f[4])), "{frames:?}");
-    std::fs::remove_dir_all(dir).ok();
 }
 
 /// The CSMA echo exchange with every trace on, written under `dir`; returns the files' bytes.
@@ -366,7 +360,7 @@ fn trace_files_are_the_same_bytes_on_every_run() {
     let (d1, d2) = (out_dir("det-1"), out_dir("det-2"));
     let first = traced_bus_run(&d1);
     let second = std::thread::spawn({
-        let d2 = d2.clone();
+        let d2 = d2.to_path_buf();
         move || traced_bus_run(&d2)
     })
     .join()
@@ -377,6 +371,4 @@ fn trace_files_are_the_same_bytes_on_every_run() {
         assert_eq!(name, other);
         assert!(a == b, "{name} differs between runs");
     }
-    std::fs::remove_dir_all(d1).ok();
-    std::fs::remove_dir_all(d2).ok();
 }

@@ -87,9 +87,10 @@ fn simple_wifi_matches_the_reference_routing_and_frame_counts() {
         eprintln!("skipped: the shared reference results are not here");
         return;
     }
-    let dir = std::env::temp_dir().join(format!("iodsim-it-ref-wifi-{}", std::process::id()));
+    let dir = iodsim_tests::ScratchDir::new("ref-wifi");
     let s = load(&scenario, Options::default()).unwrap_or_else(|e| panic!("{e}"));
-    let options = RunOptions { results_dir: Some(dir.clone()), progress: false, ..RunOptions::default() };
+    let options =
+        RunOptions { results_dir: Some(dir.to_path_buf()), progress: false, ..RunOptions::default() };
     let summary = run(s, &options).unwrap();
     let ours = std::fs::read_to_string(summary.results.join("ipv4-routing-tables.txt")).unwrap();
     let theirs = std::fs::read_to_string(reference.join("raw/ipv4-routing-tables.txt")).unwrap();

@@ -37,7 +37,7 @@ fn without_wall_clock(xml: &str) -> String {
 
 #[test]
 fn the_same_run_twice_gives_identical_results() {
-    let base = std::env::temp_dir().join(format!("iodsim-it-run-{}", std::process::id()));
+    let base = iodsim_tests::ScratchDir::new("run");
     let a = run_into(&base.join("a"));
     let b = run_into(&base.join("b"));
     // Every file but the wall-clock ones (progress.log, and summary.xml's two fields below):
@@ -66,12 +66,11 @@ fn the_same_run_twice_gives_identical_results() {
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .collect();
     assert!(!names.iter().any(|n| n.ends_with(".partial")), "no partial files left: {names:?}");
-    std::fs::remove_dir_all(&base).unwrap();
 }
 
 #[test]
 fn the_default_mission_flies_through_its_region_and_drains_its_batteries() {
-    let base = std::env::temp_dir().join(format!("iodsim-it-mission-{}", std::process::id()));
+    let base = iodsim_tests::ScratchDir::new("mission");
     let dir = run_into(&base);
     let states = std::fs::read_to_string(dir.join("peripheral_states.csv")).unwrap();
     assert!(states.lines().any(|l| l.starts_with("0,1,") && l.ends_with("IDLE,ON")), "{states}");
@@ -86,5 +85,4 @@ fn the_default_mission_flies_through_its_region_and_drains_its_batteries() {
     // 60 s at about 25-37 W drains 1.5-2.3 kJ of the 5 kJ battery.
     let used = 5000.0 - last[7];
     assert!((1400.0..2400.0).contains(&used), "used {used} J");
-    std::fs::remove_dir_all(&base).unwrap();
 }

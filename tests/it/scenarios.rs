@@ -254,7 +254,7 @@ fn the_wifi_scenario_files_run_unmodified_and_telemetry_flows() {
         "test_periphstream-wifi.json",
     ];
     let files = shared_scenarios();
-    let dir = std::env::temp_dir().join(format!("iodsim-it-acceptance-{}", std::process::id()));
+    let dir = iodsim_tests::ScratchDir::new("acceptance");
     for name in names {
         let Some(file) = files.iter().find(|f| f.ends_with(name)) else { continue };
         let mut s = load(file, Options::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -304,7 +304,8 @@ fn the_wifi_scenario_files_run_unmodified_and_telemetry_flows() {
                 }
             })
             .unwrap();
-        let options = RunOptions { results_dir: Some(dir.clone()), progress: false, ..RunOptions::default() };
+        let options =
+            RunOptions { results_dir: Some(dir.to_path_buf()), progress: false, ..RunOptions::default() };
         let summary = run(s, &options).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!((summary.simulated_seconds - duration.as_secs_f64()).abs() < 1e-9, "{name} ran to its end");
         assert!(summary.results.join("progress.log").exists(), "{name}");

@@ -131,8 +131,7 @@ fn tshark_fields(file: &Path, fields: &[&str]) -> Vec<Vec<String>> {
 
 #[test]
 fn pcap_of_a_bulk_transfer_decodes_with_good_tcp_checksums() {
-    let dir = std::env::temp_dir().join(format!("iodsim-it-tcp-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = iodsim_tests::ScratchDir::new("tcp");
     let mut w = world("10Mbps", "2ms");
     let file = enable_pcap(&mut w.sim, w.devs[0], dir.join("bulk")).unwrap();
     bulk(&mut w, 50_000);
@@ -172,5 +171,4 @@ fn pcap_of_a_bulk_transfer_decodes_with_good_tcp_checksums() {
     assert!(!syn[9].is_empty(), "SACK permitted: {syn:?}");
     let payload: u64 = rows.iter().filter(|r| r[0] == client).map(|r| r[6].parse::<u64>().unwrap_or(0)).sum();
     assert_eq!(payload, 50_000);
-    let _ = std::fs::remove_dir_all(&dir);
 }

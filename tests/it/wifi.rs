@@ -27,8 +27,7 @@ fn echo(sim: &mut Simulation, sock: ObjectId, d: Datagram) {
 
 #[test]
 fn udp_echo_across_an_ap_decodes_as_radiotap_80211() {
-    let dir = std::env::temp_dir().join(format!("iodsim-it-wifi-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = iodsim_tests::ScratchDir::new("wifi");
     let mut sim = Simulation::new();
     let ap = node_at(&mut sim, 0.0);
     let stas = [node_at(&mut sim, 20.0), node_at(&mut sim, -30.0)];
