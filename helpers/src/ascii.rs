@@ -26,14 +26,13 @@
 //! [`close_traces`]: crate::close_traces
 
 use crate::capture::{self, describe_device, DeviceKind, TraceError, TraceFile};
+use crate::writer::{trace_writer, Format, Output, WriterFile};
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::link::PacketType;
-use iodsim_models::network::ascii::{
-    ascii_trace_line, packet_summary, push_seconds_text, AsciiEvent, FirstHeader,
-};
+use iodsim_models::network::ascii::{ascii_trace_line, packet_summary, AsciiEvent, FirstHeader};
 use iodsim_models::network::headers::EthernetHeader;
 use iodsim_models::network::{Mac48Address, Packet};
-use iodsim_models::wifi::{psdu_text_into, MonitorInfo};
+use iodsim_models::wifi::MonitorInfo;
 use std::cell::RefCell;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -45,7 +44,7 @@ use std::rc::Rc;
 pub(crate) const TRACE_BUFFER: usize = 1 << 16;
 
 /// One text file completed by renaming from `<name>.partial`.
-struct TextFile {
+pub(crate) struct TextFile {
     path: PathBuf,
     partial: PathBuf,
     out: Option<BufWriter<File>>,
@@ -53,7 +52,7 @@ struct TextFile {
 }
 
 impl TextFile {
-    fn create(path: PathBuf) -> Result<TextFile, TraceError> {
+    pub(crate) fn create(path: PathBuf) -> Result<TextFile, TraceError> {
         let mut partial = path.clone().into_os_string();
         partial.push(".partial");
         let partial = PathBuf::from(partial);
@@ -65,7 +64,7 @@ impl TextFile {
         Ok(TextFile { path, partial, out: Some(BufWriter::with_capacity(TRACE_BUFFER, file)), failed: None })
     }
 
-    fn line(&mut self, line: &str) {
+    pub(crate) fn line(&mut self, line: &str) {
         let (Some(out), None) = (self.out.as_mut(), self.failed.as_ref()) else { return };
         if let Err(e) = out.write_all(line.as_bytes()).and_then(|()| out.write_all(b"\n")) {
             tracing::warn!(target: "iodsim::helpers", "trace {}: {e}; later lines are not written", self.partial.display());
@@ -73,7 +72,12 @@ impl TextFile {
         }
     }
 
-    fn close(&mut self) -> Result<Option<PathBuf>, TraceError> {
+    /// Stops writing and leaves the `.partial` file as it is, not completed.
+    pub(crate) fn abandon(&mut self) {
+        self.out.take();
+    }
+
+    pub(crate) fn close(&mut self) -> Result<Option<PathBuf>, TraceError> {
         let Some(out) = self.out.take() else { return Ok(None) };
         let io = |action, source| TraceError::Io { path: self.partial.clone(), action, source };
         if let Some(e) = self.failed.take() {
@@ -280,74 +284,28 @@ pub fn enable_wifi_ascii(
     }
     let path = path.into();
     capture::check_not_open(sim, &path)?;
-    let shared = Rc::new(RefCell::new(WifiTrace { file: TextFile::create(path.clone())? }));
-    let texts = sim.extension_mut::<SharedPsduText>().0.clone();
     let base = info.base_path();
+    let output = Output::Text {
+        file: TextFile::create(path.clone())?,
+        tx_context: format!("{base}/Phy/State/Tx"),
+        rx_context: format!("{base}/Phy/State/RxOk"),
+    };
+    // Formatted and written on the simulation's trace writer thread.
+    let writer = trace_writer(sim)?;
+    let file = writer.borrow_mut().open(output);
     for (source, tx) in [("MonitorSnifferTx", true), ("MonitorSnifferRx", false)] {
-        let state = shared.clone();
-        let texts = texts.clone();
-        let context = format!("{base}/Phy/State/{}", if tx { "Tx" } else { "RxOk" });
-        let mut line = String::with_capacity(512);
+        let writer = writer.clone();
         sim.config().connect_without_context(
             &format!("{base}/Phy/{source}"),
             move |t, m: &MonitorInfo| {
-                let Ok(mut w) = state.try_borrow_mut() else { return };
-                let mode = m.tx.mode.name();
-                line.clear();
-                line.push_str(if tx { "t " } else { "r " });
-                push_seconds_text(&mut line, t);
-                let (first, second) = if tx { (context.as_str(), mode) } else { (mode, context.as_str()) };
-                for part in [" ", first, " ", second, " "] {
-                    line.push_str(part);
+                if let Ok(mut w) = writer.try_borrow_mut() {
+                    w.record(file, t, Format::PhyLine { tx, mode: m.tx.mode.name() }, &m.packet);
                 }
-                match texts.try_borrow_mut() {
-                    Ok(mut cache) => line.push_str(cache.text_of(&m.packet)),
-                    Err(_) => psdu_text_into(&mut line, &m.packet),
-                }
-                w.file.line(&line);
             },
         )?;
     }
-    capture::register(sim, path.clone(), shared);
+    capture::register(sim, path.clone(), Rc::new(RefCell::new(WriterFile { writer, file })));
     Ok(path)
-}
-
-struct WifiTrace {
-    file: TextFile,
-}
-
-/// The text of the last PSDU printed, shared by the Wi-Fi ASCII traces of one simulation: a
-/// frame is printed once when sent and once per receiver, consecutively, so most lines reuse
-/// the text of the line before (compared byte for byte: the text depends on the bytes only).
-#[derive(Default)]
-struct SharedPsduText(Rc<RefCell<PsduText>>);
-
-#[derive(Default)]
-struct PsduText {
-    bytes: Vec<u8>,
-    scratch: Vec<u8>,
-    text: String,
-    valid: bool,
-}
-
-impl PsduText {
-    fn text_of(&mut self, psdu: &Packet) -> &str {
-        self.scratch.clear();
-        psdu.copy_to(&mut self.scratch);
-        if !self.valid || self.scratch != self.bytes {
-            std::mem::swap(&mut self.bytes, &mut self.scratch);
-            self.text.clear();
-            psdu_text_into(&mut self.text, psdu);
-            self.valid = true;
-        }
-        &self.text
-    }
-}
-
-impl TraceFile for WifiTrace {
-    fn close(&mut self) -> Result<Option<PathBuf>, TraceError> {
-        self.file.close()
-    }
 }
 
 /// [`enable_ascii`] on every CSMA and point-to-point device of every node (loopback devices are
@@ -366,24 +324,6 @@ mod tests {
     use iodsim_models::network::headers::ether_type;
     use iodsim_models::network::PacketUids;
     use iodsim_models::Node;
-
-    #[test]
-    fn the_shared_psdu_text_is_redone_when_the_bytes_change() {
-        let mut uids = PacketUids::default();
-        let mut cache = PsduText::default();
-        let a = Packet::from_bytes(&mut uids, &[1, 2, 3]);
-        let b = Packet::from_bytes(&mut uids, &[1, 2, 4]);
-        let text = |p: &Packet| {
-            let mut s = String::new();
-            psdu_text_into(&mut s, p);
-            s
-        };
-        assert_eq!(cache.text_of(&a), text(&a));
-        assert_eq!(cache.text_of(&a.clone()), text(&a));
-        // Same length, other bytes: a miss, even though the text may well be the same.
-        assert_eq!(cache.text_of(&b), text(&b));
-        assert_eq!(cache.bytes, [1, 2, 4]);
-    }
 
     #[test]
     fn packets_sent_at_once_get_enqueue_and_dequeue_lines_and_queue_drops_are_d() {

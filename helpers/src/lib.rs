@@ -57,6 +57,7 @@ pub mod ascii;
 mod capture;
 pub mod pcap;
 pub mod routing;
+mod writer;
 
 pub use ascii::{enable_ascii, enable_ascii_all, enable_wifi_ascii};
 pub use capture::{close_traces, TraceError};

@@ -11,11 +11,12 @@
 //! [`close_traces`]: crate::close_traces
 
 use crate::capture::{self, describe_device, DeviceInfo, DeviceKind, TraceError, TraceFile};
+use crate::writer::{trace_writer, Format, Output, WriterFile};
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::link::PacketType;
 use iodsim_models::network::headers::EthernetHeader;
 use iodsim_models::network::{LinkType, Mac48Address, Packet, PcapError, PcapWriter};
-use iodsim_models::wifi::{fcs_of, radiotap_header, MonitorInfo, RadiotapInfo};
+use iodsim_models::wifi::{MonitorInfo, RadiotapInfo};
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
@@ -46,10 +47,6 @@ impl Capture {
             }
         }
         self.write(|w| w.write_packet(time, packet));
-    }
-
-    fn record_bytes(&mut self, time: Time, bytes: &[u8]) {
-        self.write(|w| w.write_bytes(time, bytes));
     }
 
     /// Writes with `write` unless an earlier write failed; the first failure is kept.
@@ -150,33 +147,29 @@ fn enable(
 /// rate, channel and (for receptions) signal and noise, FCS computed.
 fn enable_wifi(sim: &mut Simulation, info: &DeviceInfo, path: PathBuf) -> Result<PathBuf, TraceError> {
     capture::check_not_open(sim, &path)?;
-    let writer = PcapWriter::create(&path, LinkType::Ieee80211Radiotap)?;
-    let shared = Rc::new(RefCell::new(Capture { writer: Some(writer), own_address: None, failed: None }));
+    let output =
+        Output::Pcap { writer: PcapWriter::create(&path, LinkType::Ieee80211Radiotap)?, failed: None };
+    // Formatted and written on the simulation's trace writer thread.
+    let writer = trace_writer(sim)?;
+    let file = writer.borrow_mut().open(output);
     for source in ["MonitorSnifferTx", "MonitorSnifferRx"] {
-        let state = shared.clone();
-        let mut frame = Vec::new();
+        let writer = writer.clone();
         sim.config().connect_without_context(
             &format!("{}/Phy/{source}", info.base_path()),
             move |t, m: &MonitorInfo| {
-                let Ok(mut c) = state.try_borrow_mut() else { return };
-                frame.clear();
-                frame.extend_from_slice(&radiotap_header(&RadiotapInfo {
+                let info = RadiotapInfo {
                     tx: m.tx,
                     frequency_mhz: m.frequency_mhz,
                     signal_dbm: m.signal_dbm,
                     noise_dbm: m.noise_dbm,
-                }));
-                let at = frame.len();
-                m.packet.copy_to(&mut frame);
-                let fcs_at = frame.len().saturating_sub(4).max(at);
-                let fcs = fcs_of(&frame[at..fcs_at]);
-                frame.truncate(fcs_at);
-                frame.extend_from_slice(&fcs.to_le_bytes());
-                c.record_bytes(t, &frame);
+                };
+                if let Ok(mut w) = writer.try_borrow_mut() {
+                    w.record(file, t, Format::Radiotap(info), &m.packet);
+                }
             },
         )?;
     }
-    capture::register(sim, path.clone(), shared);
+    capture::register(sim, path.clone(), Rc::new(RefCell::new(WriterFile { writer, file })));
     Ok(path)
 }
 

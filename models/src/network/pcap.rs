@@ -230,6 +230,12 @@ impl PcapWriter {
         Ok(())
     }
 
+    /// Stops writing and leaves the `.partial` file as it is, not completed: what a run that
+    /// failed midway leaves.
+    pub fn abandon(mut self) {
+        self.inner.take();
+    }
+
     /// Flushes the file and gives it its final name; returns that name.
     pub fn close(mut self) -> Result<PathBuf, PcapError> {
         self.finish()?;
