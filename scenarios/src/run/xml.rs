@@ -25,9 +25,14 @@ impl XmlWriter {
     }
 
     fn line(&mut self) {
+        // One push of a slice, not one per space: a report has tens of thousands of lines.
+        const SPACES: &str = "                                ";
         self.out.push('\n');
-        for _ in 0..self.depth {
-            self.out.push(' ');
+        let mut depth = self.depth;
+        while depth > 0 {
+            let n = depth.min(SPACES.len());
+            self.out.push_str(&SPACES[..n]);
+            depth -= n;
         }
     }
 
@@ -36,7 +41,9 @@ impl XmlWriter {
         self.out.push('<');
         self.out.push_str(name);
         for (k, v) in attrs {
-            let _ = write!(self.out, " {k}=\"");
+            self.out.push(' ');
+            self.out.push_str(k);
+            self.out.push_str("=\"");
             escape_into(&mut self.out, v);
             self.out.push('"');
         }
@@ -56,7 +63,9 @@ impl XmlWriter {
         if !self.inline {
             self.line();
         }
-        let _ = write!(self.out, "</{name}>");
+        self.out.push_str("</");
+        self.out.push_str(name);
+        self.out.push('>');
         self.inline = false;
     }
 
@@ -107,7 +116,8 @@ impl XmlWriter {
 
 fn escape_into(out: &mut String, text: &str) {
     let mut rest = text;
-    while let Some(i) = rest.find(['<', '>', '&', '\'', '"']) {
+    // A byte scan: the five are ASCII, so no character inside a multi-byte one matches.
+    while let Some(i) = rest.bytes().position(|b| matches!(b, b'<' | b'>' | b'&' | b'\'' | b'"')) {
         out.push_str(&rest[..i]);
         out.push_str(match rest.as_bytes()[i] {
             b'<' => "&lt;",
