@@ -292,7 +292,7 @@ pub fn enable_wifi_ascii(
     };
     // Formatted and written on the simulation's trace writer thread.
     let writer = trace_writer(sim)?;
-    let file = writer.borrow_mut().open(output);
+    let file = writer.borrow_mut().open(path.clone(), output);
     for (source, tx) in [("MonitorSnifferTx", true), ("MonitorSnifferRx", false)] {
         let writer = writer.clone();
         sim.config().connect_without_context(

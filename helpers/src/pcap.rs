@@ -151,7 +151,7 @@ fn enable_wifi(sim: &mut Simulation, info: &DeviceInfo, path: PathBuf) -> Result
         Output::Pcap { writer: PcapWriter::create(&path, LinkType::Ieee80211Radiotap)?, failed: None };
     // Formatted and written on the simulation's trace writer thread.
     let writer = trace_writer(sim)?;
-    let file = writer.borrow_mut().open(output);
+    let file = writer.borrow_mut().open(path.clone(), output);
     for source in ["MonitorSnifferTx", "MonitorSnifferRx"] {
         let writer = writer.clone();
         sim.config().connect_without_context(

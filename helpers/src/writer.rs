@@ -88,7 +88,8 @@ pub(crate) struct TraceWriter {
     /// Batches the writer has emptied, to be filled again (no allocation per batch).
     emptied: Receiver<Batch>,
     batch: Batch,
-    open: Vec<bool>,
+    /// The final name of each file opened, while it is open.
+    open: Vec<Option<PathBuf>>,
     thread: Option<JoinHandle<()>>,
 }
 
@@ -130,10 +131,11 @@ impl TraceWriter {
         })
     }
 
-    /// Hands `output` to the writer; returns its number for [`TraceWriter::record`].
-    pub fn open(&mut self, output: Output) -> u32 {
+    /// Hands `output` (final name `path`) to the writer; returns its number for
+    /// [`TraceWriter::record`].
+    pub fn open(&mut self, path: PathBuf, output: Output) -> u32 {
         let file = self.open.len() as u32;
-        self.open.push(true);
+        self.open.push(Some(path));
         // A writer that has stopped (it panicked) reports it when the file is closed.
         let _ = self.to_writer.send(Message::Open(output));
         file
@@ -141,7 +143,7 @@ impl TraceWriter {
 
     /// Queues `packet` for `file` (nothing once the file is closed).
     pub fn record(&mut self, file: u32, time: Time, format: Format, packet: &Packet) {
-        if !self.open[file as usize] {
+        if self.open[file as usize].is_none() {
             return;
         }
         packet.copy_to(&mut self.batch.bytes);
@@ -163,14 +165,12 @@ impl TraceWriter {
 
     /// Completes `file` once everything queued for it is written.
     fn close(&mut self, file: u32) -> Result<Option<PathBuf>, TraceError> {
-        if !std::mem::replace(&mut self.open[file as usize], false) {
-            return Ok(None);
-        }
+        let Some(path) = self.open[file as usize].take() else { return Ok(None) };
         self.send_batch();
         let (reply, answer) = mpsc::sync_channel(1);
         let stopped = || TraceError::Io {
-            path: PathBuf::from("(trace writer thread)"),
-            action: "complete a trace file",
+            path: path.clone(),
+            action: "complete the file",
             source: std::io::Error::other("the trace writer thread stopped"),
         };
         self.to_writer.send(Message::Close(file, reply)).map_err(|_| stopped())?;
@@ -375,11 +375,14 @@ mod tests {
         let dir = scratch_dir("close");
         let path = dir.join("a.log");
         let mut w = TraceWriter::start().unwrap();
-        let file = w.open(Output::Text {
-            file: TextFile::create(path.clone()).unwrap(),
-            tx_context: "ctx/Tx".into(),
-            rx_context: "ctx/RxOk".into(),
-        });
+        let file = w.open(
+            path.clone(),
+            Output::Text {
+                file: TextFile::create(path.clone()).unwrap(),
+                tx_context: "ctx/Tx".into(),
+                rx_context: "ctx/RxOk".into(),
+            },
+        );
         let mut uids = PacketUids::default();
         // More than a batch, so that some cross the thread before the close.
         for i in 0..(BATCH_RECORDS as i64 + 10) {
@@ -407,11 +410,14 @@ mod tests {
             let file_path = path.clone();
             let outcome = std::thread::spawn(move || {
                 let mut w = TraceWriter::start().unwrap();
-                let file = w.open(Output::Text {
-                    file: TextFile::create(file_path).unwrap(),
-                    tx_context: "c".into(),
-                    rx_context: "c".into(),
-                });
+                let file = w.open(
+                    file_path.clone(),
+                    Output::Text {
+                        file: TextFile::create(file_path).unwrap(),
+                        tx_context: "c".into(),
+                        rx_context: "c".into(),
+                    },
+                );
                 let mut uids = PacketUids::default();
                 w.record(file, Time::ZERO, line_format(), &Packet::from_bytes(&mut uids, &[1]));
                 if panics {
