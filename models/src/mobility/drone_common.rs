@@ -32,6 +32,9 @@ pub(crate) struct DroneFlight {
     pub reference_compat: bool,
     /// The last recomputation, in compat mode.
     lazy: LazyState,
+    /// The planned trajectory's last answer: a transmission, an energy update and a sample
+    /// often ask for the same instant several times.
+    last: std::cell::Cell<Option<(Time, Vector, Vector)>>,
 }
 
 impl Default for DroneFlight {
@@ -47,6 +50,7 @@ impl Default for DroneFlight {
             notifier: Notifier::default(),
             reference_compat: false,
             lazy: LazyState::default(),
+            last: std::cell::Cell::new(None),
         }
     }
 }
@@ -74,6 +78,7 @@ impl DroneFlight {
         .map_err(err)?;
         self.changes = trajectory.course_changes();
         self.trajectory = Some(trajectory);
+        self.last.set(None);
         Ok(())
     }
 
@@ -83,7 +88,15 @@ impl DroneFlight {
         if self.reference_compat {
             return self.lazy.state(now, self.trajectory.as_ref(), self.unplanned_position);
         }
-        self.trajectory.as_ref().map_or((self.unplanned_position, Vector::zeros()), |t| t.state(now))
+        let Some(t) = &self.trajectory else { return (self.unplanned_position, Vector::zeros()) };
+        if let Some((at, p, v)) = self.last.get() {
+            if at == now {
+                return (p, v);
+            }
+        }
+        let (p, v) = t.state(now);
+        self.last.set(Some((now, p, v)));
+        (p, v)
     }
 
     pub fn position(&self, now: Time) -> Vector {
