@@ -573,14 +573,20 @@ impl Simulation {
     /// The member of `id`'s aggregate (itself included) that is or implements `F` (ns-3
     /// `GetObject<F>`).
     pub fn find_aggregate<F: ?Sized + Facet>(&self, id: impl Into<ObjectId>) -> Option<ObjectId> {
-        self.find_aggregate_by_name(id.into(), F::NAME)
+        // By Rust type, not by name: this runs per packet and per energy update.
+        let base = registry().by_rust_type(std::any::TypeId::of::<F>())?;
+        self.find_aggregate_deriving(id.into(), base)
     }
 
     /// The member of `id`'s aggregate whose type is or derives from the registered `type_name`.
     pub fn find_aggregate_by_name(&self, id: ObjectId, type_name: &str) -> Option<ObjectId> {
+        // Resolved once, then compared by record.
+        let base = registry().get(type_name).ok()?;
+        self.find_aggregate_deriving(id, base)
+    }
+
+    fn find_aggregate_deriving(&self, id: ObjectId, base: &TypeInfo) -> Option<ObjectId> {
         let reg = registry();
-        // Resolved once, then compared by record: this runs on every mobility or energy lookup.
-        let base = reg.get(type_name).ok()?;
         self.objects
             .find_member(id, |m| self.objects.type_info(m).is_ok_and(|t| reg.derives_from(t, base)))
             .ok()?
