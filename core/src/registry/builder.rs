@@ -345,9 +345,11 @@ impl<T: ObjectType> TypeBuilder<T> {
             get: Box::new(move |o| o.downcast_ref::<T>().map(get)),
             get_mut: Box::new(move |o| o.downcast_mut::<T>().map(get_mut)),
         };
-        self.info
-            .casters
-            .push(Caster { interface: I::NAME, fns: Box::new(fns) as Box<dyn Any + Send + Sync> });
+        self.info.casters.push(Caster {
+            interface: I::NAME,
+            interface_type: RustTypeId::of::<I>(),
+            fns: Box::new(fns) as Box<dyn Any + Send + Sync>,
+        });
         self
     }
 

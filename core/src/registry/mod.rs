@@ -117,6 +117,8 @@ pub(crate) struct Embed {
 
 pub(crate) struct Caster {
     pub(crate) interface: &'static str,
+    /// `I` of the `CasterFns<I>` in `fns`: found by comparing ids, without a call per caster.
+    pub(crate) interface_type: RustTypeId,
     pub(crate) fns: Box<dyn Any + Send + Sync>,
 }
 
@@ -180,7 +182,8 @@ impl TypeInfo {
     }
 
     fn caster<I: ?Sized + 'static>(&self) -> Option<&CasterFns<I>> {
-        self.casters.iter().find_map(|c| c.fns.downcast_ref::<CasterFns<I>>())
+        let wanted = RustTypeId::of::<I>();
+        self.casters.iter().find(|c| c.interface_type == wanted)?.fns.downcast_ref::<CasterFns<I>>()
     }
 }
 
