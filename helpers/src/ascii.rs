@@ -299,7 +299,7 @@ pub fn enable_wifi_ascii(
             &format!("{base}/Phy/{source}"),
             move |t, m: &MonitorInfo| {
                 if let Ok(mut w) = writer.try_borrow_mut() {
-                    w.record(file, t, Format::PhyLine { tx, mode: m.tx.mode.name() }, &m.packet);
+                    w.record(file, t, Format::PhyLine { tx, mode: m.tx.mode }, &m.packet);
                 }
             },
         )?;

@@ -18,7 +18,7 @@ use crate::capture::{TraceError, TraceFile};
 use iodsim_core::Time;
 use iodsim_models::network::ascii::push_seconds_text;
 use iodsim_models::network::{Packet, PacketUids, PcapError, PcapWriter};
-use iodsim_models::wifi::{fcs_of, psdu_text_into, radiotap_header, RadiotapInfo};
+use iodsim_models::wifi::{fcs_of, psdu_text_into, radiotap_header, RadiotapInfo, WifiMode};
 use std::cell::RefCell;
 use std::path::PathBuf;
 use std::rc::Rc;
@@ -37,8 +37,9 @@ const BATCHES_IN_FLIGHT: usize = 8;
 pub(crate) enum Format {
     /// A PCAP record: the radiotap header, the frame, its FCS.
     Radiotap(RadiotapInfo),
-    /// A line of the PHY's ASCII trace: `t` (sent) or `r` (received), and the mode's name.
-    PhyLine { tx: bool, mode: &'static str },
+    /// A line of the PHY's ASCII trace: `t` (sent) or `r` (received), and the mode (named on
+    /// the writer thread: the name is a table lookup).
+    PhyLine { tx: bool, mode: WifiMode },
 }
 
 /// A file the writer thread writes.
@@ -300,6 +301,7 @@ impl Output {
                 line.clear();
                 line.push_str(if tx { "t " } else { "r " });
                 push_seconds_text(&mut line, time);
+                let mode = mode.name();
                 let (first, second) =
                     if tx { (tx_context.as_str(), mode) } else { (mode, rx_context.as_str()) };
                 for part in [" ", first, " ", second, " "] {
@@ -365,7 +367,7 @@ mod tests {
     }
 
     fn line_format() -> Format {
-        Format::PhyLine { tx: true, mode: "OfdmRate6Mbps" }
+        Format::PhyLine { tx: true, mode: "OfdmRate6Mbps".parse().unwrap() }
     }
 
     /// Lines queued before a close are all written, in order, and the file is renamed; lines
