@@ -126,6 +126,11 @@ fn simple_wifi_matches_the_reference_routing_and_frame_counts() {
             text.lines().find(|l| l.starts_with("t ") && l.contains("UdpHeader")).map(str::to_owned)
         };
         assert_eq!(first_udp(&ours), first_udp(&theirs), "first UDP transmission line");
+        // The basic rates marked in the management frames: the access point's BSS basic rates
+        // (1, 2, 6, 12, 24 Mb/s at 2.4 GHz), none in a station's association request.
+        for header in ["MgtProbeResponseHeader", "MgtAssocResponseHeader", "MgtAssocRequestHeader"] {
+            assert_eq!(basic_rates(&ours, header), basic_rates(&theirs, header), "basic rates of {header}");
+        }
     }
     if !crate::tshark::available("the reference frame counts") {
         return;
@@ -144,4 +149,13 @@ fn simple_wifi_matches_the_reference_routing_and_frame_counts() {
     within("wlan.fc.type == 0", 0.0);
     within("udp", 0.02);
     within("wlan.fc.type_subtype == 0x001d", 0.03);
+}
+
+/// The rates printed starred (basic) in the lines of the ASCII trace that print `header`.
+fn basic_rates(text: &str, header: &str) -> std::collections::BTreeSet<String> {
+    text.lines()
+        .filter(|l| l.contains(header))
+        .flat_map(|l| l.split([' ', '[', ']']))
+        .filter_map(|token| token.strip_prefix('*')?.strip_suffix("mbs").map(str::to_owned))
+        .collect()
 }

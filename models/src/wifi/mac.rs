@@ -1305,9 +1305,12 @@ fn data_received(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: P
 // ---------------------------------------------------------------------------------------------
 // Roles: management
 
+/// The rates of this MAC's Supported Rates elements. An access point marks its BSS basic
+/// rates; a station marks none (as ns-3's).
 fn supported_rates(m: &MacCore) -> Vec<u8> {
     let Some(standard) = m.standard else { return Vec::new() };
-    non_ht_modes(&standard).enumerate().map(|(i, x)| rate_octet(x, i == 0)).collect()
+    let ap = matches!(m.role, Role::Ap(_));
+    non_ht_modes(&standard).map(|x| rate_octet(x, ap && x.is_bss_basic())).collect()
 }
 
 fn operating_channel_number(sim: &Simulation, m: &MacCore) -> Option<u8> {

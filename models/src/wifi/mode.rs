@@ -186,6 +186,19 @@ impl WifiMode {
         self.class
     }
 
+    /// Whether an access point puts this mode in its BSS basic rate set, as ns-3's do: the
+    /// mandatory modes except HR/DSSS ones, i.e. DSSS 1 and 2 Mb/s, and OFDM or ERP-OFDM 6, 12
+    /// and 24 Mb/s (3, 6, 12 at 10 MHz; 1.5, 3, 6 at 5 MHz). HT, VHT and HE modes are not rates
+    /// of the Supported Rates element. Control responses use these rates
+    /// ([`control_answer_mode`](super::control_answer_mode)).
+    pub fn is_bss_basic(self) -> bool {
+        match self.class {
+            ModulationClass::Dsss => true,
+            ModulationClass::Ofdm | ModulationClass::ErpOfdm => matches!(self.index, 0 | 2 | 4),
+            _ => false,
+        }
+    }
+
     /// The MCS index of HT/VHT/HE modes (HT: 0–31).
     pub fn mcs(self) -> Option<u8> {
         matches!(self.class, ModulationClass::Ht | ModulationClass::Vht | ModulationClass::He)

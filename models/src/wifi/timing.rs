@@ -421,4 +421,19 @@ mod tests {
         assert_eq!(control_answer_mode(&TxVector::new(m("HtMcs7"), 20), b), m("ErpOfdmRate24Mbps"));
         assert_eq!(control_answer_mode(&TxVector::new(m("HtMcs0"), 20), five), m("OfdmRate6Mbps"));
     }
+
+    /// The rates control responses use are the BSS basic rates access points advertise: a
+    /// frame sent at a basic rate is answered at that rate, one at any other non-HT rate is not.
+    #[test]
+    fn control_answer_rates_are_the_advertised_basic_rates() {
+        for mode in WifiMode::all().filter(|m| m.mcs().is_none()) {
+            let (band, width) = match (mode.modulation_class(), mode.ofdm_width_mhz()) {
+                (ModulationClass::Ofdm, Some(w)) => (WifiPhyBand::Band5GHz, w),
+                (ModulationClass::Dsss | ModulationClass::HrDsss, _) => (WifiPhyBand::Band2_4GHz, 22),
+                _ => (WifiPhyBand::Band2_4GHz, 20),
+            };
+            let answer = control_answer_mode(&TxVector::new(mode, width), band);
+            assert_eq!(answer == mode, mode.is_bss_basic(), "{} answered at {}", mode.name(), answer.name());
+        }
+    }
 }
