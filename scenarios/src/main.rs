@@ -103,12 +103,12 @@ fn main() -> ExitCode {
         Some(Command::Check { file }) => match load(&file, Options::default()) {
             Ok(s) => {
                 println!(
-                    "{}: scenario {:?} is valid ({} drones, {} ZSPs, {} remotes, {} s)",
+                    "{}: scenario {:?} is valid ({}, {}, {}, {} s)",
                     file.display(),
                     s.name,
-                    s.drones.len(),
-                    s.zsps.len(),
-                    s.remotes.len(),
+                    count(s.drones.len(), "drone"),
+                    count(s.zsps.len(), "ZSP"),
+                    count(s.remotes.len(), "remote"),
                     s.duration.as_secs_f64()
                 );
                 ExitCode::SUCCESS
@@ -144,4 +144,9 @@ fn main() -> ExitCode {
         ),
         None => run_scenario(None, RunOptions::default(), Options::default()),
     }
+}
+
+/// `1 drone`, `3 drones`.
+fn count(n: usize, noun: &str) -> String {
+    format!("{n} {noun}{}", if n == 1 { "" } else { "s" })
 }
