@@ -89,14 +89,18 @@ pub fn run(mut s: Scenario, options: &RunOptions) -> std::io::Result<RunSummary>
                 executed_at: &stamp,
                 real_seconds: wall_seconds as u64,
             };
-            Some(report::summary_xml(&s.sim, &rec, &net, &s.drones, &s.zsps, &s.remotes, &facts))
+            // Written into its temporary file as it goes, renamed last.
+            let file = AtomicFile::create(&dir, "summary.xml")?;
+            let mut w = xml::XmlWriter::into_file(report::SUMMARY_COMMENT, file);
+            report::summary_xml(&s, &rec, &net, &facts, &mut w);
+            Some(w.finish_file()?)
         } else {
             None
         };
         csvs.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
         // Last: a summary.xml in the folder says every other file is complete.
         if let Some(xml) = xml {
-            write_atomic(&dir, "summary.xml", &xml)?;
+            xml.commit()?;
         }
         Ok::<_, std::io::Error>(())
     })?;

@@ -4,6 +4,7 @@
 use super::netrec::{interfaces, NetRecorder, Rssi, Transfer};
 use super::record::{Recorder, Sample, StateChange};
 use super::xml::XmlWriter;
+use crate::scenario::Scenario;
 use iodsim_core::attribute::Vector;
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::applications::MessageType;
@@ -34,24 +35,19 @@ fn six_decimals(values: &[f64]) -> String {
     format!("[{}]", parts.join(", "))
 }
 
-/// The report of a finished run.
-pub fn summary_xml(
-    sim: &Simulation,
-    rec: &Recorder,
-    net: &NetRecorder,
-    drones: &[ObjectId],
-    zsps: &[ObjectId],
-    remotes: &[ObjectId],
-    facts: &RunFacts<'_>,
-) -> Vec<u8> {
-    let mut w = XmlWriter::new("IoD_Sim Report Summary");
+/// The comment at the top of `summary.xml`, as the reference writes it.
+pub const SUMMARY_COMMENT: &str = "IoD_Sim Report Summary";
+
+/// The report of a finished run, into `w` (made with [`SUMMARY_COMMENT`]).
+pub fn summary_xml(s: &Scenario, rec: &Recorder, net: &NetRecorder, facts: &RunFacts<'_>, w: &mut XmlWriter) {
+    let (sim, drones, zsps, remotes) = (&s.sim, &s.drones, &s.zsps, &s.remotes);
     w.open("simulation", &[("scenario", facts.scenario), ("executedAt", facts.executed_at)]);
     w.open("duration", &[]);
     w.leaf_plain("real", facts.real_seconds);
     // Seconds from the integer nanoseconds: the text `%g` gives for them (tested in models).
     w.leaf("virtual", &seconds_text(sim.now()));
     w.close("duration");
-    world(&mut w, sim);
+    world(w, sim);
     w.open("ZSPs", &[]);
     for &z in zsps {
         w.open("ZSP", &[]);
@@ -59,8 +55,8 @@ pub fn summary_xml(
             .find_aggregate::<dyn MobilityModel>(z)
             .and_then(|m| sim.get_as::<dyn MobilityModel>(m).ok())
             .map_or(Vector::zeros(), |m| m.position(Time::ZERO));
-        position(&mut w, &p, Time::ZERO, None);
-        traffic(&mut w, sim, z, net);
+        position(w, &p, Time::ZERO, None);
+        traffic(w, sim, z, net);
         w.close("ZSP");
     }
     w.close("ZSPs");
@@ -79,23 +75,22 @@ pub fn summary_xml(
                 RegionStatus::Inside(k) => k as i64,
                 _ => -1,
             });
-            position(&mut w, &s.position, s.t, roi);
+            position(w, &s.position, s.t, roi);
         }
         w.close("trajectory");
-        peripherals(&mut w, sim, d);
-        traffic(&mut w, sim, d, net);
+        peripherals(w, sim, d);
+        traffic(w, sim, d, net);
         w.close("Drone");
     }
     w.close("Drones");
     w.open("Remotes", &[]);
     for &r in remotes {
         w.open("Remote", &[]);
-        traffic(&mut w, sim, r, net);
+        traffic(w, sim, r, net);
         w.close("Remote");
     }
     w.close("Remotes");
     w.close("simulation");
-    w.finish()
 }
 
 fn world(w: &mut XmlWriter, sim: &Simulation) {

@@ -3,11 +3,19 @@
 //! straight into one buffer. The report is a megabyte of small leaves; building an event and a
 //! string per leaf was most of its cost.
 
+use super::results::AtomicFile;
 use std::fmt::{Display, Write as _};
+use std::io::Write as _;
+
+/// Text kept before it is handed to the file, when writing to one.
+const SPILL_AT: usize = 1 << 16;
 
 /// An XML document being written.
 pub struct XmlWriter {
     out: String,
+    /// Where `out` goes once it holds [`SPILL_AT`] bytes (a report is a megabyte: a buffer of
+    /// its size was ~300 page faults of fresh memory), with the first write error.
+    file: Option<(AtomicFile, std::io::Result<()>)>,
     depth: usize,
     /// The last thing written is a leaf's text or an element on the same line: an end tag
     /// follows without a line break.
@@ -15,13 +23,35 @@ pub struct XmlWriter {
 }
 
 impl XmlWriter {
-    /// A document starting with the declaration and a comment.
+    /// A document in memory ([`XmlWriter::finish`]), starting with the declaration and a
+    /// comment (for the tests: the report is written into its file).
+    #[cfg(test)]
     pub fn new(comment: &str) -> XmlWriter {
-        let mut out = String::with_capacity(1 << 20);
+        XmlWriter::with(comment, String::with_capacity(1 << 20), None)
+    }
+
+    /// A document written into `file` as it goes ([`XmlWriter::finish_file`]).
+    pub fn into_file(comment: &str, file: AtomicFile) -> XmlWriter {
+        XmlWriter::with(comment, String::with_capacity(2 * SPILL_AT), Some((file, Ok(()))))
+    }
+
+    fn with(comment: &str, mut out: String, file: Option<(AtomicFile, std::io::Result<()>)>) -> XmlWriter {
         out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!--");
         out.push_str(comment);
         out.push_str("-->");
-        XmlWriter { out, depth: 0, inline: false }
+        XmlWriter { out, file, depth: 0, inline: false }
+    }
+
+    /// Hands the text so far to the file, if there is one and enough text.
+    fn spill(&mut self) {
+        if let Some((file, result)) = &mut self.file {
+            if self.out.len() >= SPILL_AT {
+                if result.is_ok() {
+                    *result = file.write_all(self.out.as_bytes());
+                }
+                self.out.clear();
+            }
+        }
     }
 
     fn line(&mut self) {
@@ -67,6 +97,7 @@ impl XmlWriter {
         self.out.push_str(name);
         self.out.push('>');
         self.inline = false;
+        self.spill();
     }
 
     /// `<name/>` or `<name a="v"/>`.
@@ -107,10 +138,23 @@ impl XmlWriter {
         self.inline = true;
     }
 
-    /// The document, ending with a newline.
+    /// The document of [`XmlWriter::new`], ending with a newline.
+    #[cfg(test)]
     pub fn finish(mut self) -> Vec<u8> {
         self.out.push('\n');
         self.out.into_bytes()
+    }
+
+    /// The file of [`XmlWriter::into_file`] with the whole document written, not yet committed;
+    /// or the first write error.
+    pub fn finish_file(mut self) -> std::io::Result<AtomicFile> {
+        self.out.push('\n');
+        let Some((mut file, result)) = self.file.take() else {
+            return Err(std::io::Error::other("finish_file on an XmlWriter made by new"));
+        };
+        result?;
+        file.write_all(self.out.as_bytes())?;
+        Ok(file)
     }
 }
 
@@ -137,6 +181,28 @@ mod tests {
     use quick_xml::events::{BytesDecl, BytesStart, BytesText, Event};
 
     /// The same document through quick-xml's indenting writer, event by event.
+    /// A document written into a file as it goes is the document written in memory.
+    #[test]
+    fn a_document_spilled_into_a_file_is_the_same_document() {
+        let dir = std::env::temp_dir().join(format!("iodsim-xml-spill-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = AtomicFile::create(&dir, "s.xml").unwrap();
+        let (mut a, mut b) = (XmlWriter::new("c"), XmlWriter::into_file("c", file));
+        for w in [&mut a, &mut b] {
+            w.open("root", &[]);
+            // Several times the spill size.
+            for i in 0..20_000 {
+                w.leaf_plain("n", i);
+            }
+            w.close("root");
+        }
+        let path = b.finish_file().unwrap().commit().unwrap();
+        let written = std::fs::read(&path).unwrap();
+        assert!(written.len() > 4 * SPILL_AT);
+        assert_eq!(written, a.finish());
+        std::fs::remove_dir_all(dir).ok();
+    }
+
     #[test]
     fn writes_what_the_quick_xml_indenting_writer_writes() {
         let mut q = quick_xml::Writer::new_with_indent(Vec::new(), b' ', 1);
