@@ -680,3 +680,63 @@ fn nat_relay_translates_fragmented_datagrams() {
     let c = w.sim.get::<crate::applications::UdpEchoClientApplication>(client).unwrap();
     assert_eq!((c.sent(), c.echoes()), (10, 10), "every 4000-byte echo came back through the NAT");
 }
+
+/// What a JSON tree gives for a payload: the reading `TelemetryFields::parse` must equal (it
+/// reads typed fields without building the tree).
+fn fields_by_tree(bytes: &[u8]) -> Result<TelemetryFields, MalformedPayload> {
+    use serde_json::Value;
+    let v: Value = serde_json::from_slice(bytes).map_err(|e| MalformedPayload::NotJson(e.to_string()))?;
+    let o = v.as_object().ok_or(MalformedPayload::NotAnObject)?;
+    let cmd = match o.get("cmd") {
+        Some(Value::String(s)) => s.clone(),
+        _ => return Err(MalformedPayload::NoCmd),
+    };
+    let gps = o.get("gps").and_then(Value::as_object);
+    let coordinate = |k: &str| gps.and_then(|g| g.get(k)).and_then(Value::as_f64);
+    let position = match (coordinate("lat"), coordinate("lon"), coordinate("alt")) {
+        (Some(x), Some(y), Some(z)) => Some(Vector::new(x, y, z)),
+        _ => None,
+    };
+    let velocity =
+        gps.and_then(|g| g.get("vel")).and_then(Value::as_array).and_then(|a| match a.as_slice() {
+            [x, y, z] => Some(Vector::new(x.as_f64()?, y.as_f64()?, z.as_f64()?)),
+            _ => None,
+        });
+    Ok(TelemetryFields {
+        cmd,
+        sn: o.get("sn").and_then(Value::as_u64),
+        id: o.get("id").and_then(Value::as_u64).and_then(|i| u32::try_from(i).ok()),
+        position,
+        velocity,
+    })
+}
+
+proptest::proptest! {
+    /// Payloads with fields replaced by values of other types, repeated, dropped or nested.
+    #[test]
+    fn payload_fields_match_a_json_tree_on_varied_payloads(
+        parts in proptest::collection::vec((0usize..7, 0usize..9), 0..8),
+        cut in proptest::option::of(0usize..120),
+    ) {
+        let keys = ["cmd", "sn", "id", "gps", "lat", "vel", "other"];
+        let values = [
+            "\"UPDATE\"", "3", "-1", "2.5", "[1,2,3]", "[1,\"x\",3]", "{\"lat\":1,\"lon\":2,\"alt\":3,\"vel\":[4,5,6]}",
+            "{\"lat\":\"a\",\"vel\":[1,2]}", "null",
+        ];
+        let mut text = String::from("{\"cmd\":\"HELLO\"");
+        for (k, v) in &parts {
+            text.push_str(&format!(",\"{}\":{}", keys[*k], values[*v]));
+        }
+        text.push('}');
+        let bytes = match cut {
+            Some(n) if n < text.len() => &text.as_bytes()[..n],
+            _ => text.as_bytes(),
+        };
+        let (ours, tree) = (TelemetryFields::parse(bytes), fields_by_tree(bytes));
+        match (&ours, &tree) {
+            // The error texts are serde_json's: only the kind must agree.
+            (Err(MalformedPayload::NotJson(_)), Err(MalformedPayload::NotJson(_))) => {}
+            _ => proptest::prop_assert_eq!(ours, tree, "{}", text),
+        }
+    }
+}

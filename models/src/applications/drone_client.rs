@@ -43,7 +43,6 @@ use iodsim_core::registry::TypeBuilder;
 use iodsim_core::{
     register_type, AttrKind, EventId, Object, ObjectId, ObjectType, Simulation, Time, TracedCallback, Unit,
 };
-use serde_json::Value;
 use std::fmt;
 
 iodsim_core::log_component!("DroneClientApplication", "iodsim::applications::drone_client");
@@ -169,17 +168,19 @@ pub struct TelemetryFields {
 }
 
 impl TelemetryFields {
-    /// Reads the object's keys one by one: only `gps` is built as a tree, the rest is skipped
-    /// unparsed. Never panics, whatever the bytes.
+    /// Reads the object's keys one by one into typed fields, building no JSON tree (a
+    /// payload is parsed by its receiver and by the report, two thousand times in paper_s1);
+    /// other keys are skipped unparsed. Never panics, whatever the bytes.
     pub fn parse(bytes: &[u8]) -> Result<TelemetryFields, MalformedPayload> {
         use serde::de::{Deserializer, IgnoredAny, MapAccess, Visitor};
         #[derive(Default)]
         struct Raw {
             object: bool,
-            cmd: Option<Value>,
-            sn: Option<Value>,
-            id: Option<Value>,
-            gps: Option<Value>,
+            cmd: Option<String>,
+            sn: Option<u64>,
+            id: Option<u64>,
+            position: Option<Vector>,
+            velocity: Option<Vector>,
         }
         struct Keys;
         impl<'de> Visitor<'de> for Keys {
@@ -189,25 +190,25 @@ impl TelemetryFields {
             }
             fn visit_map<M: MapAccess<'de>>(self, mut map: M) -> Result<Raw, M::Error> {
                 let mut raw = Raw { object: true, ..Raw::default() };
+                // A repeated key counts the last time, whatever the type of the earlier ones.
                 while let Some(key) = map.next_key::<std::borrow::Cow<'de, str>>()? {
-                    let slot = match key.as_ref() {
-                        "cmd" => &mut raw.cmd,
-                        "sn" => &mut raw.sn,
-                        "id" => &mut raw.id,
-                        "gps" => &mut raw.gps,
+                    match key.as_ref() {
+                        "cmd" => raw.cmd = map.next_value::<Lenient<String>>()?.0,
+                        "sn" => raw.sn = map.next_value::<Lenient<u64>>()?.0,
+                        "id" => raw.id = map.next_value::<Lenient<u64>>()?.0,
+                        "gps" => {
+                            (raw.position, raw.velocity) =
+                                map.next_value::<Lenient<Gps>>()?.0.unwrap_or_default().fields()
+                        }
                         _ => {
                             map.next_value::<IgnoredAny>()?;
-                            continue;
                         }
-                    };
-                    *slot = Some(map.next_value()?);
+                    }
                 }
                 Ok(raw)
             }
-            // Anything else is JSON but not an object.
-            fn visit_seq<S: serde::de::SeqAccess<'de>>(self, mut seq: S) -> Result<Raw, S::Error> {
-                while seq.next_element::<IgnoredAny>()?.is_some() {}
-                Ok(Raw::default())
+            fn visit_seq<S: serde::de::SeqAccess<'de>>(self, seq: S) -> Result<Raw, S::Error> {
+                drain_seq(seq).map(|()| Raw::default())
             }
             fn visit_bool<E>(self, _: bool) -> Result<Raw, E> {
                 Ok(Raw::default())
@@ -235,28 +236,166 @@ impl TelemetryFields {
         if !raw.object {
             return Err(MalformedPayload::NotAnObject);
         }
-        let cmd = match raw.cmd {
-            Some(Value::String(s)) => s,
-            _ => return Err(MalformedPayload::NoCmd),
-        };
-        let gps = raw.gps.as_ref().and_then(Value::as_object);
-        let coordinate = |k: &str| gps.and_then(|g| g.get(k)).and_then(Value::as_f64);
-        let position = match (coordinate("lat"), coordinate("lon"), coordinate("alt")) {
+        Ok(TelemetryFields {
+            cmd: raw.cmd.ok_or(MalformedPayload::NoCmd)?,
+            sn: raw.sn,
+            id: raw.id.and_then(|i| u32::try_from(i).ok()),
+            position: raw.position,
+            velocity: raw.velocity,
+        })
+    }
+}
+
+/// A JSON value read as `T` when it has `T`'s JSON type, else as nothing (and consumed):
+/// the fields of a telemetry payload are `None` where they are of another type.
+struct Lenient<T>(Option<T>);
+
+/// The JSON values [`Lenient`] reads: each answers the visits of its own JSON type.
+trait LenientValue: Sized {
+    fn from_f64(_: f64) -> Option<Self> {
+        None
+    }
+    fn from_u64(_: u64) -> Option<Self> {
+        None
+    }
+    fn from_i64(_: i64) -> Option<Self> {
+        None
+    }
+    fn from_str(_: &str) -> Option<Self> {
+        None
+    }
+    fn from_seq<'de, S: serde::de::SeqAccess<'de>>(seq: S) -> Result<Option<Self>, S::Error> {
+        drain_seq(seq).map(|()| None)
+    }
+    fn from_map<'de, M: serde::de::MapAccess<'de>>(mut map: M) -> Result<Option<Self>, M::Error> {
+        while map.next_entry::<serde::de::IgnoredAny, serde::de::IgnoredAny>()?.is_some() {}
+        Ok(None)
+    }
+}
+
+/// Any JSON number, as `Value::as_f64` reads it.
+impl LenientValue for f64 {
+    fn from_f64(v: f64) -> Option<f64> {
+        Some(v)
+    }
+    fn from_u64(v: u64) -> Option<f64> {
+        Some(v as f64)
+    }
+    fn from_i64(v: i64) -> Option<f64> {
+        Some(v as f64)
+    }
+}
+
+/// A non-negative integer, as `Value::as_u64` reads it.
+impl LenientValue for u64 {
+    fn from_u64(v: u64) -> Option<u64> {
+        Some(v)
+    }
+    fn from_i64(v: i64) -> Option<u64> {
+        u64::try_from(v).ok()
+    }
+}
+
+impl LenientValue for String {
+    fn from_str(v: &str) -> Option<String> {
+        Some(v.to_owned())
+    }
+}
+
+/// `gps`: `lat`, `lon`, `alt` and `vel` as read so far (a repeated key counts the last time).
+#[derive(Default)]
+struct Gps {
+    lat: Option<f64>,
+    lon: Option<f64>,
+    alt: Option<f64>,
+    vel: Option<Vector>,
+}
+
+impl Gps {
+    /// The position (all three coordinates are numbers) and the velocity.
+    fn fields(self) -> (Option<Vector>, Option<Vector>) {
+        let position = match (self.lat, self.lon, self.alt) {
             (Some(x), Some(y), Some(z)) => Some(Vector::new(x, y, z)),
             _ => None,
         };
-        let velocity =
-            gps.and_then(|g| g.get("vel")).and_then(Value::as_array).and_then(|a| match a.as_slice() {
-                [x, y, z] => Some(Vector::new(x.as_f64()?, y.as_f64()?, z.as_f64()?)),
-                _ => None,
-            });
-        Ok(TelemetryFields {
-            cmd,
-            sn: raw.sn.as_ref().and_then(Value::as_u64),
-            id: raw.id.as_ref().and_then(Value::as_u64).and_then(|i| u32::try_from(i).ok()),
-            position,
-            velocity,
-        })
+        (position, self.vel)
+    }
+}
+
+impl LenientValue for Gps {
+    fn from_map<'de, M: serde::de::MapAccess<'de>>(mut map: M) -> Result<Option<Gps>, M::Error> {
+        let mut gps = Gps::default();
+        while let Some(key) = map.next_key::<std::borrow::Cow<'de, str>>()? {
+            match key.as_ref() {
+                "lat" => gps.lat = map.next_value::<Lenient<f64>>()?.0,
+                "lon" => gps.lon = map.next_value::<Lenient<f64>>()?.0,
+                "alt" => gps.alt = map.next_value::<Lenient<f64>>()?.0,
+                "vel" => gps.vel = map.next_value::<Lenient<Vector>>()?.0,
+                _ => {
+                    map.next_value::<serde::de::IgnoredAny>()?;
+                }
+            }
+        }
+        Ok(Some(gps))
+    }
+}
+
+/// `vel`: an array of exactly three numbers.
+impl LenientValue for Vector {
+    fn from_seq<'de, S: serde::de::SeqAccess<'de>>(mut seq: S) -> Result<Option<Vector>, S::Error> {
+        let mut v = [0.0; 3];
+        let mut n = 0;
+        let mut numbers = true;
+        while let Some(x) = seq.next_element::<Lenient<f64>>()? {
+            match (n < 3, x.0) {
+                (true, Some(x)) => v[n] = x,
+                _ => numbers = false,
+            }
+            n += 1;
+        }
+        Ok((numbers && n == 3).then(|| Vector::new(v[0], v[1], v[2])))
+    }
+}
+
+fn drain_seq<'de, S: serde::de::SeqAccess<'de>>(mut seq: S) -> Result<(), S::Error> {
+    while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {}
+    Ok(())
+}
+
+impl<'de, T: LenientValue> serde::Deserialize<'de> for Lenient<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: LenientValue> serde::de::Visitor<'de> for V<T> {
+            type Value = Lenient<T>;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("any JSON value")
+            }
+            fn visit_bool<E>(self, _: bool) -> Result<Lenient<T>, E> {
+                Ok(Lenient(None))
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<Lenient<T>, E> {
+                Ok(Lenient(T::from_f64(v)))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<Lenient<T>, E> {
+                Ok(Lenient(T::from_u64(v)))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<Lenient<T>, E> {
+                Ok(Lenient(T::from_i64(v)))
+            }
+            fn visit_str<E>(self, v: &str) -> Result<Lenient<T>, E> {
+                Ok(Lenient(T::from_str(v)))
+            }
+            fn visit_unit<E>(self) -> Result<Lenient<T>, E> {
+                Ok(Lenient(None))
+            }
+            fn visit_seq<S: serde::de::SeqAccess<'de>>(self, seq: S) -> Result<Lenient<T>, S::Error> {
+                T::from_seq(seq).map(Lenient)
+            }
+            fn visit_map<M: serde::de::MapAccess<'de>>(self, map: M) -> Result<Lenient<T>, M::Error> {
+                T::from_map(map).map(Lenient)
+            }
+        }
+        d.deserialize_any(V(std::marker::PhantomData))
     }
 }
 
