@@ -30,7 +30,7 @@ enum Scope {
     Promiscuous,
 }
 
-struct Capture {
+pub(crate) struct Capture {
     writer: Option<PcapWriter>,
     /// For CSMA's own-frames scope: the device's address (see `enable`).
     own_address: Option<Mac48Address>,
@@ -39,6 +39,11 @@ struct Capture {
 }
 
 impl Capture {
+    /// A capture of every frame it is given, into `writer`.
+    pub(crate) fn all(writer: PcapWriter) -> Capture {
+        Capture { writer: Some(writer), own_address: None, failed: None }
+    }
+
     fn record(&mut self, time: Time, packet: &Packet) {
         if let Some(me) = self.own_address {
             let Ok(eth) = packet.peek_header::<EthernetHeader>() else { return };
@@ -50,11 +55,20 @@ impl Capture {
     }
 
     /// Writes with `write` unless an earlier write failed; the first failure is kept.
-    fn write(&mut self, write: impl FnOnce(&mut PcapWriter) -> Result<(), PcapError>) {
+    pub(crate) fn write(&mut self, write: impl FnOnce(&mut PcapWriter) -> Result<(), PcapError>) {
         let (Some(w), None) = (self.writer.as_mut(), self.failed.as_ref()) else { return };
         if let Err(e) = write(w) {
             tracing::warn!(target: "iodsim::helpers", "{e}; later packets are not recorded");
             self.failed = Some(e);
+        }
+    }
+}
+
+impl Capture {
+    /// Stops writing and leaves the file `.partial`.
+    pub(crate) fn abandon(&mut self) {
+        if let Some(w) = self.writer.take() {
+            w.abandon();
         }
     }
 }
@@ -147,8 +161,7 @@ fn enable(
 /// rate, channel and (for receptions) signal and noise, FCS computed.
 fn enable_wifi(sim: &mut Simulation, info: &DeviceInfo, path: PathBuf) -> Result<PathBuf, TraceError> {
     capture::check_not_open(sim, &path)?;
-    let output =
-        Output::Pcap { writer: PcapWriter::create(&path, LinkType::Ieee80211Radiotap)?, failed: None };
+    let output = Output::Pcap(Capture::all(PcapWriter::create(&path, LinkType::Ieee80211Radiotap)?));
     // Formatted and written on the simulation's trace writer thread.
     let writer = trace_writer(sim)?;
     let file = writer.borrow_mut().open(path.clone(), output);

@@ -15,9 +15,10 @@
 
 use crate::ascii::TextFile;
 use crate::capture::{TraceError, TraceFile};
+use crate::pcap::Capture;
 use iodsim_core::Time;
 use iodsim_models::network::ascii::push_seconds_text;
-use iodsim_models::network::{Packet, PacketUids, PcapError, PcapWriter};
+use iodsim_models::network::{Packet, PacketUids};
 use iodsim_models::wifi::{fcs_of, psdu_text_into, radiotap_header, RadiotapInfo, WifiMode};
 use std::cell::RefCell;
 use std::path::PathBuf;
@@ -44,10 +45,7 @@ pub(crate) enum Format {
 
 /// A file the writer thread writes.
 pub(crate) enum Output {
-    Pcap {
-        writer: PcapWriter,
-        failed: Option<PcapError>,
-    },
+    Pcap(Capture),
     /// An ASCII trace with the contexts of its sent and received lines.
     Text {
         file: TextFile,
@@ -277,10 +275,7 @@ impl Scratch {
 impl Output {
     fn write(&mut self, time: Time, format: Format, bytes: &[u8], scratch: &mut Scratch) {
         match (self, format) {
-            (Output::Pcap { writer, failed }, Format::Radiotap(info)) => {
-                if failed.is_some() {
-                    return;
-                }
+            (Output::Pcap(capture), Format::Radiotap(info)) => {
                 let frame = &mut scratch.frame;
                 frame.clear();
                 frame.extend_from_slice(&radiotap_header(&info));
@@ -291,10 +286,7 @@ impl Output {
                 let fcs = fcs_of(&frame[at..fcs_at]);
                 frame.truncate(fcs_at);
                 frame.extend_from_slice(&fcs.to_le_bytes());
-                if let Err(e) = writer.write_bytes(time, frame) {
-                    tracing::warn!(target: "iodsim::helpers", "{e}; later packets are not recorded");
-                    *failed = Some(e);
-                }
+                capture.write(|w| w.write_bytes(time, frame));
             }
             (Output::Text { file, tx_context, rx_context }, Format::PhyLine { tx, mode }) => {
                 let mut line = std::mem::take(&mut scratch.line);
@@ -318,20 +310,14 @@ impl Output {
 
     fn close(self) -> Result<Option<PathBuf>, TraceError> {
         match self {
-            Output::Pcap { writer, failed } => {
-                let path = writer.close()?;
-                match failed {
-                    Some(e) => Err(e.into()),
-                    None => Ok(Some(path)),
-                }
-            }
+            Output::Pcap(mut capture) => capture.close(),
             Output::Text { mut file, .. } => file.close(),
         }
     }
 
     fn abandon(self) {
         match self {
-            Output::Pcap { writer, .. } => writer.abandon(),
+            Output::Pcap(mut capture) => capture.abandon(),
             Output::Text { mut file, .. } => file.abandon(),
         }
     }
