@@ -327,6 +327,7 @@ impl Output {
 mod tests {
     use super::*;
     use crate::ascii::TextFile;
+    use iodsim_tests::ScratchDir;
 
     #[test]
     fn the_psdu_text_is_redone_when_the_bytes_change() {
@@ -345,13 +346,6 @@ mod tests {
         assert_eq!(scratch.psdu, [1, 2, 4]);
     }
 
-    fn scratch_dir(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("iodsim-helpers-writer-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
-    }
-
     fn line_format() -> Format {
         Format::PhyLine { tx: true, mode: "OfdmRate6Mbps".parse().unwrap() }
     }
@@ -360,7 +354,7 @@ mod tests {
     /// for a closed file are dropped.
     #[test]
     fn closing_writes_what_was_queued_then_renames() {
-        let dir = scratch_dir("close");
+        let dir = ScratchDir::new("writer-close");
         let path = dir.join("a.log");
         let mut w = TraceWriter::start().unwrap();
         let file = w.open(
@@ -385,14 +379,13 @@ mod tests {
         assert_eq!(lines.len(), BATCH_RECORDS + 10);
         assert!(lines[0].starts_with("t 0 ctx/Tx OfdmRate6Mbps Payload (size=1)"), "{}", lines[0]);
         assert!(lines[1].starts_with("t 0.001 ctx/Tx"), "{}", lines[1]);
-        std::fs::remove_dir_all(dir).ok();
     }
 
     /// A simulation thread that panics leaves every file still open as `.partial`; one that
     /// ends without closing completes them.
     #[test]
     fn a_panic_leaves_partial_files_and_a_plain_drop_completes_them() {
-        let dir = scratch_dir("panic");
+        let dir = ScratchDir::new("writer-panic");
         for panics in [true, false] {
             let path = dir.join(format!("{panics}.log"));
             let file_path = path.clone();
@@ -417,6 +410,5 @@ mod tests {
             let partial = dir.join(format!("{panics}.log.partial"));
             assert_eq!((path.exists(), partial.exists()), (!panics, panics), "panics: {panics}");
         }
-        std::fs::remove_dir_all(dir).ok();
     }
 }

@@ -180,12 +180,10 @@ mod tests {
     use super::*;
     use quick_xml::events::{BytesDecl, BytesStart, BytesText, Event};
 
-    /// The same document through quick-xml's indenting writer, event by event.
     /// A document written into a file as it goes is the document written in memory.
     #[test]
     fn a_document_spilled_into_a_file_is_the_same_document() {
-        let dir = std::env::temp_dir().join(format!("iodsim-xml-spill-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = iodsim_tests::ScratchDir::new("xml-spill");
         let file = AtomicFile::create(&dir, "s.xml").unwrap();
         let (mut a, mut b) = (XmlWriter::new("c"), XmlWriter::into_file("c", file));
         for w in [&mut a, &mut b] {
@@ -200,9 +198,9 @@ mod tests {
         let written = std::fs::read(&path).unwrap();
         assert!(written.len() > 4 * SPILL_AT);
         assert_eq!(written, a.finish());
-        std::fs::remove_dir_all(dir).ok();
     }
 
+    /// The same document through quick-xml's indenting writer, event by event.
     #[test]
     fn writes_what_the_quick_xml_indenting_writer_writes() {
         let mut q = quick_xml::Writer::new_with_indent(Vec::new(), b' ', 1);
