@@ -125,12 +125,14 @@ impl fmt::Display for MalformedPayload {
 
 impl std::error::Error for MalformedPayload {}
 
-/// A parsed telemetry payload. Fields the sender did not write (a server's ACK has only `cmd`
-/// and `sn`) are `None`.
+/// The fields of a telemetry payload, `cmd` as `C`: its text ([`TelemetryFields`]) or its
+/// message type ([`TelemetryMessage`]). Fields the sender did not write (a server's ACK has only
+/// `cmd` and `sn`), or wrote with another JSON type, are `None`; as with a JSON tree, a repeated
+/// key counts the last time.
 #[derive(Clone, Debug, PartialEq)]
-pub struct TelemetryMessage {
+pub struct TelemetryPayload<C> {
     /// `cmd`.
-    pub cmd: MessageType,
+    pub cmd: C,
     /// `sn`.
     pub sn: Option<u64>,
     /// `id`: the sender's node id.
@@ -141,30 +143,19 @@ pub struct TelemetryMessage {
     pub velocity: Option<Vector>,
 }
 
+/// A parsed telemetry payload whose `cmd` is one of the protocol's messages.
+pub type TelemetryMessage = TelemetryPayload<MessageType>;
+
+/// A telemetry payload as written: a JSON object with a string `cmd`, not yet interpreted.
+pub type TelemetryFields = TelemetryPayload<String>;
+
 impl TelemetryMessage {
     /// Parses a payload; never panics, whatever the bytes.
     pub fn parse(bytes: &[u8]) -> Result<TelemetryMessage, MalformedPayload> {
         let f = TelemetryFields::parse(bytes)?;
         let cmd = MessageType::from_cmd(&f.cmd).ok_or(MalformedPayload::UnknownCmd(f.cmd))?;
-        Ok(TelemetryMessage { cmd, sn: f.sn, id: f.id, position: f.position, velocity: f.velocity })
+        Ok(TelemetryPayload { cmd, sn: f.sn, id: f.id, position: f.position, velocity: f.velocity })
     }
-}
-
-/// The fields of a telemetry payload as written, `cmd` not yet interpreted: a JSON object
-/// with a string `cmd`; the other fields are `None` where missing or of another type (as
-/// with a JSON tree, a repeated key counts the last time).
-#[derive(Clone, Debug, PartialEq)]
-pub struct TelemetryFields {
-    /// `cmd`.
-    pub cmd: String,
-    /// `sn`.
-    pub sn: Option<u64>,
-    /// `id`.
-    pub id: Option<u32>,
-    /// `gps.lat`, `gps.lon`, `gps.alt`.
-    pub position: Option<Vector>,
-    /// `gps.vel`.
-    pub velocity: Option<Vector>,
 }
 
 impl TelemetryFields {

@@ -21,7 +21,7 @@ mod tests;
 pub use bulk_send::BulkSendApplication;
 pub use drone_client::{
     client_payload, server_payload, ClientState, DroneClientApplication, MalformedPayload, MessageType,
-    TelemetryFields, TelemetryMessage, TelemetryRecord, TelemetryTag,
+    TelemetryFields, TelemetryMessage, TelemetryPayload, TelemetryRecord, TelemetryTag,
 };
 pub use drone_server::{ClientRecord, DroneServerApplication};
 pub use echo::{UdpEchoClient, UdpEchoServer};
