@@ -129,7 +129,7 @@ impl std::error::Error for MalformedPayload {}
 /// message type ([`TelemetryMessage`]). Fields the sender did not write (a server's ACK has only
 /// `cmd` and `sn`), or wrote with another JSON type, are `None`; as with a JSON tree, a repeated
 /// key counts the last time.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct TelemetryPayload<C> {
     /// `cmd`.
     pub cmd: C,
@@ -163,77 +163,43 @@ impl TelemetryFields {
     /// payload is parsed by its receiver and by the report, two thousand times in paper_s1);
     /// other keys are skipped unparsed. Never panics, whatever the bytes.
     pub fn parse(bytes: &[u8]) -> Result<TelemetryFields, MalformedPayload> {
-        use serde::de::{Deserializer, IgnoredAny, MapAccess, Visitor};
-        #[derive(Default)]
-        struct Raw {
-            object: bool,
-            cmd: Option<String>,
-            sn: Option<u64>,
-            id: Option<u64>,
-            position: Option<Vector>,
-            velocity: Option<Vector>,
-        }
-        struct Keys;
-        impl<'de> Visitor<'de> for Keys {
-            type Value = Raw;
-            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("any JSON value")
-            }
-            fn visit_map<M: MapAccess<'de>>(self, mut map: M) -> Result<Raw, M::Error> {
-                let mut raw = Raw { object: true, ..Raw::default() };
-                // A repeated key counts the last time, whatever the type of the earlier ones.
-                while let Some(key) = map.next_key::<std::borrow::Cow<'de, str>>()? {
-                    match key.as_ref() {
-                        "cmd" => raw.cmd = map.next_value::<Lenient<String>>()?.0,
-                        "sn" => raw.sn = map.next_value::<Lenient<u64>>()?.0,
-                        "id" => raw.id = map.next_value::<Lenient<u64>>()?.0,
-                        "gps" => {
-                            (raw.position, raw.velocity) =
-                                map.next_value::<Lenient<Gps>>()?.0.unwrap_or_default().fields()
-                        }
-                        _ => {
-                            map.next_value::<IgnoredAny>()?;
-                        }
-                    }
-                }
-                Ok(raw)
-            }
-            fn visit_seq<S: serde::de::SeqAccess<'de>>(self, seq: S) -> Result<Raw, S::Error> {
-                drain_seq(seq).map(|()| Raw::default())
-            }
-            fn visit_bool<E>(self, _: bool) -> Result<Raw, E> {
-                Ok(Raw::default())
-            }
-            fn visit_i64<E>(self, _: i64) -> Result<Raw, E> {
-                Ok(Raw::default())
-            }
-            fn visit_u64<E>(self, _: u64) -> Result<Raw, E> {
-                Ok(Raw::default())
-            }
-            fn visit_f64<E>(self, _: f64) -> Result<Raw, E> {
-                Ok(Raw::default())
-            }
-            fn visit_str<E>(self, _: &str) -> Result<Raw, E> {
-                Ok(Raw::default())
-            }
-            fn visit_unit<E>(self) -> Result<Raw, E> {
-                Ok(Raw::default())
-            }
-        }
+        use serde::Deserialize;
         let not_json = |e: serde_json::Error| MalformedPayload::NotJson(e.to_string());
         let mut de = serde_json::Deserializer::from_slice(bytes);
-        let raw = (&mut de).deserialize_any(Keys).map_err(not_json)?;
+        let read = Lenient::<TelemetryPayload<Option<String>>>::deserialize(&mut de).map_err(not_json)?;
         de.end().map_err(not_json)?;
-        if !raw.object {
-            return Err(MalformedPayload::NotAnObject);
-        }
-        Ok(TelemetryFields {
+        // JSON, but not an object.
+        let raw = read.0.ok_or(MalformedPayload::NotAnObject)?;
+        Ok(TelemetryPayload {
             cmd: raw.cmd.ok_or(MalformedPayload::NoCmd)?,
             sn: raw.sn,
-            id: raw.id.and_then(|i| u32::try_from(i).ok()),
+            id: raw.id,
             position: raw.position,
             velocity: raw.velocity,
         })
+    }
+}
+
+/// The object of a payload, `cmd` not required yet.
+impl LenientValue for TelemetryPayload<Option<String>> {
+    fn from_map<'de, M: serde::de::MapAccess<'de>>(mut map: M) -> Result<Option<Self>, M::Error> {
+        let mut raw = TelemetryPayload::default();
+        // A repeated key counts the last time, whatever the type of the earlier ones.
+        while let Some(key) = map.next_key::<std::borrow::Cow<'de, str>>()? {
+            match key.as_ref() {
+                "cmd" => raw.cmd = map.next_value::<Lenient<String>>()?.0,
+                "sn" => raw.sn = map.next_value::<Lenient<u64>>()?.0,
+                "id" => raw.id = map.next_value::<Lenient<u64>>()?.0.and_then(|i| u32::try_from(i).ok()),
+                "gps" => {
+                    (raw.position, raw.velocity) =
+                        map.next_value::<Lenient<Gps>>()?.0.unwrap_or_default().fields()
+                }
+                _ => {
+                    map.next_value::<serde::de::IgnoredAny>()?;
+                }
+            }
+        }
+        Ok(Some(raw))
     }
 }
 
