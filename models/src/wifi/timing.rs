@@ -253,24 +253,22 @@ impl MacTiming {
 }
 
 /// The rate of a control response (ACK, CTS) to a frame sent with `solicit` (IEEE 802.11-2020
-/// 10.6.6.5, ns-3 `GetControlAnswerMode`): the highest rate of the BSS basic rate set of the same
-/// family not above the soliciting frame's rate. The basic rates are those ns-3's access points
-/// advertise: 1 and 2 Mb/s for DSSS/HR-DSSS frames; 6, 12 and 24 Mb/s OFDM (ERP-OFDM at 2.4 GHz;
-/// 3, 6, 12 at 10 MHz; 1.5, 3, 6 at 5 MHz) for the others.
+/// 10.6.6.5, ns-3 `GetControlAnswerMode`): the highest rate of the BSS basic rate set
+/// ([`WifiMode::is_bss_basic`], the rates access points advertise) of the same family not above
+/// the soliciting frame's rate: 1 and 2 Mb/s for DSSS/HR-DSSS frames; 6, 12 and 24 Mb/s OFDM
+/// (ERP-OFDM at 2.4 GHz; 3, 6, 12 at 10 MHz; 1.5, 3, 6 at 5 MHz) for the others.
 pub fn control_answer_mode(solicit: &TxVector, band: WifiPhyBand) -> WifiMode {
-    // The basic rates: indices 0, 2, 4 of an OFDM family (6, 12, 24 Mb/s at 20 MHz).
-    let ofdm = |w| [WifiMode::ofdm(0, w), WifiMode::ofdm(2, w), WifiMode::ofdm(4, w)];
-    let basic: &[WifiMode] = match solicit.mode.modulation_class() {
-        ModulationClass::Dsss | ModulationClass::HrDsss => &[WifiMode::dsss(0), WifiMode::dsss(1)],
-        ModulationClass::Ofdm if solicit.mode.ofdm_width_mhz() == Some(10) => &ofdm(10),
-        ModulationClass::Ofdm if solicit.mode.ofdm_width_mhz() == Some(5) => &ofdm(5),
-        _ if band == WifiPhyBand::Band2_4GHz => {
-            &[WifiMode::erp_ofdm(0), WifiMode::erp_ofdm(2), WifiMode::erp_ofdm(4)]
-        }
-        _ => &ofdm(20),
+    // The family's modes by rate index.
+    let (count, family): (u8, fn(u8) -> WifiMode) = match solicit.mode.modulation_class() {
+        ModulationClass::Dsss | ModulationClass::HrDsss => (2, WifiMode::dsss),
+        ModulationClass::Ofdm if solicit.mode.ofdm_width_mhz() == Some(10) => (8, |i| WifiMode::ofdm(i, 10)),
+        ModulationClass::Ofdm if solicit.mode.ofdm_width_mhz() == Some(5) => (8, |i| WifiMode::ofdm(i, 5)),
+        _ if band == WifiPhyBand::Band2_4GHz => (8, WifiMode::erp_ofdm),
+        _ => (8, |i| WifiMode::ofdm(i, 20)),
     };
+    let basic = || (0..count).map(family).filter(|m| m.is_bss_basic());
     let rate = solicit.data_rate().unwrap_or(0);
-    basic.iter().rev().find(|m| m.nominal_data_rate() <= rate).copied().unwrap_or(basic[0])
+    basic().rev().find(|m| m.nominal_data_rate() <= rate).or_else(|| basic().next()).unwrap_or(family(0))
 }
 
 /// The vector of the control response to `solicit`: [`control_answer_mode`] on its width.
