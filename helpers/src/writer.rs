@@ -203,7 +203,10 @@ impl TraceFile for WriterFile {
         // Sinks never hold the borrow across an event (see `close_traces`).
         match self.writer.try_borrow_mut() {
             Ok(mut w) => w.close(self.file),
-            Err(_) => Ok(None),
+            Err(_) => {
+                tracing::warn!(target: "iodsim::helpers", "close_traces called from inside a trace sink");
+                Ok(None)
+            }
         }
     }
 }
