@@ -17,6 +17,7 @@
 //! - [`config`]: path grammar (`/NodeList/*/$ns3::Drone/Mass`) and the `Config` API.
 //! - [`random`], [`random_types`]: MRG32k3a streams and the ns-3 random variables.
 //! - [`log`]: log components on top of `tracing`; [`introspect`]: listings of every type.
+//! - [`text`]: numbers as text, as Rust's formatter writes them, faster (results files).
 //!
 //! ## Ordering contract
 //! 1. Events run in non-decreasing simulated time.
@@ -100,6 +101,7 @@ pub mod random_types;
 pub mod registry;
 pub mod sim;
 pub mod suggest;
+pub mod text;
 pub mod time;
 pub mod trace;
 

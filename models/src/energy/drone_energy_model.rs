@@ -172,17 +172,19 @@ impl DeviceEnergyModel for DroneEnergyModel {
         const TARGET: &str = "iodsim::energy::drone_energy_model";
         if tracing::enabled!(target: TARGET, tracing::Level::DEBUG) {
             let id = self.node_id(sim).unwrap_or(u32::MAX);
+            // `Shortest` is `{}` of the f64, written faster (a line per term per update).
+            use iodsim_core::text::Shortest as S;
             tracing::debug!(
                 target: TARGET,
                 "DroneEnergyModel:Peripherals Power Consumption on Drone #{id}: {} W",
-                p.peripherals
+                S(p.peripherals)
             );
-            tracing::trace!(target: TARGET, "Plevel for Drone #{id}: {} W", p.level);
-            tracing::trace!(target: TARGET, "Pdrag for Drone #{id}: {} W", p.drag);
-            tracing::trace!(target: TARGET, "Pvertical for Drone #{id}: {} W", p.vertical);
-            tracing::trace!(target: TARGET, "Mechanical Power Consumption for Drone #{id}: {} W", p.mechanical());
-            tracing::trace!(target: TARGET, "Total Power Consumption for Drone #{id}: {} W", p.total());
-            tracing::trace!(target: TARGET, "Current draw for Drone #{id}: {} A", p.total() / supply_voltage);
+            tracing::trace!(target: TARGET, "Plevel for Drone #{id}: {} W", S(p.level));
+            tracing::trace!(target: TARGET, "Pdrag for Drone #{id}: {} W", S(p.drag));
+            tracing::trace!(target: TARGET, "Pvertical for Drone #{id}: {} W", S(p.vertical));
+            tracing::trace!(target: TARGET, "Mechanical Power Consumption for Drone #{id}: {} W", S(p.mechanical()));
+            tracing::trace!(target: TARGET, "Total Power Consumption for Drone #{id}: {} W", S(p.total()));
+            tracing::trace!(target: TARGET, "Current draw for Drone #{id}: {} A", S(p.total() / supply_voltage));
         }
         Ok(p.total() / supply_voltage)
     }

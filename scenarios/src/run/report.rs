@@ -6,6 +6,7 @@ use super::record::{Recorder, Sample, StateChange};
 use super::xml::XmlWriter;
 use crate::scenario::Scenario;
 use iodsim_core::attribute::Vector;
+use iodsim_core::text::{NineDecimals, Shortest};
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::applications::MessageType;
 use iodsim_models::mobility::MobilityModel;
@@ -316,17 +317,17 @@ pub fn transfers_csv(net: &NetRecorder, names: &[(ObjectId, String)]) -> String 
                 String::new()
             } else {
                 sent.get(&(t.source, t.kind, t.sn))
-                    .map_or(String::new(), |s| format!("{:.9}", (t.time - *s).as_secs_f64()))
+                    .map_or(String::new(), |s| NineDecimals(t.time - *s).to_string())
             };
             let _ = writeln!(
                 out,
-                "{name},{},{},{},{},{},{:.9},{},{},{delay}",
+                "{name},{},{},{},{},{},{},{},{},{delay}",
                 t.node_id,
                 if t.tx { "Tx" } else { "Rx" },
                 t.kind,
                 t.sn,
                 t.length,
-                t.time.as_secs_f64(),
+                NineDecimals(t.time),
                 t.source,
                 t.destination
             );
@@ -342,15 +343,15 @@ pub fn app_packets_csv(net: &NetRecorder) -> String {
     for p in &net.app_packets {
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{:.9},{}",
+            "{},{},{},{},{},{},{},{}",
             p.node_id,
             p.app,
             p.type_name,
             if p.tx { "Tx" } else { "Rx" },
             p.seq.map_or(String::new(), |s| s.to_string()),
             p.bytes,
-            p.time.as_secs_f64(),
-            p.delay.map_or(String::new(), |d| format!("{:.9}", d.as_secs_f64()))
+            NineDecimals(p.time),
+            p.delay.map_or(String::new(), |d| NineDecimals(d).to_string())
         );
     }
     out
@@ -366,8 +367,7 @@ pub fn rssi_csv(sim: &Simulation, net: &NetRecorder, names: &[(ObjectId, String)
             let index =
                 sim.get_as::<dyn iodsim_models::link::NetDevice>(*dev).map_or(0, |d| d.core().if_index);
             for s in samples {
-                let _ =
-                    writeln!(out, "{name},{id},{index},{:.9},{},{:.3}", s.time.as_secs_f64(), s.from, s.dbm);
+                let _ = writeln!(out, "{name},{id},{index},{},{},{:.3}", NineDecimals(s.time), s.from, s.dbm);
             }
         }
     }
@@ -380,7 +380,8 @@ pub fn trajectory_csv(samples_per_drone: &[Vec<Sample>]) -> String {
     for (i, samples) in samples_per_drone.iter().enumerate() {
         for s in samples {
             let (p, v) = (s.position, s.velocity);
-            let _ = writeln!(out, "{i},{},{},{},{},{},{},{}", secs(s), p.x, p.y, p.z, v.x, v.y, v.z);
+            let [t, x, y, z, vx, vy, vz] = [secs(s), p.x, p.y, p.z, v.x, v.y, v.z].map(Shortest);
+            let _ = writeln!(out, "{i},{t},{x},{y},{z},{vx},{vy},{vz}");
         }
     }
     out
@@ -395,16 +396,9 @@ pub fn energy_csv(samples_per_drone: &[Vec<Sample>]) -> String {
         for s in samples {
             let Some(p) = s.power else { continue };
             let (e, v) = s.battery.unwrap_or((f64::NAN, f64::NAN));
-            let _ = writeln!(
-                out,
-                "{i},{},{},{},{},{},{},{e},{v}",
-                secs(s),
-                p.total(),
-                p.level,
-                p.drag,
-                p.vertical,
-                p.peripherals
-            );
+            let [t, total, level, drag, vertical, peripherals, e, v] =
+                [secs(s), p.total(), p.level, p.drag, p.vertical, p.peripherals, e, v].map(Shortest);
+            let _ = writeln!(out, "{i},{t},{total},{level},{drag},{vertical},{peripherals},{e},{v}");
         }
     }
     out
