@@ -14,6 +14,7 @@ use super::headers::{
     PppHeader, TcpHeader, UdpHeader,
 };
 use super::packet::Packet;
+use iodsim_core::text::ShortestDigits;
 use iodsim_core::Time;
 use std::fmt::{self, Write as _};
 
@@ -175,7 +176,10 @@ pub fn push_g6(out: &mut String, v: f64) {
 /// a shorter or closer representation, so rounding those digits rounds `v`, except when they
 /// end exactly on the boundary; then (and for ties) from the exact expansion, `{:.5e}`.
 fn six_digits(v: f64) -> ([u8; 6], i32) {
-    let (all, n, mut exp) = scientific_digits(format_args!("{v:e}"));
+    let shortest = ShortestDigits::of(v).expect("positive and finite");
+    let (n, mut exp) = (shortest.digits().len(), shortest.point - 1);
+    let mut all = [b'0'; 17];
+    all[..n].copy_from_slice(shortest.digits());
     let mut digits: [u8; 6] = all[..6].try_into().expect("six digits");
     let rest = &all[6..n.max(6)];
     let up = match rest.first() {
