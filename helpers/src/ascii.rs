@@ -304,7 +304,7 @@ pub fn enable_wifi_ascii(
             },
         )?;
     }
-    capture::register(sim, path.clone(), Rc::new(RefCell::new(WriterFile { writer, file })));
+    capture::register(sim, path.clone(), Rc::new(RefCell::new(WriterFile::new(writer, file))));
     Ok(path)
 }
 

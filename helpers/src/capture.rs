@@ -176,6 +176,9 @@ pub(crate) fn supported_devices(sim: &Simulation, types: &[&str]) -> Vec<ObjectI
 
 /// A trace file that is completed (flushed and renamed into place) when closed.
 pub(crate) trait TraceFile {
+    /// Starts completing the file where that happens on another thread, so that closing many
+    /// files, or doing other work meanwhile, does not wait for each in turn.
+    fn begin_close(&mut self) {}
     /// Completes the file; returns its final name, or `None` if it was already closed.
     fn close(&mut self) -> Result<Option<PathBuf>, TraceError>;
 }
@@ -210,6 +213,21 @@ pub(crate) fn register(sim: &mut Simulation, path: PathBuf, file: Rc<RefCell<dyn
     }
 }
 
+/// Starts completing the trace files written on the simulation's trace writer thread, for
+/// [`close_traces`] to finish: the thread completes them while the caller does other work.
+/// Packets traced after this are not recorded in those files.
+pub fn begin_closing_traces(sim: &mut Simulation) {
+    for (_, file) in &sim.extension_mut::<OpenTraces>().files {
+        // A sink never holds the borrow across an event, so this succeeds outside a trace sink.
+        match file.try_borrow_mut() {
+            Ok(mut f) => f.begin_close(),
+            Err(_) => {
+                tracing::warn!(target: "iodsim::helpers", "close_traces called from inside a trace sink")
+            }
+        }
+    }
+}
+
 /// Completes every PCAP and ASCII trace file of the simulation (flush, then rename from
 /// `<name>.partial` to `<name>`), in the order they were enabled; returns their final names.
 ///
@@ -219,15 +237,13 @@ pub(crate) fn register(sim: &mut Simulation, path: PathBuf, file: Rc<RefCell<dyn
 /// are skipped. Every file is attempted; the first failure is returned. Packets traced after
 /// closing are not recorded.
 pub fn close_traces(sim: &mut Simulation) -> Result<Vec<PathBuf>, TraceError> {
+    // The writer thread's files first all asked, then each awaited: one wait, not one per file.
+    begin_closing_traces(sim);
     let files = std::mem::take(&mut sim.extension_mut::<OpenTraces>().files);
     let mut closed = Vec::with_capacity(files.len());
     let mut first_error = None;
     for (_, file) in files {
-        // A sink never holds the borrow across an event, so this succeeds outside a trace sink.
-        let Ok(mut f) = file.try_borrow_mut() else {
-            tracing::warn!(target: "iodsim::helpers", "close_traces called from inside a trace sink");
-            continue;
-        };
+        let Ok(mut f) = file.try_borrow_mut() else { continue };
         match f.close() {
             Ok(Some(path)) => closed.push(path),
             Ok(None) => {}

@@ -60,6 +60,6 @@ pub mod routing;
 mod writer;
 
 pub use ascii::{enable_ascii, enable_ascii_all, enable_wifi_ascii};
-pub use capture::{close_traces, TraceError};
+pub use capture::{begin_closing_traces, close_traces, TraceError};
 pub use pcap::{enable_pcap, enable_pcap_all, enable_pcap_promiscuous};
 pub use routing::{populate_routing_tables, RoutingError};

@@ -182,7 +182,7 @@ fn enable_wifi(sim: &mut Simulation, info: &DeviceInfo, path: PathBuf) -> Result
             },
         )?;
     }
-    capture::register(sim, path.clone(), Rc::new(RefCell::new(WriterFile { writer, file })));
+    capture::register(sim, path.clone(), Rc::new(RefCell::new(WriterFile::new(writer, file))));
     Ok(path)
 }
 

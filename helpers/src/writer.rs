@@ -162,18 +162,33 @@ impl TraceWriter {
         let _ = self.to_writer.send(Message::Batch(full));
     }
 
-    /// Completes `file` once everything queued for it is written.
-    fn close(&mut self, file: u32) -> Result<Option<PathBuf>, TraceError> {
-        let Some(path) = self.open[file as usize].take() else { return Ok(None) };
+    /// Asks the writer to complete `file` once everything queued for it is written; the answer
+    /// comes on the returned channel. `None` if the file was closed before.
+    fn begin_close(&mut self, file: u32) -> Option<PendingClose> {
+        let path = self.open[file as usize].take()?;
         self.send_batch();
         let (reply, answer) = mpsc::sync_channel(1);
-        let stopped = || TraceError::Io {
-            path: path.clone(),
-            action: "complete the file",
-            source: std::io::Error::other("the trace writer thread stopped"),
-        };
-        self.to_writer.send(Message::Close(file, reply)).map_err(|_| stopped())?;
-        answer.recv().map_err(|_| stopped())?
+        // A writer that has stopped is reported by the wait.
+        let _ = self.to_writer.send(Message::Close(file, reply));
+        Some(PendingClose { path, answer })
+    }
+}
+
+/// A close asked of the writer thread, not yet answered.
+struct PendingClose {
+    path: PathBuf,
+    answer: Receiver<Result<Option<PathBuf>, TraceError>>,
+}
+
+impl PendingClose {
+    fn wait(self) -> Result<Option<PathBuf>, TraceError> {
+        self.answer.recv().unwrap_or_else(|_| {
+            Err(TraceError::Io {
+                path: self.path,
+                action: "complete the file",
+                source: std::io::Error::other("the trace writer thread stopped"),
+            })
+        })
     }
 }
 
@@ -194,20 +209,36 @@ impl Drop for TraceWriter {
 
 /// One Wi-Fi trace file as the simulation's list of open traces sees it.
 pub(crate) struct WriterFile {
-    pub writer: Rc<RefCell<TraceWriter>>,
-    pub file: u32,
+    writer: Rc<RefCell<TraceWriter>>,
+    file: u32,
+    closing: Option<PendingClose>,
+}
+
+impl WriterFile {
+    pub fn new(writer: Rc<RefCell<TraceWriter>>, file: u32) -> WriterFile {
+        WriterFile { writer, file, closing: None }
+    }
 }
 
 impl TraceFile for WriterFile {
-    fn close(&mut self) -> Result<Option<PathBuf>, TraceError> {
+    fn begin_close(&mut self) {
         // Sinks never hold the borrow across an event (see `close_traces`).
         match self.writer.try_borrow_mut() {
-            Ok(mut w) => w.close(self.file),
+            Ok(mut w) => {
+                if let Some(pending) = w.begin_close(self.file) {
+                    self.closing = Some(pending);
+                }
+            }
             Err(_) => {
-                tracing::warn!(target: "iodsim::helpers", "close_traces called from inside a trace sink");
-                Ok(None)
+                tracing::warn!(target: "iodsim::helpers", "close_traces called from inside a trace sink")
             }
         }
+    }
+    fn close(&mut self) -> Result<Option<PathBuf>, TraceError> {
+        if self.closing.is_none() {
+            self.begin_close();
+        }
+        self.closing.take().map_or(Ok(None), PendingClose::wait)
     }
 }
 
@@ -354,34 +385,54 @@ mod tests {
     }
 
     /// Lines queued before a close are all written, in order, and the file is renamed; lines
-    /// for a closed file are dropped.
+    /// for a closed file are dropped. Closes asked of two files together are both answered.
     #[test]
     fn closing_writes_what_was_queued_then_renames() {
         let dir = ScratchDir::new("writer-close");
-        let path = dir.join("a.log");
-        let mut w = TraceWriter::start().unwrap();
-        let file = w.open(
-            path.clone(),
-            Output::Text {
-                file: TextFile::create(path.clone()).unwrap(),
-                tx_context: "ctx/Tx".into(),
-                rx_context: "ctx/RxOk".into(),
-            },
-        );
+        let paths = [dir.join("a.log"), dir.join("b.log")];
+        let w = Rc::new(RefCell::new(TraceWriter::start().unwrap()));
+        let mut files: Vec<WriterFile> = paths
+            .iter()
+            .map(|path| {
+                let output = Output::Text {
+                    file: TextFile::create(path.clone()).unwrap(),
+                    tx_context: "ctx/Tx".into(),
+                    rx_context: "ctx/RxOk".into(),
+                };
+                WriterFile::new(w.clone(), w.borrow_mut().open(path.clone(), output))
+            })
+            .collect();
         let mut uids = PacketUids::default();
         // More than a batch, so that some cross the thread before the close.
         for i in 0..(BATCH_RECORDS as i64 + 10) {
-            w.record(file, Time::from_millis(i), line_format(), &Packet::from_bytes(&mut uids, &[7]));
+            for f in &files {
+                w.borrow_mut().record(
+                    f.file,
+                    Time::from_millis(i),
+                    line_format(),
+                    &Packet::from_bytes(&mut uids, &[7]),
+                );
+            }
         }
-        assert_eq!(w.close(file).unwrap(), Some(path.clone()));
-        assert_eq!(w.close(file).unwrap(), None, "closing twice");
-        w.record(file, Time::from_secs(9), line_format(), &Packet::from_bytes(&mut uids, &[7]));
-        drop(w);
-        let text = std::fs::read_to_string(&path).unwrap();
-        let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines.len(), BATCH_RECORDS + 10);
-        assert!(lines[0].starts_with("t 0 ctx/Tx OfdmRate6Mbps Payload (size=1)"), "{}", lines[0]);
-        assert!(lines[1].starts_with("t 0.001 ctx/Tx"), "{}", lines[1]);
+        files.iter_mut().for_each(TraceFile::begin_close);
+        for (f, path) in files.iter_mut().zip(&paths) {
+            assert_eq!(f.close().unwrap(), Some(path.clone()));
+            assert_eq!(f.close().unwrap(), None, "closing twice");
+        }
+        w.borrow_mut().record(
+            files[0].file,
+            Time::from_secs(9),
+            line_format(),
+            &Packet::from_bytes(&mut uids, &[7]),
+        );
+        drop((files, w));
+        for path in &paths {
+            let text = std::fs::read_to_string(path).unwrap();
+            let lines: Vec<&str> = text.lines().collect();
+            assert_eq!(lines.len(), BATCH_RECORDS + 10);
+            assert!(lines[0].starts_with("t 0 ctx/Tx OfdmRate6Mbps Payload (size=1)"), "{}", lines[0]);
+            assert!(lines[1].starts_with("t 0.001 ctx/Tx"), "{}", lines[1]);
+        }
     }
 
     /// A simulation thread that panics leaves every file still open as `.partial`; one that

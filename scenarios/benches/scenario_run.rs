@@ -33,11 +33,11 @@ fn main() {
         for _ in 0..iterations {
             let _ = std::fs::remove_dir_all(&out);
             let start = Instant::now();
-            let scenario = load(file, Options::default()).unwrap_or_else(|e| panic!("{e}"));
+            let mut scenario = load(file, Options::default()).unwrap_or_else(|e| panic!("{e}"));
             let loaded = start.elapsed().as_secs_f64() * 1e3;
             let options =
                 RunOptions { results_dir: Some(out.clone()), progress: false, ..RunOptions::default() };
-            let summary = run(scenario, &options).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+            let summary = run(&mut scenario, &options).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
             let total = start.elapsed().as_secs_f64() * 1e3;
             let sim = summary.wall_seconds * 1e3;
             events = summary.events;

@@ -69,7 +69,7 @@ fn run_scenario(file: Option<&std::path::Path>, options: RunOptions, scenario_op
             build(&doc, std::path::Path::new(&label), scenario_options).map_err(|e| e.to_string())
         }),
     };
-    let scenario = match built {
+    let mut scenario = match built {
         Ok(s) => s,
         Err(e) => {
             eprint!("{e}");
@@ -81,8 +81,11 @@ fn run_scenario(file: Option<&std::path::Path>, options: RunOptions, scenario_op
         return ExitCode::SUCCESS;
     }
     let name = scenario.name.clone();
-    match run(scenario, &options) {
+    match run(&mut scenario, &options) {
         Ok(summary) => {
+            // Every file is complete and the process ends next: taking the world apart object
+            // by object would only delay the exit (0.3 ms of paper_s1's 22).
+            std::mem::forget(scenario);
             println!(
                 "{name}: {:.1} simulated seconds, {} events in {:.3} s wall time",
                 summary.simulated_seconds, summary.events, summary.wall_seconds

@@ -88,10 +88,10 @@ fn simple_wifi_matches_the_reference_routing_and_frame_counts() {
         return;
     }
     let dir = iodsim_tests::ScratchDir::new("ref-wifi");
-    let s = load(&scenario, Options::default()).unwrap_or_else(|e| panic!("{e}"));
+    let mut s = load(&scenario, Options::default()).unwrap_or_else(|e| panic!("{e}"));
     let options =
         RunOptions { results_dir: Some(dir.to_path_buf()), progress: false, ..RunOptions::default() };
-    let summary = run(s, &options).unwrap();
+    let summary = run(&mut s, &options).unwrap();
     let ours = std::fs::read_to_string(summary.results.join("ipv4-routing-tables.txt")).unwrap();
     let theirs = std::fs::read_to_string(reference.join("raw/ipv4-routing-tables.txt")).unwrap();
     assert_eq!(ours, theirs, "routing tables");

@@ -13,10 +13,10 @@ fn default_mission() -> serde_json::Value {
 }
 
 fn run_into(dir: &Path) -> PathBuf {
-    let s = build(&default_mission(), Path::new("default.json"), Options::default()).unwrap();
+    let mut s = build(&default_mission(), Path::new("default.json"), Options::default()).unwrap();
     let options =
         RunOptions { results_dir: Some(dir.to_path_buf()), progress: false, ..RunOptions::default() };
-    run(s, &options).unwrap().results
+    run(&mut s, &options).unwrap().results
 }
 
 /// `executedAt` and the wall-clock duration are the only fields allowed to differ.

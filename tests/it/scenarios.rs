@@ -306,7 +306,7 @@ fn the_wifi_scenario_files_run_unmodified_and_telemetry_flows() {
             .unwrap();
         let options =
             RunOptions { results_dir: Some(dir.to_path_buf()), progress: false, ..RunOptions::default() };
-        let summary = run(s, &options).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let summary = run(&mut s, &options).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!((summary.simulated_seconds - duration.as_secs_f64()).abs() < 1e-9, "{name} ran to its end");
         assert!(summary.results.join("progress.log").exists(), "{name}");
         assert_eq!(summary.results.join("summary.xml").exists(), log_on_file, "{name}");

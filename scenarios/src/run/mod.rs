@@ -50,7 +50,9 @@ pub struct RunSummary {
 
 /// Runs a built scenario and writes its results folder. Files appear only when complete
 /// (written under a temporary name, then renamed); `summary.xml` is written last.
-pub fn run(mut s: Scenario, options: &RunOptions) -> std::io::Result<RunSummary> {
+///
+/// A scenario runs once: afterwards `s` holds the finished world, to inspect or to drop.
+pub fn run(s: &mut Scenario, options: &RunOptions) -> std::io::Result<RunSummary> {
     let started = chrono::Local::now();
     let stamp = started.format("%Y-%m-%d.%H-%M-%S").to_string();
     let dir = results_folder(&s.results_path, options.results_dir.as_deref(), &s.name, &stamp)?;
@@ -61,21 +63,22 @@ pub fn run(mut s: Scenario, options: &RunOptions) -> std::io::Result<RunSummary>
     let entities: Vec<_> = s.drones.iter().chain(&s.zsps).chain(&s.remotes).copied().collect();
     let net = netrec::NetRecorder::attach(&mut s.sim, &entities);
     progress::Progress::attach(&progress, &mut s.sim);
-    let tables = if s.log_on_file { Some(traces(&mut s, &dir)?) } else { None };
+    let tables = if s.log_on_file { Some(traces(s, &dir)?) } else { None };
     let wall = Instant::now();
     let _log = LogGuard::install(&s.log_components, if s.log_on_file { Some(dir.as_path()) } else { None })?;
     s.sim.run().map_err(|e| std::io::Error::other(e.to_string()))?;
     recorder.borrow_mut().sample(&s.sim);
-    iodsim_helpers::close_traces(&mut s.sim).map_err(|e| std::io::Error::other(e.to_string()))?;
+    // The trace writer thread completes its files while this one writes the report.
+    iodsim_helpers::begin_closing_traces(&mut s.sim);
+    let wall_seconds = wall.elapsed().as_secs_f64();
     if let Some(tables) = tables {
         write_atomic(&dir, "ipv4-routing-tables.txt", tables.borrow().as_bytes())?;
     }
-    let wall_seconds = wall.elapsed().as_secs_f64();
     let log = progress.borrow_mut().finish(&ctime(&chrono::Local::now()));
     write_atomic(&dir, "progress.log", &log)?;
     let rec = recorder.borrow();
     let changes = rec.state_changes.borrow();
-    let names = entity_names(&s);
+    let names = entity_names(s);
     let net = net.borrow();
     let (samples, changes, net_data) = (&rec.samples[..], &changes[..], &*net);
     std::thread::scope(|scope| {
@@ -92,12 +95,13 @@ pub fn run(mut s: Scenario, options: &RunOptions) -> std::io::Result<RunSummary>
             // Written into its temporary file as it goes, renamed last.
             let file = AtomicFile::create(&dir, "summary.xml")?;
             let mut w = xml::XmlWriter::into_file(report::SUMMARY_COMMENT, file);
-            report::summary_xml(&s, &rec, &net, &facts, &mut w);
+            report::summary_xml(s, &rec, &net, &facts, &mut w);
             Some(w.finish_file()?)
         } else {
             None
         };
         csvs.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
+        iodsim_helpers::close_traces(&mut s.sim).map_err(|e| std::io::Error::other(e.to_string()))?;
         // Last: a summary.xml in the folder says every other file is complete.
         if let Some(xml) = xml {
             xml.commit()?;
