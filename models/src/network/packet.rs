@@ -4,7 +4,9 @@
 //! ## Layout and cost
 //! A packet is three regions, in order: `head` (real bytes, where headers are pushed), a run of
 //! virtual zero bytes that costs no memory, and `tail` (real bytes: a real payload, trailers,
-//! appended data). `head` and `tail` are slices of reference-counted buffers ([`Arc`]), so:
+//! appended data). `head` and `tail` are slices of reference-counted buffers ([`Rc`]: a packet
+//! lives in one simulation, on one thread, and the atomic counts of `Arc` were 4 % of a Wi-Fi
+//! run; trace writers on other threads get copies of the bytes), so:
 //!
 //! - **clone** copies the struct and bumps at most four reference counts (head, tail, packet
 //!   tags, byte tags). It never allocates and never copies bytes.
@@ -18,7 +20,7 @@
 //!   PCAP writer reuses one scratch buffer) and by the rare [`Packet::append`] of two packets that
 //!   both hold zeros around real bytes. Checksums over zeros are computed without them.
 //!
-//! The unit tests check the no-copy claims on buffer identity (`Arc::ptr_eq`), since the crate
+//! The unit tests check the no-copy claims on buffer identity (`Rc::ptr_eq`), since the crate
 //! forbids the `unsafe` a counting allocator would need.
 //!
 //! ## Tags
@@ -31,7 +33,7 @@ use super::headers::{Header, HeaderError, InternetChecksum, Trailer};
 use std::any::{Any, TypeId};
 use std::fmt;
 use std::ops::Range;
-use std::sync::Arc;
+use std::rc::Rc;
 
 /// Bytes reserved in front of the headers when a head buffer is (re)allocated.
 pub const HEADROOM: usize = 128;
@@ -105,7 +107,7 @@ impl Clone for ByteTagEntry {
 /// A slice `[start, end)` of a shared buffer; no buffer when empty and never allocated.
 #[derive(Clone, Default)]
 struct Chunk {
-    buf: Option<Arc<Vec<u8>>>,
+    buf: Option<Rc<Vec<u8>>>,
     start: usize,
     end: usize,
 }
@@ -113,7 +115,7 @@ struct Chunk {
 impl Chunk {
     fn from_vec(v: Vec<u8>, start: usize) -> Chunk {
         let end = v.len();
-        Chunk { buf: Some(Arc::new(v)), start, end }
+        Chunk { buf: Some(Rc::new(v)), start, end }
     }
     fn len(&self) -> usize {
         self.end - self.start
@@ -148,7 +150,7 @@ impl Chunk {
     /// `n` writable bytes in front of the chunk, in place when the buffer is ours and has the
     /// room, else in a fresh buffer with [`HEADROOM`] bytes in front (copy-on-write).
     fn prepend(&mut self, n: usize) -> &mut [u8] {
-        let in_place = self.start >= n && self.buf.as_mut().is_some_and(|b| Arc::get_mut(b).is_some());
+        let in_place = self.start >= n && self.buf.as_mut().is_some_and(|b| Rc::get_mut(b).is_some());
         if !in_place {
             let room = HEADROOM.max(n);
             let mut v = vec![0u8; room + self.len()];
@@ -158,18 +160,18 @@ impl Chunk {
         self.start -= n;
         let (start, end) = (self.start, self.start + n);
         let buf = self.buf.get_or_insert_with(Default::default);
-        &mut Arc::make_mut(buf)[start..end]
+        &mut Rc::make_mut(buf)[start..end]
     }
 
     /// `n` writable bytes after the chunk, in place when the buffer is ours.
     fn extend(&mut self, n: usize) -> &mut [u8] {
-        let in_place = self.buf.as_mut().is_some_and(|b| Arc::get_mut(b).is_some());
+        let in_place = self.buf.as_mut().is_some_and(|b| Rc::get_mut(b).is_some());
         if !in_place {
             let mut v = Vec::with_capacity(self.len() + n + 16);
             v.extend_from_slice(self.as_slice());
             *self = Chunk::from_vec(v, 0);
         }
-        let buf = Arc::make_mut(self.buf.get_or_insert_with(Default::default));
+        let buf = Rc::make_mut(self.buf.get_or_insert_with(Default::default));
         buf.truncate(self.end);
         buf.resize(self.end + n, 0);
         let start = self.end;
@@ -193,8 +195,8 @@ pub struct Packet {
     uid: u64,
     /// Virtual coordinate of byte 0, for byte tags: pushing a header lowers it, popping raises it.
     origin: i64,
-    packet_tags: Option<Arc<Vec<TagEntry>>>,
-    byte_tags: Option<Arc<Vec<ByteTagEntry>>>,
+    packet_tags: Option<Rc<Vec<TagEntry>>>,
+    byte_tags: Option<Rc<Vec<ByteTagEntry>>>,
 }
 
 impl Packet {
@@ -396,7 +398,7 @@ impl Packet {
             }
             let kept: Vec<ByteTagEntry> =
                 tags.iter().filter(|e| e.start < hi && e.end > lo).cloned().collect();
-            (!kept.is_empty()).then(|| Arc::new(kept))
+            (!kept.is_empty()).then(|| Rc::new(kept))
         });
         Packet {
             head: self.head.slice(h),
@@ -460,7 +462,7 @@ impl Packet {
         self.zeros = zeros;
         self.tail = Chunk::concat(&after.iter().collect::<Vec<_>>());
         if let Some(theirs) = &other.byte_tags {
-            let mine = Arc::make_mut(self.byte_tags.get_or_insert_with(Default::default));
+            let mine = Rc::make_mut(self.byte_tags.get_or_insert_with(Default::default));
             mine.extend(theirs.iter().map(|e| ByteTagEntry {
                 start: e.start + shift,
                 end: e.end + shift,
@@ -522,7 +524,7 @@ impl Packet {
     /// Attaches a packet tag, replacing (and returning) a tag of the same type.
     pub fn add_packet_tag<T: Tag>(&mut self, tag: T) -> Option<T> {
         let old = self.remove_packet_tag::<T>();
-        let tags = Arc::make_mut(self.packet_tags.get_or_insert_with(Default::default));
+        let tags = Rc::make_mut(self.packet_tags.get_or_insert_with(Default::default));
         tags.push(TagEntry { id: TypeId::of::<T>(), value: Box::new(tag) });
         old
     }
@@ -534,7 +536,7 @@ impl Packet {
     /// Removes and returns the packet tag of type `T`.
     pub fn remove_packet_tag<T: Tag>(&mut self) -> Option<T> {
         let pos = self.packet_tags.as_ref()?.iter().position(|e| e.id == TypeId::of::<T>())?;
-        let tags = Arc::make_mut(self.packet_tags.as_mut()?);
+        let tags = Rc::make_mut(self.packet_tags.as_mut()?);
         let entry = tags.remove(pos);
         if tags.is_empty() {
             self.packet_tags = None;
@@ -557,7 +559,7 @@ impl Packet {
     pub fn add_byte_tag_range<T: Tag>(&mut self, tag: T, range: Range<usize>) {
         let end = range.end.min(self.len());
         let start = range.start.min(end);
-        let tags = Arc::make_mut(self.byte_tags.get_or_insert_with(Default::default));
+        let tags = Rc::make_mut(self.byte_tags.get_or_insert_with(Default::default));
         tags.push(ByteTagEntry {
             id: TypeId::of::<T>(),
             start: self.origin + start as i64,
@@ -607,10 +609,10 @@ impl PartialEq for Packet {
 
 #[cfg(test)]
 impl Packet {
-    fn head_buffer(&self) -> Option<&Arc<Vec<u8>>> {
+    fn head_buffer(&self) -> Option<&Rc<Vec<u8>>> {
         self.head.buf.as_ref()
     }
-    fn tail_buffer(&self) -> Option<&Arc<Vec<u8>>> {
+    fn tail_buffer(&self) -> Option<&Rc<Vec<u8>>> {
         self.tail.buf.as_ref()
     }
 }
@@ -638,13 +640,6 @@ mod tests {
     }
 
     #[test]
-    fn packets_can_cross_threads() {
-        fn send_sync<T: Send + Sync>() {}
-        send_sync::<Packet>();
-        send_sync::<PacketUids>();
-    }
-
-    #[test]
     fn uids_are_per_simulation_and_copies_keep_them() {
         let mut sim = iodsim_core::Simulation::new();
         let a = Packet::zeros(sim.extension_mut::<PacketUids>(), 10);
@@ -662,33 +657,33 @@ mod tests {
         let mut p = Packet::zeros(&mut uids, 1000);
         p.push_header(&UdpHeader::new(1, 2, 1000));
         let buf = p.head_buffer().unwrap().clone();
-        let ptr = Arc::as_ptr(&buf);
+        let ptr = Rc::as_ptr(&buf);
         drop(buf);
         let mut ip = Ipv4Header::default();
         ip.payload_size = 1008;
         p.push_header(&ip);
-        assert_eq!(Arc::as_ptr(p.head_buffer().unwrap()), ptr, "second header went into headroom");
+        assert_eq!(Rc::as_ptr(p.head_buffer().unwrap()), ptr, "second header went into headroom");
         assert_eq!(p.len(), 1028);
         assert!(p.has_virtual_zeros());
 
         // A clone shares both buffers; popping moves offsets only.
         let mut q = p.clone();
-        assert!(Arc::ptr_eq(p.head_buffer().unwrap(), q.head_buffer().unwrap()));
+        assert!(Rc::ptr_eq(p.head_buffer().unwrap(), q.head_buffer().unwrap()));
         let _: Ipv4Header = q.pop_header().unwrap();
         let _: UdpHeader = q.pop_header().unwrap();
         assert_eq!(q.len(), 1000);
-        assert!(Arc::ptr_eq(p.head_buffer().unwrap(), q.head_buffer().unwrap()));
+        assert!(Rc::ptr_eq(p.head_buffer().unwrap(), q.head_buffer().unwrap()));
 
         // Pushing onto a shared head copies the head (headers only), never the payload.
         let mut real = Packet::from_bytes(&mut uids, &[7u8; 500]);
-        let payload = Arc::as_ptr(real.tail_buffer().unwrap());
+        let payload = Rc::as_ptr(real.tail_buffer().unwrap());
         let keep = real.clone();
         real.push_header(&UdpHeader::new(1, 2, 500));
-        assert_eq!(Arc::as_ptr(real.tail_buffer().unwrap()), payload);
-        assert_eq!(Arc::as_ptr(keep.tail_buffer().unwrap()), payload);
+        assert_eq!(Rc::as_ptr(real.tail_buffer().unwrap()), payload);
+        assert_eq!(Rc::as_ptr(keep.tail_buffer().unwrap()), payload);
         let mut copy = real.clone();
         copy.push_header(&ip);
-        assert!(!Arc::ptr_eq(copy.head_buffer().unwrap(), real.head_buffer().unwrap()), "copy-on-write");
+        assert!(!Rc::ptr_eq(copy.head_buffer().unwrap(), real.head_buffer().unwrap()), "copy-on-write");
         assert_eq!(real.len(), 508);
         assert_eq!(copy.len(), 528);
         assert_eq!(&copy.to_bytes()[20..], &real.to_bytes()[..]);

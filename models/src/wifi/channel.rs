@@ -27,7 +27,7 @@
 //! use iodsim_core::{attribute::Vector, ObjectId, Simulation, Time};
 //! use iodsim_models::mobility::MobilityModel;
 //! use iodsim_models::wifi::{attach, transmit, RxArrival, RxParams, TxSignal, WifiEndpoint, YansWifiChannel};
-//! use std::sync::Arc;
+//! use std::rc::Rc;
 //!
 //! fn mobility_at(sim: &mut Simulation, x: f64) -> ObjectId {
 //!     let id = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
@@ -51,7 +51,7 @@
 //!     attach(&mut sim, channel, e).unwrap();
 //! }
 //! let tx = TxSignal { tx_power_dbm: 16.0206, tx_gain_db: 0.0, duration: Time::from_micros(100),
-//!                     width_hz: 20e6, payload: Arc::new(()) };
+//!                     width_hz: 20e6, payload: Rc::new(()) };
 //! assert_eq!(transmit(&mut sim, channel, a, tx).unwrap(), 1); // arrives at b after 334 ns
 //! sim.run().unwrap();
 //! ```
@@ -64,11 +64,11 @@ use iodsim_core::sim::NO_CONTEXT;
 use iodsim_core::{register_type, AttrInput, Object, ObjectError, ObjectId, ObjectType, Simulation, Time};
 use std::any::Any;
 use std::fmt;
-use std::sync::Arc;
+use std::rc::Rc;
 
 /// What a transmission carries, shared by all its receivers without copying (ns-3 shares one
 /// PPDU): the PHY that sent it downcasts it to its own PPDU type.
-pub type WifiPayload = Arc<dyn Any + Send + Sync>;
+pub type WifiPayload = Rc<dyn Any>;
 
 /// A PHY's receive side as the channel needs it.
 #[derive(Clone, Copy, Debug, PartialEq)]

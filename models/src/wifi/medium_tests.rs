@@ -8,7 +8,7 @@ use crate::propagation::{PropagationError, PropagationLossModel, SPEED_OF_LIGHT}
 use iodsim_core::attribute::Vector;
 use iodsim_core::registry::TypeBuilder;
 use iodsim_core::{register_type, Object, ObjectId, ObjectType, Simulation, Time};
-use std::sync::Arc;
+use std::rc::Rc;
 
 fn us(v: i64) -> Time {
     Time::from_micros(v)
@@ -200,7 +200,7 @@ fn world(xs: &[f64]) -> World {
 }
 
 fn signal(tx_power_dbm: f64, tag: u64) -> TxSignal {
-    TxSignal { tx_power_dbm, tx_gain_db: 0.0, duration: us(100), width_hz: 20e6, payload: Arc::new(tag) }
+    TxSignal { tx_power_dbm, tx_gain_db: 0.0, duration: us(100), width_hz: 20e6, payload: Rc::new(tag) }
 }
 
 fn friis_loss_db(f_hz: f64, d: f64) -> f64 {

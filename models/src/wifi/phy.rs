@@ -48,8 +48,8 @@ use iodsim_core::{
     Time, TracedCallback,
 };
 use std::fmt;
+use std::rc::Rc;
 use std::str::FromStr;
-use std::sync::Arc;
 
 /// What a PHY puts on the channel: the PSDU and how it is sent.
 #[derive(Clone, Debug)]
@@ -369,7 +369,7 @@ impl ChunkMemo {
 #[derive(Clone, Debug)]
 struct Reception {
     signal: SignalId,
-    ppdu: Arc<WifiPpdu>,
+    ppdu: Rc<WifiPpdu>,
     rx_power_dbm: f64,
     start: Time,
     end: Time,
@@ -945,7 +945,7 @@ pub fn send(sim: &mut Simulation, phy: ObjectId, psdu: Packet, tx: TxVector) -> 
         tx_gain_db: p.tx_gain,
         duration,
         width_hz: f64::from(tx.width_mhz) * 1e6,
-        payload: Arc::new(ppdu),
+        payload: Rc::new(ppdu),
     };
     channel::transmit(sim, channel, phy, signal).map_err(|e| WifiPhyError::Medium(e.to_string()))?;
     Ok(duration)
@@ -1033,7 +1033,7 @@ fn start_reception(
     sim: &mut Simulation,
     phy: ObjectId,
     signal: SignalId,
-    ppdu: Arc<WifiPpdu>,
+    ppdu: Rc<WifiPpdu>,
     arrival: &RxArrival,
 ) {
     let now = sim.now();
