@@ -1,5 +1,6 @@
 //! Running a scenario: results folder, progress, recording, report and CSV files.
 
+mod csv;
 mod netrec;
 mod progress;
 mod record;
@@ -81,11 +82,11 @@ pub fn run(s: &mut Scenario, options: &RunOptions) -> std::io::Result<RunSummary
     let names = entity_names(s);
     let net = net.borrow();
     let (samples, changes, net_data) = (&rec.samples[..], &changes[..], &*net);
+    let labels = csv::device_labels(&s.sim, &net);
     std::thread::scope(|scope| {
         // The CSV files need only recorded data: a second thread writes them while this one
         // (the simulation's) writes what needs the simulation's objects.
-        let csvs = scope.spawn(|| write_csv_files(&dir, samples, changes, net_data, &names));
-        write_atomic(&dir, "rssi.csv", report::rssi_csv(&s.sim, &net, &names).as_bytes())?;
+        let csvs = scope.spawn(|| write_csv_files(&dir, samples, changes, net_data, &names, &labels));
         let xml = if s.log_on_file {
             let facts = report::RunFacts {
                 scenario: &s.name,
@@ -123,12 +124,14 @@ fn write_csv_files(
     changes: &[StateChange],
     net: &netrec::NetRecorder,
     names: &[(iodsim_core::ObjectId, String)],
+    labels: &csv::DeviceLabels,
 ) -> std::io::Result<()> {
-    write_atomic(dir, "trajectory.csv", report::trajectory_csv(samples).as_bytes())?;
-    write_atomic(dir, "energy.csv", report::energy_csv(samples).as_bytes())?;
-    write_atomic(dir, "peripheral_states.csv", report::peripheral_states_csv(changes).as_bytes())?;
-    write_atomic(dir, "transfers.csv", report::transfers_csv(net, names).as_bytes())?;
-    write_atomic(dir, "app_packets.csv", report::app_packets_csv(net).as_bytes())?;
+    write_atomic(dir, "rssi.csv", csv::rssi_csv(net, names, labels).as_bytes())?;
+    write_atomic(dir, "trajectory.csv", csv::trajectory_csv(samples).as_bytes())?;
+    write_atomic(dir, "energy.csv", csv::energy_csv(samples).as_bytes())?;
+    write_atomic(dir, "peripheral_states.csv", csv::peripheral_states_csv(changes).as_bytes())?;
+    write_atomic(dir, "transfers.csv", csv::transfers_csv(net, names).as_bytes())?;
+    write_atomic(dir, "app_packets.csv", csv::app_packets_csv(net).as_bytes())?;
     Ok(())
 }
 

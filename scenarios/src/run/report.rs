@@ -1,17 +1,14 @@
-//! `summary.xml`: the XML report with IoD-Sim's element structure (spec §4.5), and the CSV files
-//! a researcher reads without parsing it.
+//! `summary.xml`: the XML report with IoD-Sim's element structure (spec §4.5).
 
 use super::netrec::{interfaces, NetRecorder, Rssi, Transfer};
-use super::record::{Recorder, Sample, StateChange};
+use super::record::Recorder;
 use super::xml::XmlWriter;
 use crate::scenario::Scenario;
 use iodsim_core::attribute::Vector;
-use iodsim_core::text::{NineDecimals, Shortest};
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::applications::MessageType;
 use iodsim_models::mobility::MobilityModel;
 use iodsim_models::network::ascii::{push_g6, push_seconds_text, seconds_text};
-use iodsim_models::network::Ipv4Address;
 use iodsim_models::peripherals::{
     DronePeripheral, DronePeripheralContainer, InputPeripheral, StoragePeripheral,
 };
@@ -297,123 +294,4 @@ fn traffic(w: &mut XmlWriter, sim: &Simulation, node: ObjectId, net: &NetRecorde
         }
         w.close(name);
     }
-}
-
-/// `transfers.csv`: every telemetry packet of every entity, with its one-way delay for
-/// receptions (from the sender's transmission of the same source, type and sequence number).
-pub fn transfers_csv(net: &NetRecorder, names: &[(ObjectId, String)]) -> String {
-    use std::collections::HashMap;
-    let mut sent: HashMap<(Ipv4Address, MessageType, u64), Time> = HashMap::new();
-    for (_, r) in &net.entities {
-        for t in r.transfers.iter().filter(|t| t.tx) {
-            sent.entry((t.source, t.kind, t.sn)).or_insert(t.time);
-        }
-    }
-    let mut out = String::from("entity,node,direction,type,sn,bytes,t_s,source,destination,delay_s\n");
-    for (node, r) in &net.entities {
-        let name = names.iter().find(|(n, _)| n == node).map_or("", |(_, s)| s.as_str());
-        for t in &r.transfers {
-            let delay = if t.tx {
-                String::new()
-            } else {
-                sent.get(&(t.source, t.kind, t.sn))
-                    .map_or(String::new(), |s| NineDecimals(t.time - *s).to_string())
-            };
-            let _ = writeln!(
-                out,
-                "{name},{},{},{},{},{},{},{},{},{delay}",
-                t.node_id,
-                if t.tx { "Tx" } else { "Rx" },
-                t.kind,
-                t.sn,
-                t.length,
-                NineDecimals(t.time),
-                t.source,
-                t.destination
-            );
-        }
-    }
-    out
-}
-
-/// `app_packets.csv`: the packets of the UDP echo and TCP applications, with the sequence number
-/// and delay (round trip for echoes) their 12-byte header gives.
-pub fn app_packets_csv(net: &NetRecorder) -> String {
-    let mut out = String::from("node,application,type,direction,seq,bytes,t_s,delay_s\n");
-    for p in &net.app_packets {
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},{},{}",
-            p.node_id,
-            p.app,
-            p.type_name,
-            if p.tx { "Tx" } else { "Rx" },
-            p.seq.map_or(String::new(), |s| s.to_string()),
-            p.bytes,
-            NineDecimals(p.time),
-            p.delay.map_or(String::new(), |d| NineDecimals(d).to_string())
-        );
-    }
-    out
-}
-
-/// `rssi.csv`: every RSSI sample of every Wi-Fi device (dBm).
-pub fn rssi_csv(sim: &Simulation, net: &NetRecorder, names: &[(ObjectId, String)]) -> String {
-    let mut out = String::from("entity,node,device,t_s,from,rssi_dbm\n");
-    for (node, r) in &net.entities {
-        let name = names.iter().find(|(n, _)| n == node).map_or("", |(_, s)| s.as_str());
-        let id = sim.get_as::<iodsim_models::Node>(*node).map_or(0, |n| n.id());
-        for (dev, samples) in &r.rssi {
-            let index =
-                sim.get_as::<dyn iodsim_models::link::NetDevice>(*dev).map_or(0, |d| d.core().if_index);
-            for s in samples {
-                let _ = writeln!(out, "{name},{id},{index},{},{},{:.3}", NineDecimals(s.time), s.from, s.dbm);
-            }
-        }
-    }
-    out
-}
-
-/// `trajectory.csv`: every sample of every drone.
-pub fn trajectory_csv(samples_per_drone: &[Vec<Sample>]) -> String {
-    let mut out = String::from("drone,t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps\n");
-    for (i, samples) in samples_per_drone.iter().enumerate() {
-        for s in samples {
-            let (p, v) = (s.position, s.velocity);
-            let [t, x, y, z, vx, vy, vz] = [secs(s), p.x, p.y, p.z, v.x, v.y, v.z].map(Shortest);
-            let _ = writeln!(out, "{i},{t},{x},{y},{z},{vx},{vy},{vz}");
-        }
-    }
-    out
-}
-
-/// `energy.csv`: power terms and battery state of every drone with an energy model.
-pub fn energy_csv(samples_per_drone: &[Vec<Sample>]) -> String {
-    let mut out = String::from(
-        "drone,t_s,p_total_W,p_level_W,p_drag_W,p_vertical_W,p_peripherals_W,remaining_J,voltage_V\n",
-    );
-    for (i, samples) in samples_per_drone.iter().enumerate() {
-        for s in samples {
-            let Some(p) = s.power else { continue };
-            let (e, v) = s.battery.unwrap_or((f64::NAN, f64::NAN));
-            let [t, total, level, drag, vertical, peripherals, e, v] =
-                [secs(s), p.total(), p.level, p.drag, p.vertical, p.peripherals, e, v].map(Shortest);
-            let _ = writeln!(out, "{i},{t},{total},{level},{drag},{vertical},{peripherals},{e},{v}");
-        }
-    }
-    out
-}
-
-/// `peripheral_states.csv`: every state change.
-pub fn peripheral_states_csv(changes: &[StateChange]) -> String {
-    let mut out = String::from("drone,peripheral,t_s,old_state,new_state\n");
-    for c in changes {
-        let _ =
-            writeln!(out, "{},{},{},{},{}", c.drone, c.peripheral, c.t.as_secs_f64(), c.change.0, c.change.1);
-    }
-    out
-}
-
-fn secs(s: &Sample) -> f64 {
-    s.t.as_secs_f64()
 }
