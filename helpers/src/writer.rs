@@ -26,7 +26,7 @@ use std::rc::Rc;
 use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::thread::JoinHandle;
 
-/// Records per batch (about 150 KB of frames). Each hand-over wakes the writer, which costs the
+/// Records per batch (about 70 KB of frames in paper_s1). Each hand-over wakes the writer, which costs the
 /// simulation thread a few microseconds in the kernel: with 256, paper_s1 gained 1 ms of its
 /// 5 ms of trace formatting; with 1024 (20 hand-overs), 2-3 ms.
 const BATCH_RECORDS: usize = 1024;
@@ -62,10 +62,18 @@ struct Record {
     end: usize,
 }
 
-#[derive(Default)]
 struct Batch {
     records: Vec<Record>,
     bytes: Vec<u8>,
+}
+
+impl Batch {
+    /// Room for a batch of typical frames (96 bytes on average; paper_s1's are 70) from the
+    /// start: grown by doubling, a batch is copied several times and touches about twice the
+    /// fresh memory.
+    fn new() -> Batch {
+        Batch { records: Vec::with_capacity(BATCH_RECORDS), bytes: Vec::with_capacity(BATCH_RECORDS * 96) }
+    }
 }
 
 type CloseReply = SyncSender<Result<Option<PathBuf>, TraceError>>;
@@ -121,13 +129,7 @@ impl TraceWriter {
                 action: "start the thread",
                 source,
             })?;
-        Ok(TraceWriter {
-            to_writer,
-            emptied,
-            batch: Batch::default(),
-            open: Vec::new(),
-            thread: Some(thread),
-        })
+        Ok(TraceWriter { to_writer, emptied, batch: Batch::new(), open: Vec::new(), thread: Some(thread) })
     }
 
     /// Hands `output` (final name `path`) to the writer; returns its number for
@@ -157,7 +159,7 @@ impl TraceWriter {
         if self.batch.records.is_empty() {
             return;
         }
-        let next = self.emptied.try_recv().unwrap_or_default();
+        let next = self.emptied.try_recv().unwrap_or_else(|_| Batch::new());
         let full = std::mem::replace(&mut self.batch, next);
         let _ = self.to_writer.send(Message::Batch(full));
     }

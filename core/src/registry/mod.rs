@@ -391,7 +391,7 @@ impl Registry {
                     continue;
                 }
             };
-            let mut seen = std::collections::HashSet::new();
+            let mut seen = std::collections::HashSet::with_hasher(FastHash);
             for a in chain.iter().flat_map(|c| c.attributes.iter().map(|a| (a.name, a.help))) {
                 if !seen.insert(("attr", a.0)) {
                     problems.push(RegistryError::DuplicateItem { type_name: t.name, item: a.0 });
