@@ -132,9 +132,9 @@ fn position(w: &mut XmlWriter, p: &Vector, t: Time, roi: Option<i64>) {
     w.leaf_with("x", |out| push_g6(out, p.x));
     w.leaf_with("y", |out| push_g6(out, p.y));
     w.leaf_with("z", |out| push_g6(out, p.z));
-    w.leaf_plain("t", t.as_nanos());
+    w.leaf_int("t", t.as_nanos());
     if let Some(r) = roi {
-        w.leaf_plain("RoI", r);
+        w.leaf_int("RoI", r);
     }
     w.close("position")
 }
@@ -184,20 +184,16 @@ fn transfers<'a>(w: &mut XmlWriter, name: &str, list: impl Iterator<Item = &'a T
         return w.empty(name, &[]);
     }
     w.open(name, &[]);
-    let mut text = String::new();
     for t in list {
-        text.clear();
-        let _ = write!(text, "{}", t.node_id);
-        let id_end = text.len();
-        let _ = write!(text, "{}", t.iface);
-        let (id, iface) = text.split_at(id_end);
+        let (mut id, mut iface) = (itoa::Buffer::new(), itoa::Buffer::new());
+        let (id, iface) = (id.format(t.node_id), iface.format(t.iface));
         w.open("transfer", &[("type", t.kind.as_str()), ("entityid", id), ("iface", iface)]);
         w.leaf("direction", if t.tx { "Tx" } else { "Rx" });
-        w.leaf_plain("length", t.length);
-        w.leaf_plain("time", t.time.as_nanos());
+        w.leaf_int("length", t.length);
+        w.leaf_int("time", t.time.as_nanos());
         w.leaf_plain("sourceAddress", t.source);
         w.leaf_plain("destinationAddress", t.destination);
-        w.leaf_plain("sequenceNumber", t.sn);
+        w.leaf_int("sequenceNumber", t.sn);
         w.leaf("payload", &t.payload);
         w.close("transfer");
     }

@@ -124,6 +124,11 @@ impl XmlWriter {
         self.close(name);
     }
 
+    /// `<name>v</name>` for an integer.
+    pub fn leaf_int(&mut self, name: &str, v: impl itoa::Integer) {
+        self.leaf_with(name, |out| out.push_str(itoa::Buffer::new().format(v)));
+    }
+
     /// `<name>text</name>` with the text written by `f` (no markup characters).
     pub fn leaf_with(&mut self, name: &str, f: impl FnOnce(&mut String)) {
         self.open(name, &[]);
