@@ -38,23 +38,25 @@ impl ShortestDigits {
             None => (text, 0),
         };
         // "0.00125" is digits 125 with the point two places before them; "1.5e3", 15 and 4.
-        let mut d = ShortestDigits { digits: [0; 17], len: 0, point: exp, negative };
-        let mut seen_point = false;
-        for &c in mantissa {
-            if c == b'.' {
-                seen_point = true;
-                continue;
-            }
-            if d.len == 0 && c == b'0' {
-                d.point -= i32::from(seen_point);
-                continue;
-            }
-            d.point += i32::from(!seen_point);
+        let (int, frac) = match mantissa.iter().position(|&c| c == b'.') {
+            Some(i) => (&mantissa[..i], &mantissa[i + 1..]),
+            None => (mantissa, &[][..]),
+        };
+        let mut d = ShortestDigits { digits: [b'0'; 17], len: 0, point: exp, negative };
+        let mut push = |part: &[u8]| {
             // At most 17 significant digits; a fixed-notation text may pad them with zeros.
-            if let Some(slot) = d.digits.get_mut(usize::from(d.len)) {
-                *slot = c;
-                d.len += 1;
-            }
+            let n = part.len().min(17 - usize::from(d.len));
+            d.digits[usize::from(d.len)..][..n].copy_from_slice(&part[..n]);
+            d.len += n as u8;
+        };
+        if int == b"0" {
+            let zeros = frac.iter().take_while(|&&c| c == b'0').count();
+            push(&frac[zeros..]);
+            d.point -= zeros as i32;
+        } else {
+            push(int);
+            push(frac);
+            d.point += int.len() as i32;
         }
         while d.len > 1 && d.digits[usize::from(d.len) - 1] == b'0' {
             d.len -= 1;
@@ -261,6 +263,19 @@ mod tests {
         ) {
             let v = m as f64 * 2f64.powi(q);
             prop_assert_eq!(ours(v), format!("{}", v));
+        }
+
+        /// The digits and point read back as the value, and are the shortest that do.
+        #[test]
+        fn shortest_digits_read_back_as_the_value(bits in any::<u64>()) {
+            let v = f64::from_bits(bits);
+            if let Some(d) = ShortestDigits::of(v) {
+                let digits = std::str::from_utf8(d.digits()).unwrap();
+                let exp = d.point - digits.len() as i32;
+                let sign = if d.negative { "-" } else { "" };
+                prop_assert_eq!(format!("{sign}{digits}e{exp}").parse::<f64>().unwrap(), v);
+                prop_assert_eq!(digits.len(), format!("{:e}", v.abs()).split('e').next().unwrap().replace('.', "").len());
+            }
         }
 
         #[test]
