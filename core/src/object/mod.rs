@@ -16,7 +16,8 @@ pub use store::{AggregateError, ObjectError, ObjectStore};
 
 use crate::registry::TypeInfo;
 use crate::sim::Simulation;
-use downcast_rs::{impl_downcast, Downcast};
+use downcast_rs::Downcast;
+use std::any::Any;
 use std::fmt;
 use std::marker::PhantomData;
 
@@ -138,7 +139,24 @@ pub trait Object: Downcast {
             .unwrap_or_else(|| panic!("type {rust:?} is not registered (register_type! missing)"))
     }
 }
-impl_downcast!(Object);
+
+/// Typed views of an object. `&dyn Object` converts to `&dyn Any` without a call (trait
+/// upcasting), so a downcast costs one virtual call (the type id) where `downcast_rs`'s
+/// `as_any` made two; every typed access of a simulation goes through here.
+impl dyn Object {
+    /// Whether the object is a `T`.
+    pub fn is<T: Object>(&self) -> bool {
+        (self as &dyn Any).is::<T>()
+    }
+    /// The object as a `T`, if it is one.
+    pub fn downcast_ref<T: Object>(&self) -> Option<&T> {
+        (self as &dyn Any).downcast_ref::<T>()
+    }
+    /// The object as a mutable `T`, if it is one.
+    pub fn downcast_mut<T: Object>(&mut self) -> Option<&mut T> {
+        (self as &mut dyn Any).downcast_mut::<T>()
+    }
+}
 
 /// A registered, concrete object type: its ns-3 name and its description (attributes, trace
 /// sources, parent, interfaces). Register it with [`register_type!`](crate::register_type).

@@ -40,7 +40,7 @@ impl<T: ObjectType> Facet for T {
         o.downcast_ref::<T>().or_else(|| reg.project(o, t, T::NAME)?.downcast_ref::<T>())
     }
     fn view_mut_in<'a>(o: &'a mut dyn Object, t: &TypeInfo, reg: &Registry) -> Option<&'a mut T> {
-        if o.as_any().is::<T>() {
+        if o.is::<T>() {
             return o.downcast_mut::<T>();
         }
         reg.project_mut(o, t, T::NAME)?.downcast_mut::<T>()

@@ -221,7 +221,7 @@ impl<A> Scheduler<A> {
         } else {
             // Before every rung's next bucket: among the sorted entries (usually at the end).
             let order = entry.order();
-            if self.bottom.back().map_or(true, |last| last.order() < order) {
+            if self.bottom.back().is_none_or(|last| last.order() < order) {
                 self.bottom.push_back(entry);
             } else {
                 let at = self.bottom.partition_point(|e| e.order() < order);

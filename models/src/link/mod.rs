@@ -74,7 +74,7 @@ pub struct ProtocolHandler {
 impl ProtocolHandler {
     /// Whether this handler takes frames of `protocol` received by `device`.
     pub fn accepts(&self, protocol: u16, device: ObjectId) -> bool {
-        (self.protocol == 0 || self.protocol == protocol) && self.device.map_or(true, |d| d == device)
+        (self.protocol == 0 || self.protocol == protocol) && self.device.is_none_or(|d| d == device)
     }
 }
 

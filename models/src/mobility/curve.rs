@@ -137,7 +137,7 @@ impl Bernstein {
 
 /// The knots of a sub-plan: each point repeated `max(1, interest)` times.
 pub fn knots(points: &[InterestPoint]) -> Vec<Vector> {
-    points.iter().flat_map(|p| std::iter::repeat(p.position).take(p.interest.max(1) as usize)).collect()
+    points.iter().flat_map(|p| std::iter::repeat_n(p.position, p.interest.max(1) as usize)).collect()
 }
 
 /// `B(t)` for the given knots (evaluated with [`Bernstein`]).

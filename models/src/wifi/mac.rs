@@ -1417,7 +1417,7 @@ fn sta_management(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: 
                 StaLink::Scanning(best)
                     if (h.kind == FrameKind::Beacon && !s.active_probing
                         || h.kind == FrameKind::ProbeResponse)
-                        && best.map_or(true, |(_, b)| snr > b) =>
+                        && best.is_none_or(|(_, b)| snr > b) =>
                 {
                     *best = Some((bssid, snr));
                 }
