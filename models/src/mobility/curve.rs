@@ -21,6 +21,7 @@
 
 use super::flight_plan::InterestPoint;
 use iodsim_core::attribute::Vector;
+use std::cell::Cell;
 
 /// The Bernstein basis of degree `r`, ready to evaluate at any `t`.
 #[derive(Clone, Debug)]
@@ -157,6 +158,9 @@ fn combine(knots: &[Vector], weights: &[f64]) -> Vector {
 pub struct Curve {
     samples: Vec<Vector>,
     cumulative: Vec<f64>,
+    /// The chord [`Curve::at_distance`] found last: a flight asks for distances that grow, and
+    /// mostly within a chord or the next, where a search of the whole table missed the cache.
+    last_chord: Cell<usize>,
 }
 
 impl Curve {
@@ -214,7 +218,7 @@ impl Curve {
             acc += (pair[1] - pair[0]).norm();
             cumulative.push(acc);
         }
-        Curve { samples, cumulative }
+        Curve { samples, cumulative, last_chord: Cell::new(1) }
     }
 
     /// The reference's lookup (`ReferenceCompat`, spec §3.6 step 5): the index of the first
@@ -245,6 +249,20 @@ impl Curve {
         self.samples[self.samples.len() - 1]
     }
 
+    /// The index of the first cumulative distance strictly greater than `d` (the table's
+    /// length if none): the last chord's end or the next when they are it, else by search.
+    fn first_beyond(&self, d: f64) -> usize {
+        let c = &self.cumulative;
+        let k = self.last_chord.get();
+        for k in [k, k + 1] {
+            // Everything before k is at most d (the table does not decrease) and k is beyond.
+            if k >= 1 && k < c.len() && c[k - 1] <= d && d < c[k] {
+                return k;
+            }
+        }
+        c.partition_point(|x| *x <= d)
+    }
+
     /// Position at travelled distance `d` (clamped to `[0, length]`) and the unit direction of
     /// travel there (zero for a curve of zero length).
     pub fn at_distance(&self, d: f64) -> (Vector, Vector) {
@@ -255,7 +273,8 @@ impl Curve {
         // `ReferenceCompat` uses `first_sample_beyond` instead (no interpolation).
         let d = d.clamp(0.0, len);
         // The first sample strictly beyond d; the chord ending there has positive length.
-        let k = self.cumulative.partition_point(|c| *c <= d).clamp(1, self.samples.len() - 1);
+        let k = self.first_beyond(d).clamp(1, self.samples.len() - 1);
+        self.last_chord.set(k);
         let k = if self.cumulative[k] > self.cumulative[k - 1] {
             k
         } else {
@@ -301,6 +320,31 @@ mod tests {
 
     fn pt(x: f64, y: f64, z: f64, interest: u32) -> InterestPoint {
         InterestPoint::new(Vector::new(x, y, z), interest)
+    }
+
+    proptest::proptest! {
+        /// The remembered chord never changes the answer: distances in any order (forwards,
+        /// backwards, jumps, both ends, repeated points) find the chord a full search finds.
+        #[test]
+        fn the_remembered_chord_finds_what_a_search_finds(
+            ds in proptest::collection::vec(-10.0f64..200.0, 1..60),
+            (start, step) in (0.0f64..150.0, 0.0f64..3.0),
+            repeat_middle in proptest::bool::ANY,
+        ) {
+            let mid = if repeat_middle { 2 } else { 0 };
+            let plan = [pt(0.0, 0.0, 0.0, 0), pt(30.0, 40.0, 0.0, mid), pt(80.0, 0.0, 10.0, 0)];
+            let curve = Curve::new(&plan, 0.01);
+            // A flight's steadily growing distances, chords' middles then their ends exactly, then
+            // anything.
+            let flight = (0..80).map(|i| start + step * f64::from(i));
+            let ends: Vec<f64> =
+                curve.cumulative.windows(2).step_by(7).flat_map(|w| [(w[0] + w[1]) / 2.0, w[1]]).collect();
+            for d in flight.chain(ends).chain(ds).chain([0.0, curve.length(), curve.length() + 1.0]) {
+                let searched = curve.cumulative.partition_point(|c| *c <= d);
+                proptest::prop_assert_eq!(curve.first_beyond(d), searched, "d = {}", d);
+                let _ = curve.at_distance(d);
+            }
+        }
     }
 
     #[test]
