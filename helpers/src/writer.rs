@@ -26,9 +26,9 @@ use std::rc::Rc;
 use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::thread::JoinHandle;
 
-/// Records per batch (about 70 KB of frames in paper_s1). Each hand-over wakes the writer, which costs the
-/// simulation thread a few microseconds in the kernel: with 256, paper_s1 gained 1 ms of its
-/// 5 ms of trace formatting; with 1024 (20 hand-overs), 2-3 ms.
+/// Records per batch (about 70 KB of frames in paper_s1). Each hand-over wakes the writer,
+/// which costs the simulation thread a few microseconds in the kernel: with 256, paper_s1 gained
+/// 1 ms of its 5 ms of trace formatting; with 1024 (20 hand-overs), 2-3 ms.
 const BATCH_RECORDS: usize = 1024;
 /// Batches in flight before the simulation thread waits for the writer.
 const BATCHES_IN_FLIGHT: usize = 8;

@@ -84,7 +84,7 @@ fn run_scenario(file: Option<&std::path::Path>, options: RunOptions, scenario_op
     match run(&mut scenario, &options) {
         Ok(summary) => {
             // Every file is complete and the process ends next: taking the world apart object
-            // by object would only delay the exit (0.3 ms of paper_s1's 22).
+            // by object would only delay the exit (a few tenths of a millisecond in paper_s1).
             std::mem::forget(scenario);
             println!(
                 "{name}: {:.1} simulated seconds, {} events in {:.3} s wall time",

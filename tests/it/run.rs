@@ -86,3 +86,19 @@ fn the_default_mission_flies_through_its_region_and_drains_its_batteries() {
     let used = 5000.0 - last[7];
     assert!((1400.0..2400.0).contains(&used), "used {used} J");
 }
+
+/// A finished scenario keeps its world for inspection, and refuses a second run instead of
+/// writing a second, empty results folder.
+#[test]
+fn a_scenario_runs_once_and_keeps_its_world() {
+    let dir = iodsim_tests::ScratchDir::new("run-once");
+    let mut s = build(&default_mission(), Path::new("default.json"), Options::default()).unwrap();
+    let options =
+        RunOptions { results_dir: Some(dir.to_path_buf()), progress: false, ..RunOptions::default() };
+    let summary = run(&mut s, &options).unwrap();
+    assert_eq!(s.sim.events_executed(), summary.events);
+    assert!((s.sim.now().as_secs_f64() - summary.simulated_seconds).abs() < 1e-12);
+    let again = run(&mut s, &options).unwrap_err();
+    assert!(again.to_string().contains("already run"), "{again}");
+    assert_eq!(std::fs::read_dir(&*dir).unwrap().count(), 1, "no second results folder");
+}

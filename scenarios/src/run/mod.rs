@@ -52,8 +52,12 @@ pub struct RunSummary {
 /// Runs a built scenario and writes its results folder. Files appear only when complete
 /// (written under a temporary name, then renamed); `summary.xml` is written last.
 ///
-/// A scenario runs once: afterwards `s` holds the finished world, to inspect or to drop.
+/// A scenario runs once (a second call is an error, before any file is written): afterwards `s`
+/// holds the finished world, to inspect or to drop.
 pub fn run(s: &mut Scenario, options: &RunOptions) -> std::io::Result<RunSummary> {
+    if s.sim.events_executed() > 0 {
+        return Err(std::io::Error::other("this scenario has already run: build it again to run it again"));
+    }
     let started = chrono::Local::now();
     let stamp = started.format("%Y-%m-%d.%H-%M-%S").to_string();
     let dir = results_folder(&s.results_path, options.results_dir.as_deref(), &s.name, &stamp)?;
