@@ -4,9 +4,11 @@
 //! The `iodsim run` wall time of a small scenario is a few tens of milliseconds, and on a
 //! shared machine its spread between runs is larger than most changes; this runs each file
 //! `ITERATIONS` times (environment variable, default 30) and prints the fastest and the median
-//! of each phase: loading the file (parse, validate, build the world), the simulation (run and
-//! complete the trace files), and writing the report and CSV files. Process start-up (about
-//! 1.5 ms here) is not included. Results go to a temporary folder that is removed.
+//! of each phase: loading the file (parse, validate, build the world), the simulation, and
+//! writing the report and CSV files while the trace writer completes the captures. What a fresh
+//! process adds is not included: start-up, building the type registry (done once here) and the
+//! first touches of memory (about 3 ms for paper_s1 here). Results go to a temporary folder that
+//! is removed.
 
 use iodsim_scenarios::run::{run, RunOptions};
 use iodsim_scenarios::scenario::{load, Options};
