@@ -4,8 +4,10 @@
 //! and `{}` of an `f64` (Grisu with a Dragon fallback) was most of their writing time. The
 //! shortest round-trip digits come from [Żmij](https://docs.rs/zmij) (the algorithm serde_json
 //! prints with); [`push_f64`] lays them out as `{}` does: never an exponent, no `.0` on whole
-//! numbers, `-0`, `NaN`, `inf`. Both algorithms give the unique shortest digit string closest to
-//! the value, so the text is the same; a property test holds them to it.
+//! numbers, `-0`, `NaN`, `inf`. Both algorithms give the shortest digit string closest to the
+//! value, so the text is the same, except for a value exactly halfway between two such strings,
+//! where they round differently: those few go to Rust's formatter. Property tests hold the two
+//! to the same text.
 
 use crate::Time;
 use std::fmt;

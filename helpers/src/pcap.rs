@@ -62,9 +62,7 @@ impl Capture {
             self.failed = Some(e);
         }
     }
-}
 
-impl Capture {
     /// Stops writing and leaves the file `.partial`.
     pub(crate) fn abandon(&mut self) {
         if let Some(w) = self.writer.take() {

@@ -702,6 +702,7 @@ impl YansWifiPhy {
         let width_hz = (f64::from(tx.rate_width_mhz()) * 1e6).min(self.interference.channel_width_hz());
         self.interference.noise_floor_over_w(width_hz)
     }
+
     /// The standard the PHY was configured for.
     pub fn standard(&self) -> WifiPhyStandard {
         self.standard

@@ -41,7 +41,7 @@ pub fn summary_xml(s: &Scenario, rec: &Recorder, net: &NetRecorder, facts: &RunF
     let (sim, drones, zsps, remotes) = (&s.sim, &s.drones, &s.zsps, &s.remotes);
     w.open("simulation", &[("scenario", facts.scenario), ("executedAt", facts.executed_at)]);
     w.open("duration", &[]);
-    w.leaf_plain("real", facts.real_seconds);
+    w.leaf_int("real", facts.real_seconds);
     // Seconds from the integer nanoseconds: the text `%g` gives for them (tested in models).
     w.leaf("virtual", &seconds_text(sim.now()));
     w.close("duration");
@@ -102,9 +102,9 @@ fn world(w: &mut XmlWriter, sim: &Simulation) {
             let Ok(b) = sim.get::<Building>(b) else { continue };
             w.open("Building", &[("id", &i.to_string())]);
             w.leaf("Boundaries", &six_decimals(&b.bounds().to_array()));
-            w.leaf_plain("BuildingType", b.building_type() as u8);
-            w.leaf_plain("WallsType", b.walls() as u8);
-            w.leaf_plain("Floors", b.floors());
+            w.leaf_int("BuildingType", b.building_type() as u8);
+            w.leaf_int("WallsType", b.walls() as u8);
+            w.leaf_int("Floors", b.floors());
             let (rx, ry) = b.rooms();
             w.leaf("Rooms", &format!("[{rx},{ry}]"));
             w.close("Building");
@@ -166,7 +166,7 @@ fn peripherals(w: &mut XmlWriter, sim: &Simulation, drone: ObjectId) {
             w.leaf("RoITrigger", &s);
         }
         if let Ok(st) = sim.get::<StoragePeripheral>(p) {
-            w.leaf_plain("Capacity", st.capacity());
+            w.leaf_int("Capacity", st.capacity());
         }
         if let Ok(input) = sim.get::<InputPeripheral>(p) {
             w.leaf("DataRate", &format!("{:.6}", input.data_rate()));
@@ -205,7 +205,7 @@ fn wifi_layers(w: &mut XmlWriter, sim: &Simulation, dev: &WifiNetDevice, rssi: &
     let phy = dev.phy().and_then(|p| sim.get::<YansWifiPhy>(p).ok());
     w.open("phy", &[]);
     w.leaf("standard", phy.map_or("", |p| p.standard().standard().label()));
-    w.leaf_plain("frequency", phy.map_or(0, YansWifiPhy::frequency_mhz));
+    w.leaf_int("frequency", phy.map_or(0, YansWifiPhy::frequency_mhz));
     w.leaf_plain("address", iodsim_models::link::NetDevice::core(dev).address);
     let channel = phy.and_then(|p| p.channel()).and_then(|c| sim.get::<YansWifiChannel>(c).ok());
     let type_of = |m: Option<ObjectId>| m.and_then(|m| sim.type_of(m).ok()).map_or("", |t| t.name);
@@ -286,7 +286,7 @@ fn traffic(w: &mut XmlWriter, sim: &Simulation, node: ObjectId, net: &NetRecorde
     for (name, tx) in [("cumulativeDataTx", true), ("cumulativeDataRx", false)] {
         w.open(name, &[]);
         for kind in MessageType::ALL {
-            w.leaf_plain(kind.as_str(), bytes[usize::from(tx)][kind as usize]);
+            w.leaf_int(kind.as_str(), bytes[usize::from(tx)][kind as usize]);
         }
         w.close(name);
     }

@@ -109,19 +109,15 @@ impl XmlWriter {
 
     /// `<name>text</name>`, the text escaped.
     pub fn leaf(&mut self, name: &str, text: &str) {
-        self.open(name, &[]);
-        escape_into(&mut self.out, text);
-        self.inline = true;
-        self.close(name);
+        self.leaf_with(name, |out| escape_into(out, text));
     }
 
-    /// `<name>value</name>` for a value whose text has no markup characters (numbers,
-    /// addresses).
+    /// `<name>value</name>` for a value whose text has no markup characters (addresses; integers
+    /// go through [`XmlWriter::leaf_int`]).
     pub fn leaf_plain(&mut self, name: &str, value: impl Display) {
-        self.open(name, &[]);
-        let _ = write!(self.out, "{value}");
-        self.inline = true;
-        self.close(name);
+        self.leaf_with(name, |out| {
+            let _ = write!(out, "{value}");
+        });
     }
 
     /// `<name>v</name>` for an integer.
