@@ -115,7 +115,7 @@ pub use config::{Config, ConfigError, ConfigPath};
 pub use data_rate::DataRate;
 pub use object::{Handle, InitError, Object, ObjectError, ObjectId, ObjectStore, ObjectType};
 pub use registry::{registry, Facet, Registry, TypeBuilder, TypeInfo};
-pub use sim::{AttrError, EventId, ScheduleError, Simulation};
+pub use sim::{AttrError, EventId, ScheduleError, SchedulerKind, Simulation};
 pub use time::Time;
 pub use trace::{TracedCallback, TracedValue};
 

@@ -444,3 +444,26 @@ mod round_trips {
         }
     }
 }
+
+/// `SchedulerType` moves the pending events into the chosen structure, mid-run too; a name
+/// that is not a scheduler is refused with the list of those that are.
+#[test]
+fn scheduler_type_switches_the_queue_and_keeps_the_pending_events() {
+    let mut sim = Simulation::new();
+    let order = Rc::new(RefCell::new(Vec::new()));
+    for i in 0..20i64 {
+        let o = order.clone();
+        // Out of order, with ties: times 0..5 ms, each four times.
+        sim.schedule(Time::from_millis((i * 7) % 5), move |_| o.borrow_mut().push(i)).unwrap();
+    }
+    sim.set_global("SchedulerType", "ns3::HeapScheduler").unwrap();
+    sim.stop_at(Time::from_millis(2)).unwrap();
+    sim.run().unwrap();
+    sim.set_global("SchedulerType", "ns3::CalendarScheduler").unwrap();
+    sim.run().unwrap();
+    let mut expected: Vec<i64> = (0..20).collect();
+    expected.sort_by_key(|i| (i * 7) % 5);
+    assert_eq!(*order.borrow(), expected);
+    let e = sim.set_global("SchedulerType", "ns3::HeapSchedular").unwrap_err().to_string();
+    assert!(e.contains("ns3::HeapScheduler") && e.contains("ns3::LadderScheduler"), "{e}");
+}

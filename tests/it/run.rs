@@ -1,6 +1,7 @@
 //! Whole runs: the default mission writes a complete results folder, and the same scenario,
 //! seed and run give byte-identical results apart from wall-clock fields.
 
+use iodsim_core::SchedulerKind;
 use iodsim_scenarios::run::{run, RunOptions};
 use iodsim_scenarios::scenario::{build, jsonc, Options};
 use std::path::{Path, PathBuf};
@@ -13,7 +14,13 @@ fn default_mission() -> serde_json::Value {
 }
 
 fn run_into(dir: &Path) -> PathBuf {
+    run_with(dir, SchedulerKind::default())
+}
+
+/// The default mission with its events kept in order by a `kind` structure.
+fn run_with(dir: &Path, kind: SchedulerKind) -> PathBuf {
     let mut s = build(&default_mission(), Path::new("default.json"), Options::default()).unwrap();
+    s.sim.set_global("SchedulerType", kind.name()).unwrap();
     let options =
         RunOptions { results_dir: Some(dir.to_path_buf()), progress: false, ..RunOptions::default() };
     run(&mut s, &options).unwrap().results
@@ -35,22 +42,19 @@ fn without_wall_clock(xml: &str) -> String {
         .join("\n")
 }
 
-#[test]
-fn the_same_run_twice_gives_identical_results() {
-    let base = iodsim_tests::ScratchDir::new("run");
-    let a = run_into(&base.join("a"));
-    let b = run_into(&base.join("b"));
-    // Every file but the wall-clock ones (progress.log, and summary.xml's two fields below):
-    // the CSV files, the Wi-Fi captures and ASCII traces, the routing tables.
+/// Every file of two results folders is the same but the wall-clock ones (progress.log, and
+/// summary.xml's two fields): the CSV files, the Wi-Fi captures and ASCII traces, the routing
+/// tables.
+fn assert_same_results(a: &Path, b: &Path, what: &str) {
     let mut compared = 0;
-    for entry in std::fs::read_dir(&a).unwrap().flatten() {
+    for entry in std::fs::read_dir(a).unwrap().flatten() {
         let f = entry.file_name().to_string_lossy().into_owned();
         if f == "progress.log" || f == "summary.xml" {
             continue;
         }
         let (x, y) = (std::fs::read(a.join(&f)).unwrap(), std::fs::read(b.join(&f)).unwrap());
         assert!(!x.is_empty() || f == "scenario.log", "{f} has content");
-        assert_eq!(x, y, "{f} differs between identical runs");
+        assert_eq!(x, y, "{f} differs between {what}");
         compared += 1;
     }
     assert!(compared >= 10, "the Wi-Fi traces are among the files compared ({compared})");
@@ -58,14 +62,34 @@ fn the_same_run_twice_gives_identical_results() {
         std::fs::read_to_string(a.join("summary.xml")).unwrap(),
         std::fs::read_to_string(b.join("summary.xml")).unwrap(),
     );
-    assert_eq!(without_wall_clock(&x), without_wall_clock(&y));
+    assert_eq!(without_wall_clock(&x), without_wall_clock(&y), "summary.xml differs between {what}");
     assert!(x.contains("<Drones>") && x.contains("<typeID>ns3::InputPeripheral</typeID>"));
+}
+
+#[test]
+fn the_same_run_twice_gives_identical_results() {
+    let base = iodsim_tests::ScratchDir::new("run");
+    let a = run_into(&base.join("a"));
+    let b = run_into(&base.join("b"));
+    assert_same_results(&a, &b, "identical runs");
     let names: Vec<String> = std::fs::read_dir(&a)
         .unwrap()
         .flatten()
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .collect();
     assert!(!names.iter().any(|n| n.ends_with(".partial")), "no partial files left: {names:?}");
+}
+
+/// The scheduler is a matter of speed: every `SchedulerType` runs the events in the same order,
+/// so the results are the same files.
+#[test]
+fn every_scheduler_type_gives_the_same_results() {
+    let base = iodsim_tests::ScratchDir::new("schedulers");
+    let ladder = run_with(&base.join("ladder"), SchedulerKind::Ladder);
+    for kind in SchedulerKind::ALL.into_iter().skip(1) {
+        let other = run_with(&base.join(kind.name().trim_start_matches("ns3::")), kind);
+        assert_same_results(&ladder, &other, &format!("the ladder and {}", kind.name()));
+    }
 }
 
 #[test]

@@ -3,6 +3,7 @@
 
 use crate::attribute::{AttrInput, AttrKind, AttrValue, Unit, ValueError};
 use crate::registry::Registry;
+use crate::sim::SchedulerKind;
 use crate::suggest;
 use std::fmt;
 
@@ -35,15 +36,9 @@ pub fn global_infos() -> Vec<GlobalInfo> {
         },
         GlobalInfo {
             name: "SchedulerType",
-            help: "The scheduler implementation; iodsim has one (a ladder queue with FIFO ties) and accepts the ns-3 names for it.",
-            kind: AttrKind::Enum(&[
-                "ns3::MapScheduler",
-                "ns3::HeapScheduler",
-                "ns3::ListScheduler",
-                "ns3::CalendarScheduler",
-                "ns3::PriorityQueueScheduler",
-            ]),
-            default: "ns3::MapScheduler",
+            help: "The structure that keeps the pending events in order: every kind runs them in the same order, at different speeds. iodsim's default is its ladder queue; ns-3's map, heap, priority-queue, calendar and list schedulers are there too.",
+            kind: AttrKind::Enum(SchedulerKind::NAMES),
+            default: "ns3::LadderScheduler",
         },
         GlobalInfo {
             name: "SimulatorImplementationType",

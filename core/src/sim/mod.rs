@@ -7,7 +7,7 @@ mod globals;
 mod scheduler;
 
 pub use globals::{global_infos, GlobalError, GlobalInfo, GlobalValues};
-pub use scheduler::{Due, EventId, Scheduler};
+pub use scheduler::{Due, EventId, Scheduler, SchedulerKind};
 
 use crate::attribute::{AttrInput, AttrKind, AttrValue, ObjectFactory, SetCtx};
 use crate::object::{Defaults, Handle, InitError, Object, ObjectError, ObjectId, ObjectStore, ObjectType};
@@ -354,6 +354,9 @@ impl Simulation {
         }
         if let Ok(AttrValue::Uint(run)) = self.globals.get("RngRun") {
             self.rng.run = *run;
+        }
+        if let Ok(AttrValue::Enum(name)) = self.globals.get("SchedulerType") {
+            self.queue.set_kind(SchedulerKind::from_name(name).expect("the global's names are the kinds'"));
         }
         Ok(())
     }
