@@ -1,5 +1,6 @@
-// ns-3 side of iodsim's scheduler bench: the hold model (10,000 pending, 10 M events) and
-// 1,000,000 events scheduled up front (scheduling included), with the same LCG delays.
+// ns-3 side of the hold and up-front workloads of iodsim's event_queues bench: the hold model
+// (10,000 pending, 10 M events) and 1,000,000 events scheduled up front (scheduling included),
+// with the same LCG delays.
 //   g++ -O3 -std=c++17 -include cstring -include cstdint scheduler.cc -o scheduler -lns3-core
 //   ./scheduler ns3::MapScheduler   (or ns3::HeapScheduler, ns3::CalendarScheduler)
 #include "ns3/core-module.h"

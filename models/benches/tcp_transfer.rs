@@ -20,15 +20,13 @@
 //! `MaxBytes` 100000000 on node 0; optimised build, no tracing; wall clock and maximum RSS from
 //! `/usr/bin/time -v`, events from `Simulator::GetEventCount()`.
 
-use iodsim_core::{AttrValue, Simulation, Time};
-use iodsim_models::applications::{install_application, PacketSink};
-use iodsim_models::internet::{assign_addresses, install_internet_stack, TcpSocket};
-use iodsim_models::link::install_point_to_point;
-use iodsim_models::network::{InetSocketAddress, Packet};
-use iodsim_models::Node;
-use std::cell::Cell;
-use std::rc::Rc;
+use iodsim_core::Simulation;
+use iodsim_models::internet::TcpSocket;
 use std::time::Instant;
+
+mod common {
+    pub mod tcp_bulk;
+}
 
 fn env_or(name: &str, default: u64) -> u64 {
     std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
@@ -48,58 +46,14 @@ fn main() {
     let start = Instant::now();
 
     let mut sim = Simulation::new();
-    sim.set_default("ns3::TcpSocket::SegmentSize", segment).expect("SegmentSize");
-    let n = [Node::create(&mut sim).expect("node").id(), Node::create(&mut sim).expect("node").id()];
-    let (a, b, _) = install_point_to_point(
-        &mut sim,
-        n[0],
-        n[1],
-        &[("DataRate", "1Gbps".into())],
-        &[("Delay", "1ms".into())],
-    )
-    .expect("link");
-    for x in n {
-        install_internet_stack(&mut sim, x).expect("stack");
-    }
-    let addrs =
-        assign_addresses(&mut sim, &[a, b], "10.1.1.0".parse().expect("ip"), "/24".parse().expect("mask"))
-            .expect("addresses");
-    let sink = sim
-        .create_by_name(
-            "ns3::PacketSink",
-            &[("Local", "0.0.0.0:9".into()), ("Protocol", "ns3::TcpSocketFactory".into())],
-        )
-        .expect("sink");
-    install_application(&mut sim, n[1], sink).expect("install");
-    let remote = InetSocketAddress::new(addrs[1], 9).to_string();
-    let app = sim
-        .create_by_name(
-            "ns3::BulkSendApplication",
-            &[("Remote", remote.as_str().into()), ("MaxBytes", AttrValue::Uint(bytes).into())],
-        )
-        .expect("bulk send");
-    install_application(&mut sim, n[0], app).expect("install");
-    // When the last byte arrives.
-    let done = Rc::new(Cell::new((0u64, Time::ZERO)));
-    let d = done.clone();
-    sim.config()
-        .connect_without_context(
-            "/NodeList/1/ApplicationList/0/$ns3::PacketSink/Rx",
-            move |t, (p, _): &(Packet, InetSocketAddress)| {
-                let (total, _) = d.get();
-                d.set((total + p.len() as u64, t));
-            },
-        )
-        .expect("Rx trace");
+    let transfer = common::tcp_bulk::build(&mut sim, bytes, segment);
     let built = start.elapsed();
     sim.run().expect("run");
     let wall = start.elapsed();
 
-    let (received, last) = done.get();
-    assert_eq!(received, bytes, "every byte arrives");
-    assert_eq!(sim.get::<PacketSink>(sink).expect("sink").total_rx(), bytes);
+    let last = transfer.done(&sim, bytes);
     let sender = sim
-        .get::<iodsim_models::applications::BulkSendApplication>(app)
+        .get::<iodsim_models::applications::BulkSendApplication>(transfer.app)
         .expect("app")
         .socket()
         .expect("socket");
