@@ -6,6 +6,8 @@
 //!   [`enable_ascii_all`]), named `<prefix>-<node id>-<device index>.tr`.
 //! - [`routing`]: global routing, shortest paths over the built topology
 //!   ([`populate_routing_tables`]).
+//! - [`wifi_cell`]: one Wi-Fi cell under load (an AP, N stations sending UDP), the twin of
+//!   `docs/ns3-comparison/wifi_cell.cc`, for fidelity checks.
 //!
 //! Trace files are written under `<name>.partial` and renamed into place when completed: by
 //! [`close_traces`], or by the destroy event the first `enable_*` call registers, which
@@ -57,6 +59,7 @@ pub mod ascii;
 mod capture;
 pub mod pcap;
 pub mod routing;
+pub mod wifi_cell;
 mod writer;
 
 pub use ascii::{enable_ascii, enable_ascii_all, enable_wifi_ascii};

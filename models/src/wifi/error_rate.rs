@@ -23,8 +23,17 @@
 //!   probability P_d of hard-decision decoding at the free distance (and the next one for QAM)
 //!   weighted by the number of paths A_d, and success = (1 − P_u)^nbits.
 //!
-//! Both OFDM models hand DSSS and CCK modes to the DSSS functions, as ns-3 does. ns-3's default
-//! for YANS PHYs, `ns3::TableBasedErrorRateModel` (tables from link simulations), is not here.
+//! - **Table-based** ([`table_success_rate`], `ns3::TableBasedErrorRateModel`, ns-3's default
+//!   and ours): the packet error rate read off the link-level AWGN curves of
+//!   [`super::error_rate_tables`] for the mode's MCS (legacy OFDM rates mapped by modulation and
+//!   code rate: 6 Mb/s is MCS 0, 12 MCS 1, ... 54 MCS 6), at the SNR in dB rounded to 0.01 dB
+//!   and interpolated linearly between points; the 32-byte curve for chunks under
+//!   `SizeThreshold` (400) bytes, the 1458-byte one above; rescaled to the chunk's size as
+//!   PER = 1 − (1 − PER_ref)^(size / size_ref), and a PER under 1e-5 counts as 0. Modes without
+//!   a curve (9 Mb/s, HE MCS 10 and 11) go to the YANS model, as ns-3's fallback does.
+//!
+//! Every OFDM model hands DSSS and CCK modes to the DSSS functions, as ns-3 does. LDPC is not
+//! modelled: ns-3 uses it only when a device enables it, and every frame here is BCC-coded.
 //!
 //! All functions return a probability in [0, 1] for every SNR (negative or NaN SNR counts as 0),
 //! non-decreasing in SNR and non-increasing in `nbits`.
@@ -38,9 +47,11 @@
 //! assert!(low < 0.01 && high > 0.999);
 //! ```
 
+use super::error_rate_tables as tables;
 use super::mode::{CodeRate, ModulationClass, WifiMode};
+use iodsim_core::attribute::Unit;
 use iodsim_core::registry::TypeBuilder;
-use iodsim_core::{register_interface, register_type, Object, ObjectType};
+use iodsim_core::{register_interface, register_type, AttrKind, Object, ObjectType};
 use std::f64::consts::{FRAC_1_SQRT_2, PI, SQRT_2};
 use std::sync::OnceLock;
 
@@ -415,6 +426,78 @@ pub fn yans_success_rate(tx: &TxParams, snr: f64, nbits: u64) -> f64 {
     success_of(pu.min(1.0), nbits)
 }
 
+// ---------------------------------------------------------------------------------------------
+// Table-based
+
+/// The curve MCS of a mode (`None`: no curve; the fallback model answers).
+fn table_mcs(mode: WifiMode) -> Option<usize> {
+    let mcs = match mode.modulation_class() {
+        ModulationClass::Ofdm | ModulationClass::ErpOfdm => {
+            match (mode.constellation_size(), mode.code_rate()) {
+                (2, CodeRate::R1_2) => 0,
+                (4, CodeRate::R1_2) => 1,
+                (4, CodeRate::R3_4) => 2,
+                (16, CodeRate::R1_2) => 3,
+                (16, CodeRate::R3_4) => 4,
+                (64, CodeRate::R2_3) => 5,
+                (64, CodeRate::R3_4) => 6,
+                _ => return None, // BPSK 3/4 (9 Mb/s) has no curve
+            }
+        }
+        // HT MCS 8..31 are MCS 0..7 on more streams.
+        ModulationClass::Ht => usize::from(mode.mcs()? % 8),
+        ModulationClass::Vht | ModulationClass::He => usize::from(mode.mcs()?),
+        ModulationClass::Dsss | ModulationClass::HrDsss => return None,
+    };
+    (mcs < tables::BCC_32.len()).then_some(mcs)
+}
+
+/// The packet error rate of a curve at `snr_db` (rounded to 0.01 dB as ns-3 does): 1 below its
+/// first point, 0 beyond its last, linear in (dB, PER) between.
+fn curve_per(curve: &[tables::Point], snr_db: f64) -> f64 {
+    let x = (snr_db * 100.0 + 0.5).floor() / 100.0;
+    let (first, last) = (curve[0], curve[curve.len() - 1]);
+    if x < first.0 {
+        return 1.0;
+    }
+    if x > last.0 {
+        return 0.0;
+    }
+    let i = curve.partition_point(|p| p.0 < x);
+    let (x1, b) = curve[i];
+    if x1 == x || i == 0 {
+        return b;
+    }
+    let (x0, a) = curve[i - 1];
+    a + (x - x0) * (b - a) / (x1 - x0)
+}
+
+/// `ns3::TableBasedErrorRateModel`: the success rate of a chunk of `nbits` bits from the
+/// link-level curves; `size_threshold` picks the 32-byte or 1458-byte curve (bytes).
+pub fn table_success_rate(tx: &TxParams, snr: f64, nbits: u64, size_threshold: u64) -> f64 {
+    if let Some(s) = dsss_success_rate(tx.mode, snr, nbits) {
+        return s;
+    }
+    let Some(mcs) = table_mcs(tx.mode) else {
+        return yans_success_rate(tx, snr, nbits);
+    };
+    let snr = sanitize(snr);
+    if snr <= 0.0 {
+        return 0.0;
+    }
+    let size = (nbits / 8).max(1);
+    let (curve, reference) =
+        if size < size_threshold { (tables::BCC_32[mcs], 32) } else { (tables::BCC_1458[mcs], 1458) };
+    let mut per = curve_per(curve, 10.0 * snr.log10());
+    if size != reference {
+        per = 1.0 - (1.0 - per).powf(size as f64 / reference as f64);
+    }
+    if per < 1e-5 {
+        per = 0.0;
+    }
+    1.0 - per
+}
+
 /// The linear SNR at which `success(snr)` first reaches `target` (bisection over 1e-4..1e6 in
 /// the log domain, to 1e-9 relative); IdealWifiManager's thresholds are
 /// `snr_for_success(|s| model(tx, s, 1), 1.0 - ber)`. `None` if never reached by 1e6 (60 dB).
@@ -496,6 +579,46 @@ impl ObjectType for YansErrorRateModel {
     }
 }
 register_type!(YansErrorRateModel);
+
+/// `ns3::TableBasedErrorRateModel` ([`table_success_rate`]); the fallback for modes without a
+/// curve is the YANS model (ns-3's default `FallbackErrorRateModel`).
+#[derive(Debug)]
+pub struct TableBasedErrorRateModel {
+    size_threshold: u64,
+}
+
+impl Default for TableBasedErrorRateModel {
+    fn default() -> Self {
+        TableBasedErrorRateModel { size_threshold: 400 }
+    }
+}
+
+impl Object for TableBasedErrorRateModel {}
+
+impl ErrorRateModel for TableBasedErrorRateModel {
+    fn chunk_success_rate(&self, tx: &TxParams, snr: f64, nbits: u64) -> f64 {
+        table_success_rate(tx, snr, nbits, self.size_threshold)
+    }
+}
+
+impl ObjectType for TableBasedErrorRateModel {
+    const NAME: &'static str = "ns3::TableBasedErrorRateModel";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("Packet error rates from link-level AWGN simulations of 802.11 (ns-3's default); modes without a curve use the YANS model, DSSS modes the DSSS model.")
+            .group("Wifi")
+            .parent::<dyn ErrorRateModel>()
+            .implements::<dyn ErrorRateModel>(|m| m, |m| m)
+            .attr(
+                "SizeThreshold",
+                "Chunks smaller than this use the 32-byte curves, the others the 1458-byte ones.",
+                AttrKind::uint(Unit::Byte),
+                400u64,
+                |m| m.size_threshold,
+                |m, v| m.size_threshold = v,
+            )
+    }
+}
+register_type!(TableBasedErrorRateModel);
 
 #[cfg(test)]
 mod tests {
@@ -632,15 +755,74 @@ mod tests {
     fn registered_models_answer_through_the_interface() {
         let mut sim = iodsim_core::Simulation::new();
         let tx = TxParams::new(mode("HtMcs3"));
-        for name in ["ns3::NistErrorRateModel", "ns3::YansErrorRateModel"] {
+        for name in ["ns3::NistErrorRateModel", "ns3::YansErrorRateModel", "ns3::TableBasedErrorRateModel"] {
             let id = sim.create_by_name(name, &[]).unwrap();
             let m = sim.get_as::<dyn ErrorRateModel>(id).unwrap();
             let want = if name.contains("Nist") {
                 nist_success_rate(&tx, 20.0, 100)
-            } else {
+            } else if name.contains("Yans") {
                 yans_success_rate(&tx, 20.0, 100)
+            } else {
+                table_success_rate(&tx, 20.0, 100, 400)
             };
             assert_eq!(m.chunk_success_rate(&tx, 20.0, 100), want);
+        }
+    }
+
+    #[test]
+    fn every_curve_falls_from_one_to_zero_with_rising_snr() {
+        for (name, curves) in [
+            ("BCC 32", &tables::BCC_32[..]),
+            ("BCC 1458", &tables::BCC_1458[..]),
+            ("LDPC", &tables::LDPC_1458[..]),
+        ] {
+            for (mcs, c) in curves.iter().enumerate() {
+                assert_eq!((c[0].1, c[c.len() - 1].1), (1.0, 0.0), "{name} MCS {mcs}");
+                assert!(c.windows(2).all(|w| w[0].0 < w[1].0 && w[0].1 >= w[1].1), "{name} MCS {mcs}");
+            }
+        }
+    }
+
+    /// Points of the curves, interpolation between them, the size rescaling and the floor.
+    #[test]
+    fn table_rates_read_the_curves_as_ns3_does() {
+        let per = |m: &str, snr_db: f64, bytes: u64| {
+            1.0 - table_success_rate(&TxParams::new(mode(m)), db(snr_db), bytes * 8, 400)
+        };
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        // BCC, 32 bytes, MCS 0 (OFDM 6 Mb/s): a point, then halfway between two.
+        assert!(close(per("OfdmRate6Mbps", -1.0, 32), 0.3083));
+        assert!(close(per("OfdmRate6Mbps", -0.75, 32), (0.3083 + 0.1254) / 2.0));
+        // Beyond the ends.
+        assert_eq!(per("OfdmRate6Mbps", -4.0, 32), 1.0);
+        assert_eq!(per("OfdmRate6Mbps", 3.0, 32), 0.0);
+        // 54 Mb/s is MCS 6 and HT MCS 14 is MCS 6 on two streams: the same curve.
+        assert_eq!(per("OfdmRate54Mbps", 17.0, 1000), per("HtMcs6", 17.0, 1000));
+        assert_eq!(per("HtMcs14", 17.0, 1000), per("HtMcs6", 17.0, 1000));
+        // 1000 bytes read the 1458-byte curve, rescaled: 1 - (1 - p)^(1000/1458).
+        let p1458 = per("OfdmRate54Mbps", 17.0, 1458);
+        assert!(close(per("OfdmRate54Mbps", 17.0, 1000), 1.0 - (1.0 - p1458).powf(1000.0 / 1458.0)));
+        // A PER under 1e-5 is none: 1 byte at 2.0 dB of MCS 0 is 1-(1-9e-5)^(1/32) = 2.8e-6.
+        assert_eq!(per("OfdmRate6Mbps", 2.0, 1), 0.0);
+        // 9 Mb/s and HE MCS 11 have no curve: the YANS model answers.
+        let tx9 = TxParams::new(mode("OfdmRate9Mbps"));
+        assert_eq!(table_success_rate(&tx9, 5.0, 8000, 400), yans_success_rate(&tx9, 5.0, 8000));
+        let he11 = TxParams::new(mode("HeMcs11"));
+        assert_eq!(table_success_rate(&he11, 900.0, 8000, 400), yans_success_rate(&he11, 900.0, 8000));
+    }
+
+    /// IdealWifiManager's thresholds with the table model (BER 1e-6 on one bit, i.e. the
+    /// 1-byte PER under its 1e-5 floor): 0.005 dB below the 0.01 dB grid point where the
+    /// 32-byte curve, rescaled to one byte, drops under 1e-5. Expected values worked out from
+    /// ns-3's rules by hand (not read from ns-3): MCS 0 to 9.
+    #[test]
+    fn table_thresholds_at_ber_1e6_are_ns3s() {
+        let expected = [1.465, 4.475, 6.985, 10.375, 13.465, 17.865, 19.125, 20.775, 24.525, 25.905];
+        for (mcs, want) in expected.into_iter().enumerate() {
+            let tx = TxParams::new(mode(&format!("VhtMcs{mcs}")));
+            let snr = snr_for_success(|s| table_success_rate(&tx, s, 1, 400), 1.0 - 1e-6).unwrap();
+            let got = 10.0 * snr.log10();
+            assert!((got - want).abs() < 1e-6, "VhtMcs{mcs}: {got} dB, ns-3 {want} dB");
         }
     }
 

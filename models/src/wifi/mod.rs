@@ -14,6 +14,7 @@
 pub mod channel;
 pub mod device;
 pub mod error_rate;
+pub mod error_rate_tables;
 pub mod frame;
 pub mod interference;
 pub mod mac;
@@ -35,8 +36,8 @@ pub use channel::{
 };
 pub use device::{install_wifi, WifiConfig, WifiInstallError, WifiNetDevice};
 pub use error_rate::{
-    nist_success_rate, snr_for_success, yans_success_rate, ErrorRateModel, NistErrorRateModel, TxParams,
-    YansErrorRateModel,
+    nist_success_rate, snr_for_success, table_success_rate, yans_success_rate, ErrorRateModel,
+    NistErrorRateModel, TableBasedErrorRateModel, TxParams, YansErrorRateModel,
 };
 pub use frame::{
     fcs_of, mgmt_body_text, psdu_text, psdu_text_into, radiotap_header, FrameKind, MgmtBody, RadiotapInfo,
