@@ -2,13 +2,15 @@
 // bench): N stations and one access point all start at t = 0 (paper_s1's Wi-Fi settings:
 // 802.11n at 2.4 GHz, ConstantRateWifiManager at DsssRate1Mbps, Friis loss, default MAC
 // attributes, passive scanning); prints when the last station associated, how many stations
-// did, and how many association requests and responses were sent. (ns-3.37 aborts in some runs
+// did, how many association requests and responses were sent, and how many requests the AP
+// received. (ns-3.37 aborts in some runs
 // with many stations, "No BSSID set for the link on which the (Re)Association Request is to be
 // sent": an association request timer that fires after the station went back to scanning; such
 // runs are left out.)
 //   g++ -O2 -std=c++17 -DNS3_LOG_ENABLE wifi_assoc.cc -o wifi_assoc -I/usr/include -lns3-wifi -lns3-mobility -lns3-propagation -lns3-network -lns3-core
 //   ./wifi_assoc --n=30 --run=1
-// Options: --n stations, --distance (m, a circle around the AP), --run (RngRun), --stop (s).
+// Options: --n stations, --distance (m, a circle around the AP), --run (RngRun), --stop (s),
+// --verbose (print every management and data frame sent).
 #include "ns3/core-module.h"
 #include "ns3/mobility-module.h"
 #include "ns3/network-module.h"
@@ -26,11 +28,20 @@ static uint32_t g_responses = 0;
 static uint32_t g_associated = 0;
 static double g_last = 0.0;
 
+static bool g_verbose = false;
+
 static void
-SnifferTx(Ptr<const Packet> p, uint16_t, WifiTxVector, MpduInfo, uint16_t)
+SnifferTx(std::string context, Ptr<const Packet> p, uint16_t, WifiTxVector, MpduInfo, uint16_t)
 {
     WifiMacHeader h;
     p->PeekHeader(h);
+    if (g_verbose && (h.IsMgt() || h.IsData()))
+    {
+        auto a = context.find("/NodeList/") + 10;
+        std::cout << Simulator::Now().As(Time::MS) << " node "
+                  << context.substr(a, context.find('/', a) - a) << " " << h.GetTypeString()
+                  << " retry " << h.IsRetry() << "\n";
+    }
     if (h.IsAssocReq())
     {
         g_requests++;
@@ -45,6 +56,20 @@ static std::set<std::string> g_stations;
 
 // The first association of each station counts (a station that loses its AP and associates
 // again is counted once, at its first).
+static uint32_t g_requests_received = 0;
+
+// An association request the AP's PHY received correctly.
+static void
+ApRx(Ptr<const Packet> p, uint16_t, WifiTxVector, MpduInfo, SignalNoiseDbm, uint16_t)
+{
+    WifiMacHeader h;
+    p->PeekHeader(h);
+    if (h.IsAssocReq())
+    {
+        g_requests_received++;
+    }
+}
+
 static void
 Associated(std::string context, Mac48Address)
 {
@@ -68,6 +93,7 @@ main(int argc, char* argv[])
     cmd.AddValue("distance", "distance of the stations from the AP (m)", distance);
     cmd.AddValue("run", "RngRun", run);
     cmd.AddValue("stop", "end of the run (s)", stop);
+    cmd.AddValue("verbose", "print every management and data frame sent", g_verbose);
     cmd.Parse(argc, argv);
     RngSeedManager::SetRun(run);
 
@@ -106,16 +132,20 @@ main(int argc, char* argv[])
     mac.SetType("ns3::ApWifiMac", "Ssid", SsidValue(ssid));
     wifi.Install(phy, mac, ap);
 
-    Config::ConnectWithoutContext("/NodeList/*/DeviceList/*/$ns3::WifiNetDevice/Phy/MonitorSnifferTx",
+    Config::Connect("/NodeList/*/DeviceList/*/$ns3::WifiNetDevice/Phy/MonitorSnifferTx",
                                   MakeCallback(&SnifferTx));
     Config::Connect("/NodeList/*/DeviceList/*/$ns3::WifiNetDevice/Mac/$ns3::StaWifiMac/Assoc",
         MakeCallback(&Associated));
+    Config::ConnectWithoutContext(
+        "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/Phy/MonitorSnifferRx",
+        MakeCallback(&ApRx));
     Simulator::Stop(Seconds(stop));
     Simulator::Run();
     std::cout << "associated " << g_associated << "\n";
     std::cout << "last_associated_s " << g_last << "\n";
     std::cout << "assoc_requests " << g_requests << "\n";
     std::cout << "assoc_responses " << g_responses << "\n";
+    std::cout << "requests_received " << g_requests_received << "\n";
     Simulator::Destroy();
     return 0;
 }

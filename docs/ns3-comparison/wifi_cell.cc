@@ -11,7 +11,9 @@
 // --width (MHz, 0: the standard's default), --manager constant|ideal|minstrel, --mode (data mode
 // of constant), --n stations, --distance (m, stations on a circle of that radius around the AP),
 // --rate (offered bit/s per station), --size (UDP payload bytes), --rts (RtsCtsThreshold),
-// --loss friis|logdistance, --start/--stop (s, the measuring window), --run (RngRun).
+// --loss friis|logdistance, --frequency (Hz, of the Friis model; 0: the band's first channel),
+// --start/--stop (s, the measuring window), --maxdelay (ms, the MAC queues' MaxDelay),
+// --run (RngRun).
 // Aggregation (A-MPDU, A-MSDU) is switched off: iodsim does not model it.
 #include "ns3/applications-module.h"
 #include "ns3/core-module.h"
@@ -101,12 +103,15 @@ main(int argc, char* argv[])
     uint32_t size = 1000;
     uint32_t rts = 65535;
     uint32_t run = 1;
+    double frequency = 0;
+    double maxDelayMs = 500;
     CommandLine cmd(__FILE__);
     cmd.AddValue("standard", "802.11 standard", standard);
     cmd.AddValue("width", "channel width (MHz), 0 for the default", width);
     cmd.AddValue("manager", "constant, ideal or minstrel", manager);
     cmd.AddValue("mode", "data mode of the constant-rate manager", mode);
     cmd.AddValue("loss", "friis or logdistance", loss);
+    cmd.AddValue("frequency", "Friis frequency (Hz), 0 for the band's first channel", frequency);
     cmd.AddValue("n", "stations", n);
     cmd.AddValue("distance", "distance of the stations from the AP (m)", distance);
     cmd.AddValue("rate", "offered load per station (bit/s)", rate);
@@ -115,9 +120,11 @@ main(int argc, char* argv[])
     cmd.AddValue("start", "start of the measuring window (s)", g_start);
     cmd.AddValue("stop", "end of the measuring window (s)", g_stop);
     cmd.AddValue("run", "RngRun", run);
+    cmd.AddValue("maxdelay", "MaxDelay of the Wi-Fi MAC queues (ms)", maxDelayMs);
     cmd.Parse(argc, argv);
     RngSeedManager::SetRun(run);
     Config::SetDefault("ns3::WifiRemoteStationManager::RtsCtsThreshold", UintegerValue(rts));
+    Config::SetDefault("ns3::WifiMacQueue::MaxDelay", TimeValue(MilliSeconds(maxDelayMs)));
 
     NodeContainer ap(1);
     NodeContainer stas(n);
@@ -150,7 +157,10 @@ main(int argc, char* argv[])
     channel.SetPropagationDelay("ns3::ConstantSpeedPropagationDelayModel");
     bool band24 = standard == "80211b" || standard == "80211g" || standard == "80211n-2.4" ||
                   standard == "80211ax-2.4";
-    double frequency = band24 ? 2.412e9 : 5.18e9;
+    if (frequency == 0)
+    {
+        frequency = band24 ? 2.412e9 : 5.18e9;
+    }
     if (loss == "friis")
     {
         channel.AddPropagationLoss("ns3::FriisPropagationLossModel",

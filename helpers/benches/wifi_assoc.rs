@@ -1,7 +1,8 @@
 //! The association storm (`iodsim_helpers::wifi_cell::AssociationStorm`) with the options and
 //! printout of its ns-3 twin `docs/ns3-comparison/wifi_assoc.cc`:
 //! `cargo bench -p iodsim-helpers --bench wifi_assoc -- --n=30 --run=1`. Options: --n, --distance,
-//! --stop, --run; `--runs=K` runs 1..=K and prints one line per run.
+//! --stop, --run; `--runs=K` runs 1..=K and prints one line per run; `--verbose=1` prints every
+//! association request and response sent (time, node, kind, retry bit).
 
 use iodsim_helpers::wifi_cell::AssociationStorm;
 use std::collections::BTreeMap;
@@ -21,8 +22,27 @@ fn main() {
     };
     let first = num("run", 1.0) as u64;
     let runs = num("runs", 1.0) as u64;
+    let verbose = num("verbose", 0.0) > 0.0;
     for run in first..first + runs {
-        let report = storm.run(run).expect("the storm builds");
+        let mut sim = iodsim_core::Simulation::with_seed(1, run);
+        let counts = storm.build(&mut sim).expect("the storm builds");
+        if verbose {
+            sim.config()
+                .connect(
+                    "/NodeList/*/DeviceList/*/$ns3::WifiNetDevice/Phy/MonitorSnifferTx",
+                    |path: &str, t: iodsim_core::Time, m: &iodsim_models::wifi::MonitorInfo| {
+                        if let Ok(h) = m.packet.peek_header::<iodsim_models::wifi::WifiMacHeader>() {
+                            let node = path.split('/').nth(2).unwrap_or("?");
+                            if h.kind.is_management() || h.kind.is_data() {
+                                println!("{t} node {node} {:?} retry {}", h.kind, h.retry);
+                            }
+                        }
+                    },
+                )
+                .expect("connect");
+        }
+        sim.run().expect("run");
+        let report = counts.borrow().0.clone();
         if runs == 1 {
             print!("{report}");
         } else {

@@ -3,7 +3,7 @@
 //! `cargo bench -p iodsim-helpers --bench wifi_cell -- --standard=80211b --n=10`.
 //! Options: --standard 80211a|80211b|80211g|80211n-2.4|80211n-5|80211ac|80211ax-5|80211ax-2.4,
 //! --width, --manager constant|ideal|minstrel, --mode, --n, --distance, --rate, --size, --rts,
-//! --loss friis|logdistance, --start, --stop, --run; `--runs=K` repeats runs 1..=K and prints the
+//! --loss friis|logdistance, --frequency, --maxdelay, --start, --stop, --run; `--runs=K` repeats runs 1..=K and prints the
 //! mean of each figure.
 
 use iodsim_core::Simulation;
@@ -46,6 +46,8 @@ fn main() {
     cell.payload = num("size", 1000.0) as usize;
     cell.rts_threshold = num("rts", 65535.0) as u32;
     cell.loss = if get("loss") == Some("friis") { Loss::Friis } else { Loss::LogDistance };
+    cell.frequency_hz = num("frequency", 0.0);
+    cell.max_queue_delay_ms = num("maxdelay", 500.0);
     cell.start_s = num("start", 2.0);
     cell.stop_s = num("stop", 6.0);
     let first = num("run", 1.0) as u64;

@@ -6,6 +6,7 @@
 //!   [`enable_ascii_all`]), named `<prefix>-<node id>-<device index>.tr`.
 //! - [`routing`]: global routing, shortest paths over the built topology
 //!   ([`populate_routing_tables`]).
+//! - [`bianchi`]: Bianchi's analytical model of the saturated DCF.
 //! - [`wifi_cell`]: one Wi-Fi cell under load (an AP, N stations sending UDP), the twin of
 //!   `docs/ns3-comparison/wifi_cell.cc`, for fidelity checks.
 //!
@@ -56,6 +57,7 @@
 #![warn(missing_docs)]
 
 pub mod ascii;
+pub mod bianchi;
 mod capture;
 pub mod pcap;
 pub mod routing;

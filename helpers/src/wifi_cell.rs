@@ -27,9 +27,9 @@ use iodsim_core::attribute::{AttrValue, Vector};
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::internet::{assign_addresses, install_internet_stack, Datagram, UdpSocket};
 use iodsim_models::mobility::MobilityModel;
-use iodsim_models::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
+use iodsim_models::network::{InetSocketAddress, Ipv4Address, Mac48Address, Packet, PacketUids};
 use iodsim_models::wifi::{
-    install_wifi, MonitorInfo, WifiConfig, WifiInstallError, WifiMacHeader, WifiMode, WifiPhyBand,
+    install_wifi, FrameKind, MonitorInfo, WifiConfig, WifiInstallError, WifiMacHeader, WifiMode, WifiPhyBand,
     WifiPhyStandard, YansWifiChannel,
 };
 use iodsim_models::Node;
@@ -54,8 +54,8 @@ pub enum RateControl {
 pub enum Loss {
     /// `ns3::LogDistancePropagationLossModel` with its defaults (`YansWifiChannelHelper::Default`).
     LogDistance,
-    /// `ns3::FriisPropagationLossModel` at the centre of the band's first channel (2412 or 5180
-    /// MHz).
+    /// `ns3::FriisPropagationLossModel` at [`WifiCell::frequency_hz`] (by default the centre of
+    /// the band's first channel: 2412 or 5180 MHz).
     Friis,
 }
 
@@ -80,6 +80,10 @@ pub struct WifiCell {
     pub rts_threshold: u32,
     /// Propagation loss (`--loss`).
     pub loss: Loss,
+    /// The Friis model's frequency in Hz, 0 for the band's first channel (`--frequency`).
+    pub frequency_hz: f64,
+    /// `MaxQueueDelay` of every MAC, in milliseconds (`--maxdelay`).
+    pub max_queue_delay_ms: f64,
     /// The measuring window in seconds (`--start`, `--stop`); traffic stops at its end.
     pub start_s: f64,
     /// End of the window.
@@ -106,6 +110,8 @@ impl WifiCell {
             payload: 1000,
             rts_threshold: 65535,
             loss: Loss::LogDistance,
+            frequency_hz: 0.0,
+            max_queue_delay_ms: 500.0,
             start_s: 2.0,
             stop_s: 6.0,
         }
@@ -161,7 +167,8 @@ impl WifiCell {
         Ok(match self.loss {
             Loss::LogDistance => YansWifiChannel::create_default(sim)?,
             Loss::Friis => {
-                let hz = if self.standard.band() == WifiPhyBand::Band2_4GHz { 2.412e9 } else { 5.18e9 };
+                let band = if self.standard.band() == WifiPhyBand::Band2_4GHz { 2.412e9 } else { 5.18e9 };
+                let hz = if self.frequency_hz > 0.0 { self.frequency_hz } else { band };
                 let loss =
                     sim.create_by_name("ns3::FriisPropagationLossModel", &[("Frequency", hz.into())])?;
                 let delay = sim.create_by_name("ns3::ConstantSpeedPropagationDelayModel", &[])?;
@@ -171,7 +178,8 @@ impl WifiCell {
     }
 
     fn config(&self, mac: &str) -> WifiConfig {
-        let mut cfg = WifiConfig::new(self.standard, mac);
+        let delay = Time::from_secs_f64(self.max_queue_delay_ms / 1e3);
+        let mut cfg = WifiConfig::new(self.standard, mac).mac_attr("MaxQueueDelay", AttrValue::Time(delay));
         if self.width_mhz != 0 {
             let settings = format!("{{0, {}, {}, 0}}", self.width_mhz, band_name(self.standard.band()));
             cfg = cfg.phy_attr("ChannelSettings", settings.as_str());
@@ -373,6 +381,8 @@ pub struct StormReport {
     pub assoc_requests: u64,
     /// Association responses the AP sent.
     pub assoc_responses: u64,
+    /// Association requests the AP received.
+    pub requests_received: u64,
 }
 
 impl fmt::Display for StormReport {
@@ -380,7 +390,8 @@ impl fmt::Display for StormReport {
         writeln!(f, "associated {}", self.associated)?;
         writeln!(f, "last_associated_s {}", self.last_associated_s)?;
         writeln!(f, "assoc_requests {}", self.assoc_requests)?;
-        writeln!(f, "assoc_responses {}", self.assoc_responses)
+        writeln!(f, "assoc_responses {}", self.assoc_responses)?;
+        writeln!(f, "requests_received {}", self.requests_received)
     }
 }
 
@@ -388,40 +399,56 @@ impl AssociationStorm {
     /// Runs the storm with RngRun `run` (seed 1).
     pub fn run(&self, run: u64) -> Result<StormReport, WifiInstallError> {
         let mut sim = Simulation::with_seed(1, run);
-        let ap = node_at(&mut sim, Vector::new(0.0, 0.0, 0.0))?;
+        let report = self.build(&mut sim)?;
+        sim.run().map_err(|e| WifiInstallError::Phy(e.to_string()))?;
+        let out = report.borrow().0.clone();
+        Ok(out)
+    }
+
+    /// Builds the storm in `sim` (empty, at time zero), stopping at `stop_s`; the report fills
+    /// in as it runs.
+    pub fn build(&self, sim: &mut Simulation) -> Result<StormCounts, WifiInstallError> {
+        let ap = node_at(sim, Vector::new(0.0, 0.0, 0.0))?;
         let stations: Vec<ObjectId> = (0..self.stations)
             .map(|i| {
                 let a = i as f64 * std::f64::consts::TAU / self.stations as f64;
-                node_at(&mut sim, Vector::new(self.distance_m * a.cos(), self.distance_m * a.sin(), 0.0))
+                node_at(sim, Vector::new(self.distance_m * a.cos(), self.distance_m * a.sin(), 0.0))
             })
             .collect::<Result<_, _>>()?;
         let standard: WifiPhyStandard = "802.11n-2.4GHz".parse().expect("a standard");
         let mut cell = WifiCell::new(standard);
         cell.loss = Loss::Friis;
         cell.rate_control = RateControl::Constant("DsssRate1Mbps".into());
-        let channel = cell.channel(&mut sim)?;
+        let channel = cell.channel(sim)?;
         let ssid = AttrValue::String("storm".into());
         let cfg = |mac: &str| cell.config(mac).mac_attr("Ssid", ssid.clone());
-        install_wifi(&mut sim, &stations, channel, &cfg("ns3::StaWifiMac"))?;
-        install_wifi(&mut sim, &[ap], channel, &cfg("ns3::ApWifiMac"))?;
-        let report = Rc::new(RefCell::new((StormReport::default(), std::collections::BTreeSet::new())));
+        install_wifi(sim, &stations, channel, &cfg("ns3::StaWifiMac"))?;
+        install_wifi(sim, &[ap], channel, &cfg("ns3::ApWifiMac"))?;
+        let report: StormCounts =
+            Rc::new(RefCell::new((StormReport::default(), std::collections::BTreeSet::new())));
         let r = report.clone();
         let sent = move |_: Time, m: &MonitorInfo| {
             let kind = m.packet.peek_header::<WifiMacHeader>().map(|h| h.kind);
             let mut r = r.borrow_mut();
             match kind {
-                Ok(iodsim_models::wifi::FrameKind::AssocRequest) => r.0.assoc_requests += 1,
-                Ok(iodsim_models::wifi::FrameKind::AssocResponse) => r.0.assoc_responses += 1,
+                Ok(FrameKind::AssocRequest) => r.0.assoc_requests += 1,
+                Ok(FrameKind::AssocResponse) => r.0.assoc_responses += 1,
                 _ => {}
             }
         };
         let r = report.clone();
-        let associated = move |path: &str, t: Time, _: &iodsim_models::network::Mac48Address| {
+        let associated = move |path: &str, t: Time, _: &Mac48Address| {
             let node = path.split("/DeviceList").next().unwrap_or(path).to_string();
             let mut r = r.borrow_mut();
             if r.1.insert(node) {
                 r.0.associated += 1;
                 r.0.last_associated_s = t.as_secs_f64();
+            }
+        };
+        let r = report.clone();
+        let received = move |_: Time, m: &MonitorInfo| {
+            if m.packet.peek_header::<WifiMacHeader>().is_ok_and(|h| h.kind == FrameKind::AssocRequest) {
+                r.borrow_mut().0.requests_received += 1;
             }
         };
         let error = |e: iodsim_core::config::ConfigError| WifiInstallError::Phy(e.to_string());
@@ -432,12 +459,15 @@ impl AssociationStorm {
                 sent,
             )
             .map_err(error)?;
+        let ap_rx = "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/Phy/MonitorSnifferRx";
+        config.connect_without_context(ap_rx, received).map_err(error)?;
         config
             .connect("/NodeList/*/DeviceList/*/$ns3::WifiNetDevice/Mac/$ns3::StaWifiMac/Assoc", associated)
             .map_err(error)?;
         sim.stop_at(Time::from_secs_f64(self.stop_s)).expect("in the future");
-        sim.run().map_err(|e| WifiInstallError::Phy(e.to_string()))?;
-        let out = report.borrow().0.clone();
-        Ok(out)
+        Ok(report)
     }
 }
+
+/// The storm's report as it fills in, with the stations counted so far.
+pub type StormCounts = Rc<RefCell<(StormReport, std::collections::BTreeSet<String>)>>;

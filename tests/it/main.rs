@@ -12,3 +12,4 @@ mod scenarios;
 mod tcp;
 mod tshark;
 mod wifi;
+mod wifi_fidelity;

@@ -274,7 +274,8 @@ fn install_one(
     let standard = cfg.standard;
     let manager = sim.create_by_name(&cfg.manager_type, &inputs(&cfg.manager_attributes))?;
     let detection = sim.create::<ThresholdPreambleDetectionModel>()?.id();
-    let error_model = sim.create_by_name("ns3::NistErrorRateModel", &[])?;
+    // ns-3's YansWifiPhyHelper default.
+    let error_model = sim.create_by_name("ns3::TableBasedErrorRateModel", &[])?;
     let phy = sim.create_with::<YansWifiPhy>(&inputs(&cfg.phy_attributes))?.id();
     let qos = matches!(standard.standard(), WifiStandard::N | WifiStandard::Ac | WifiStandard::Ax);
     let mut mac_attrs = inputs(&cfg.mac_attributes);
@@ -305,6 +306,7 @@ fn install_one(
     core.width_mhz = operating.width_mhz;
     core.gi_ns = gi;
     core.max_streams = streams;
+    core.phy = Some(phy);
     mac::wire(
         sim,
         mac,

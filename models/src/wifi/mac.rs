@@ -33,6 +33,7 @@
 //! Not modelled (said in docs/differences.md): A-MPDU/A-MSDU aggregation and block ACK, the
 //! other three EDCA categories, power save.
 
+use super::access::{AccessParams, Backoff, Medium};
 use super::frame::{capability, rate_octet, FrameKind, MgmtBody, WifiMacHeader, WifiMacTrailer};
 use super::manager::WifiRemoteStationManager;
 use super::mode::non_ht_modes;
@@ -96,11 +97,6 @@ enum Waiting {
 #[derive(Clone, Debug)]
 struct Exchange {
     mpdu: Mpdu,
-    /// Failures counted against `MaxSsrc` (unanswered RTS, unacknowledged short frames) and
-    /// against `MaxSlrc` (unacknowledged frames longer than `RtsCtsThreshold`), apart as in
-    /// IEEE 802.11-2020 10.23.2.12.
-    short_failures: u32,
-    long_failures: u32,
     /// The data frame itself has been sent: sending it again sets the Retry bit.
     data_sent: bool,
     waiting: Waiting,
@@ -109,19 +105,107 @@ struct Exchange {
 
 impl Exchange {
     fn new(mpdu: Mpdu, tx: TxVector) -> Exchange {
-        Exchange { mpdu, short_failures: 0, long_failures: 0, data_sent: false, waiting: Waiting::Access, tx }
+        Exchange { mpdu, data_sent: false, waiting: Waiting::Access, tx }
     }
+}
 
+/// An access function's retry counts (IEEE 802.11-2020 10.23.2.12: the station's short and
+/// long retry counts, one pair per access category as ns-3 keeps them): failures against
+/// `MaxSsrc` (unanswered RTS, unacknowledged short frames) and against `MaxSlrc`
+/// (unacknowledged frames longer than `RtsCtsThreshold`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct RetryCounts {
+    short: u32,
+    long: u32,
+}
+
+impl RetryCounts {
     /// Counts a failed attempt (`rts`: the RTS went unanswered; `long`: the frame is longer
-    /// than the RTS threshold); true when its retry limit is reached and the frame is dropped.
+    /// than the RTS threshold); true when the retry limit is reached and the frame is dropped
+    /// (its count restarts).
     fn count_failure(&mut self, rts: bool, long: bool, max_ssrc: u32, max_slrc: u32) -> bool {
-        if long && !rts {
-            self.long_failures += 1;
-            self.long_failures >= max_slrc
-        } else {
-            self.short_failures += 1;
-            self.short_failures >= max_ssrc
+        let (count, max) =
+            if long && !rts { (&mut self.long, max_slrc) } else { (&mut self.short, max_ssrc) };
+        *count += 1;
+        let drop = *count >= max;
+        if drop {
+            *count = 0;
         }
+        drop
+    }
+    /// A frame (long or not) was acknowledged, or an RTS answered (`long` false).
+    fn success(&mut self, long: bool) {
+        if long {
+            self.long = 0;
+        } else {
+            self.short = 0;
+        }
+    }
+}
+
+/// What an access function serves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum AccessCategory {
+    /// The DCF of a non-QoS MAC: every frame.
+    Dcf,
+    /// EDCA voice: management frames of a QoS MAC.
+    Vo,
+    /// EDCA best effort: data frames of a QoS MAC (TID 0; nothing here sets another).
+    Be,
+    /// An AP's beacons: AIFSN 1, no backoff.
+    Beacon,
+}
+
+impl AccessCategory {
+    /// ns-3's parameters (`WifiMac::ConfigureDcf`, IEEE 802.11-2020 Table 9-155) for a PHY
+    /// whose CW bounds are `timing`'s; `dsss`: a PHY with DSSS rates (longer TXOP limits).
+    fn params(self, timing: &MacTiming, dsss: bool) -> AccessParams {
+        let (cw_min, cw_max) = (timing.cw_min, timing.cw_max);
+        let none = Time::ZERO;
+        let (aifsn, cw_min, cw_max, txop_limit, edca) = match self {
+            AccessCategory::Dcf => (2, cw_min, cw_max, none, false),
+            AccessCategory::Vo => {
+                let limit = Time::from_micros(if dsss { 3264 } else { 2080 });
+                // (CWmin + 1) / 4 − 1 and (CWmin + 1) / 2 − 1: 3 and 7 for CWmin 15.
+                (2, (cw_min + 1) / 4 - 1, cw_min.div_ceil(2) - 1, limit, true)
+            }
+            AccessCategory::Be => (3, cw_min, cw_max, none, true),
+            AccessCategory::Beacon => (1, 0, 0, none, false),
+        };
+        AccessParams { aifsn, cw_min, cw_max, txop_limit, edca }
+    }
+}
+
+/// One access function (ns-3 `Txop` / `QosTxop`): its queue, the frame it is sending, its
+/// backoff.
+#[derive(Debug)]
+struct Txop {
+    ac: AccessCategory,
+    backoff: Backoff,
+    queue: VecDeque<Mpdu>,
+    /// The frame being sent (across its retries).
+    current: Option<Exchange>,
+    /// The remaining fragments of the MSDU being sent.
+    burst: VecDeque<Mpdu>,
+    /// When the TXOP in progress began.
+    txop_start: Option<Time>,
+    retries: RetryCounts,
+}
+
+impl Txop {
+    fn new(ac: AccessCategory, timing: &MacTiming, dsss: bool) -> Txop {
+        Txop {
+            ac,
+            backoff: Backoff::new(ac.params(timing, dsss)),
+            queue: VecDeque::new(),
+            current: None,
+            burst: VecDeque::new(),
+            txop_start: None,
+            retries: RetryCounts::default(),
+        }
+    }
+    fn has_frames(&self) -> bool {
+        self.current.is_some() || !self.queue.is_empty()
     }
 }
 
@@ -146,6 +230,11 @@ pub struct ApState {
     /// Associated stations and their AIDs, in association order.
     stations: Vec<(Mac48Address, u16)>,
     next_aid: u16,
+    /// Associated stations that did not ask for the short slot.
+    long_slot_stations: Vec<Mac48Address>,
+    /// Whether the BSS uses the short slot (ERP, supported, no long-slot station), as
+    /// advertised; the AP's own slot follows at its next beacon.
+    short_slot: bool,
 }
 
 impl Default for ApState {
@@ -157,6 +246,8 @@ impl Default for ApState {
             jitter: None,
             stations: Vec::new(),
             next_aid: 1,
+            long_slot_stations: Vec::new(),
+            short_slot: false,
         }
     }
 }
@@ -181,6 +272,8 @@ pub struct StaState {
     assoc_request_timeout: Time,
     max_missed_beacons: u32,
     link: StaLink,
+    /// The capability field of the AP chosen while scanning.
+    best_capability: u16,
     last_beacon: Time,
     beacon_interval: Time,
     timer: Option<EventId>,
@@ -202,6 +295,7 @@ impl Default for StaState {
             assoc_request_timeout: Time::from_millis(500),
             max_missed_beacons: 10,
             link: StaLink::Scanning(None),
+            best_capability: 0,
             last_beacon: Time::ZERO,
             beacon_interval: Time::from_micros(102_400),
             timer: None,
@@ -239,12 +333,10 @@ pub struct MacCore {
     timing: MacTiming,
     standard: Option<WifiPhyStandard>,
     started: bool,
-    // Queues.
-    mgmt: VecDeque<Mpdu>,
-    queue: VecDeque<Mpdu>,
-    current: Option<Exchange>,
-    /// The remaining fragments of the MSDU being sent.
-    burst: VecDeque<Mpdu>,
+    short_slot_time_supported: bool,
+    /// The access functions with their queues, in the order ns-3 grants them: the DCF, or
+    /// AC_VO then AC_BE (QoS), then an AP's beacon function.
+    txops: Vec<Txop>,
     sequence: u16,
     /// Per sender, the sequence and fragment number of the last frame received.
     last_seen: Vec<(Mac48Address, u16, u8)>,
@@ -252,15 +344,13 @@ pub struct MacCore {
     /// and the body so far.
     reassembly: Vec<(Mac48Address, u16, u8, Packet)>,
     // Channel access.
-    cw: u32,
-    slots: u32,
-    backoff_pending: bool,
-    /// The counter runs from this instant while the medium is idle.
-    anchor: Time,
-    medium_busy_until: Time,
-    nav_until: Time,
-    use_eifs: bool,
+    medium: Medium,
+    /// A busy period the PHY reported that starts after the access event due before it: it is
+    /// applied once that event has run (the access goes first, as in ns-3).
+    pending_busy: Option<(Time, Time)>,
     access_event: Option<EventId>,
+    /// The access function whose frame is on the air or awaits its response.
+    active: Option<usize>,
     timeout_event: Option<EventId>,
     // Traces.
     mac_tx: TracedCallback<Packet>,
@@ -293,21 +383,15 @@ impl MacCore {
             },
             standard: None,
             started: false,
-            mgmt: VecDeque::new(),
-            queue: VecDeque::new(),
-            current: None,
-            burst: VecDeque::new(),
+            short_slot_time_supported: true,
+            txops: Vec::new(),
             sequence: 0,
             last_seen: Vec::new(),
             reassembly: Vec::new(),
-            cw: 15,
-            slots: 0,
-            backoff_pending: false,
-            anchor: Time::MAX,
-            medium_busy_until: Time::ZERO,
-            nav_until: Time::ZERO,
-            use_eifs: false,
+            medium: Medium::new(Time::from_micros(9), Time::from_micros(16), Time::from_micros(60)),
+            pending_busy: None,
             access_event: None,
+            active: None,
             timeout_event: None,
             mac_tx: TracedCallback::default(),
             mac_tx_drop: TracedCallback::default(),
@@ -365,26 +449,7 @@ impl MacCore {
     }
     /// Frames waiting.
     pub fn queue_len(&self) -> usize {
-        self.queue.len() + self.mgmt.len()
-    }
-
-    fn aifsn(&self) -> u32 {
-        if self.qos_supported {
-            3
-        } else {
-            2
-        }
-    }
-
-    /// The interframe space before the counter runs: AIFS, or EIFS after an error.
-    fn ifs(&self, sim: &Simulation) -> Time {
-        let aifs = self.timing.aifs(self.aifsn());
-        if !self.use_eifs {
-            return aifs;
-        }
-        let ack = self.manager_core(sim).map(|m| m.vector(m.default_mode()));
-        let ack_time = ack.map_or(Time::ZERO, |tx| airtime(CONTROL_RESPONSE_BYTES, &tx, self.band()));
-        self.timing.sifs + ack_time + aifs
+        self.txops.iter().map(|t| t.queue.len()).sum()
     }
 
     /// The band the MAC's PHY works in (that of the standard it was wired with).
@@ -396,35 +461,76 @@ impl MacCore {
         self.manager.and_then(|m| sim.get_as::<dyn WifiRemoteStationManager>(m).ok()).map(|m| m.core())
     }
 
-    fn idle_from(&self) -> Time {
-        self.medium_busy_until.max(self.nav_until)
+    /// Whether the PHY is ERP (802.11g, and 802.11n/ax at 2.4 GHz): its slot can be short.
+    fn is_erp(&self) -> bool {
+        self.standard.is_some_and(|s| {
+            s.band() == WifiPhyBand::Band2_4GHz && !matches!(s.standard(), super::standard::WifiStandard::B)
+        })
     }
 
-    /// Draws the backoff counter in [0, CW]; it runs once the medium has been idle for `ifs`.
-    fn draw_backoff(&mut self, ifs: Time) {
-        let u = self.backoff.as_mut().map_or(0.0, RandomVariable::value);
-        self.slots = ((u * f64::from(self.cw + 1)) as u32).min(self.cw);
-        self.backoff_pending = true;
-        self.anchor = self.idle_from() + ifs;
+    /// The capability field of our management frames: ESS, and the short slot (an AP: when
+    /// its BSS uses it; a station: when it supports it, as ns-3's).
+    fn capability(&self) -> u16 {
+        let short = match &self.role {
+            Role::Ap(ap) => ap.short_slot,
+            _ => self.is_erp() && self.short_slot_time_supported,
+        };
+        capability::ESS | if short { capability::SHORT_SLOT } else { 0 }
     }
 
-    /// The medium turned busy at `now`: take the elapsed slots off the counter.
-    fn freeze(&mut self, now: Time) {
-        if now > self.anchor && self.slots > 0 {
-            let elapsed = ((now - self.anchor).as_nanos() / self.timing.slot.as_nanos().max(1)) as u32;
-            self.slots -= elapsed.min(self.slots);
+    /// A station takes the slot its AP advertises (ERP PHYs only; ns-3 `UpdateApInfo`).
+    fn follow_ap_slot(&mut self, capability: u16) {
+        if self.is_erp() {
+            self.set_slot(capability & capability::SHORT_SLOT != 0);
         }
-        self.anchor = Time::MAX;
+    }
+
+    /// Uses the 9 µs (short) or 20 µs slot from now on.
+    fn set_slot(&mut self, short: bool) {
+        let slot = Time::from_micros(if short { 9 } else { 20 });
+        self.timing.slot = slot;
+        self.medium.slot = slot;
+    }
+
+    /// The access function of data frames (the DCF, or AC_BE).
+    fn data_txop(&self) -> usize {
+        self.txops.iter().position(|t| matches!(t.ac, AccessCategory::Dcf | AccessCategory::Be)).unwrap_or(0)
+    }
+
+    /// The access function of management frames (the DCF, or AC_VO: IEEE 802.11-2020 10.2.3.2).
+    fn mgmt_txop(&self) -> usize {
+        self.txops.iter().position(|t| matches!(t.ac, AccessCategory::Dcf | AccessCategory::Vo)).unwrap_or(0)
+    }
+
+    /// Draws a new backoff for access function `t` from its window, counted from `now`.
+    fn draw_backoff(&mut self, t: usize, now: Time) {
+        let u = self.backoff.as_mut().map_or(0.0, RandomVariable::value);
+        let b = &mut self.txops[t].backoff;
+        let slots = ((u * f64::from(b.cw + 1)) as u32).min(b.cw);
+        b.start_now(slots, now);
+    }
+
+    /// Brings every function's backoff up to `at` (the medium turns busy, or a decision).
+    fn update_backoffs(&mut self, at: Time) {
+        let medium = self.medium;
+        for t in &mut self.txops {
+            medium.update_backoff(&mut t.backoff, at);
+        }
+    }
+
+    /// Applies a pending busy period once its start has passed.
+    fn settle(&mut self, now: Time) {
+        if let Some((from, until)) = self.pending_busy.filter(|(from, _)| *from < now) {
+            self.pending_busy = None;
+            self.update_backoffs(from);
+            self.medium.mark_busy(from, until);
+        }
     }
 
     fn next_sequence(&mut self) -> u16 {
         let s = self.sequence;
         self.sequence = (self.sequence + 1) & 0x0fff;
         s
-    }
-
-    fn has_work(&self) -> bool {
-        self.current.is_some() || !self.mgmt.is_empty() || !self.queue.is_empty()
     }
 }
 
@@ -454,6 +560,14 @@ fn describe_mac(t: TypeBuilder<dyn WifiMac>) -> TypeBuilder<dyn WifiMac> {
             false,
             |m| m.mac().qos_supported,
             |m, v| m.mac_mut().qos_supported = v,
+        )
+        .attr(
+            "ShortSlotTimeSupported",
+            "Use the 9 µs slot of ERP (802.11g, and 802.11n/ax at 2.4 GHz) when the BSS allows it.",
+            AttrKind::Bool,
+            true,
+            |m| m.mac().short_slot_time_supported,
+            |m, v| m.mac_mut().short_slot_time_supported = v,
         )
         .attr(
             "MaxQueueSize",
@@ -662,6 +776,12 @@ pub struct MacWiring {
 
 /// Connects a MAC to its PHY, manager and device, and the PHY to the MAC.
 pub fn wire(sim: &mut Simulation, mac: ObjectId, w: MacWiring) -> Result<(), iodsim_core::ObjectError> {
+    let timing = MacTiming::of(w.standard.standard(), w.standard.band());
+    // EIFS − DIFS: SIFS and an ACK at the PHY's lowest (default) rate.
+    let ack = sim.get_as::<dyn WifiRemoteStationManager>(w.manager).map(|m| {
+        let core = m.core();
+        airtime(CONTROL_RESPONSE_BYTES, &core.vector(core.default_mode()), w.standard.band())
+    })?;
     let m = sim.get_as_mut::<dyn WifiMac>(mac)?.mac_mut();
     m.phy = Some(w.phy);
     m.manager = Some(w.manager);
@@ -669,18 +789,46 @@ pub fn wire(sim: &mut Simulation, mac: ObjectId, w: MacWiring) -> Result<(), iod
     m.deliver = Some(w.deliver);
     m.address = w.address;
     m.standard = Some(w.standard);
-    m.timing = MacTiming::of(w.standard.standard(), w.standard.band());
-    m.cw = m.timing.cw_min;
+    m.timing = timing;
+    m.medium = Medium::new(timing.slot, timing.sifs, timing.sifs + ack);
+    build_txops(m);
     sim.get_mut::<YansWifiPhy>(w.phy)?.set_listener(PhyListener { target: mac, on_event });
     Ok(())
 }
 
-/// Starts the role's procedures (beacons, scanning), once.
+/// The access functions of the MAC's role and QoS setting (ns-3 creates the same).
+fn build_txops(m: &mut MacCore) {
+    // ns-3 gives the DSSS TXOP limits to 802.11b only (ERP PHYs get the OFDM ones).
+    let dsss = m.standard.is_some_and(|s| matches!(s.standard(), super::standard::WifiStandard::B));
+    let mut acs = if m.qos_supported {
+        vec![AccessCategory::Vo, AccessCategory::Be]
+    } else {
+        vec![AccessCategory::Dcf]
+    };
+    if matches!(m.role, Role::Ap(_)) {
+        acs.push(AccessCategory::Beacon);
+    }
+    m.txops = acs.into_iter().map(|ac| Txop::new(ac, &m.timing, dsss)).collect();
+}
+
+/// Starts the role's procedures (beacons, scanning), once. An AP or ad hoc MAC draws its
+/// initial backoffs now; a station does not (ns-3's `StaWifiMac` never initialises its
+/// access functions, so its first frames go without one).
 fn start(m: &mut MacCore, me: ObjectId, sim: &mut Simulation) {
     if m.started || m.phy.is_none() {
         return;
     }
     m.started = true;
+    let qos_changed = m.txops.iter().any(|t| t.ac == AccessCategory::Dcf) == m.qos_supported;
+    if qos_changed && m.txops.iter().all(|t| !t.has_frames()) {
+        build_txops(m);
+    }
+    let now = sim.now();
+    // An ERP AP's BSS starts with the short slot (no station yet needs the long one).
+    let short = m.is_erp() && m.short_slot_time_supported;
+    if let Role::Ap(ap) = &mut m.role {
+        ap.short_slot = short;
+    }
     match &mut m.role {
         Role::Ap(ap) if ap.beacon_generation => {
             let u =
@@ -692,6 +840,11 @@ fn start(m: &mut MacCore, me: ObjectId, sim: &mut Simulation) {
             sim.schedule_call(Time::ZERO, start_scanning, me, 0).expect("a delay >= 0");
         }
         _ => {}
+    }
+    if !matches!(m.role, Role::Sta(_)) {
+        for t in 0..m.txops.len() {
+            m.draw_backoff(t, now);
+        }
     }
 }
 
@@ -743,130 +896,184 @@ pub fn enqueue(
         }
         Role::Adhoc => WifiMacHeader::new(kind, to, me, me),
     };
-    if m.queue.len() >= m.max_queue_size as usize {
+    let t = m.data_txop();
+    if m.txops[t].queue.len() >= m.max_queue_size as usize {
+        // A full queue first makes room by dropping its stale frames (ns-3 `WifiMacQueue`).
+        let max_delay = m.max_queue_delay;
+        let (queue, drop) = (&mut m.txops[t].queue, &mut m.mac_tx_drop);
+        queue.retain(|f| {
+            let stale = f.header.kind.is_data() && now - f.enqueued >= max_delay;
+            if stale {
+                drop.fire(now, &f.body);
+            }
+            !stale
+        });
+    }
+    if m.txops[t].queue.len() >= m.max_queue_size as usize {
         m.mac_tx_drop.fire(now, &packet);
         return Err(EnqueueError::QueueFull);
     }
     header.sequence = m.next_sequence();
     m.mac_tx.fire(now, &packet);
-    m.queue.push_back(Mpdu { header, body: packet, enqueued: now });
-    request_access(sim, mac);
+    queue_frame(sim, mac, t, Mpdu { header, body: packet, enqueued: now });
     Ok(())
 }
 
-fn enqueue_mgmt(
-    sim: &mut Simulation,
-    mac: ObjectId,
-    mut header: WifiMacHeader,
-    body: &MgmtBody,
-    front: bool,
-) {
+/// Queues a management frame: beacons on the beacon function, the others on the management
+/// one.
+fn enqueue_mgmt(sim: &mut Simulation, mac: ObjectId, mut header: WifiMacHeader, body: &MgmtBody) {
     let now = sim.now();
     let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
     header.sequence = m.next_sequence();
     let bytes = body.to_bytes();
     let body = Packet::from_vec(0, bytes);
-    let mpdu = Mpdu { header, body, enqueued: now };
-    if front {
-        m.mgmt.push_front(mpdu);
+    let t = if header.kind == FrameKind::Beacon {
+        m.txops.iter().position(|t| t.ac == AccessCategory::Beacon).unwrap_or(0)
     } else {
-        m.mgmt.push_back(mpdu);
-    }
-    request_access(sim, mac);
-}
-
-/// Schedules the access event if there is a frame to send and none is scheduled.
-fn request_access(sim: &mut Simulation, mac: ObjectId) {
-    let now = sim.now();
-    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
-    if m.access_event.is_some()
-        || !m.has_work()
-        || m.current.as_ref().is_some_and(|c| c.waiting != Waiting::Access)
-    {
-        return;
-    }
-    let ifs = m.ifs(sim);
-    let head_kind =
-        m.current.as_ref().map(|c| c.mpdu.header.kind).or_else(|| m.mgmt.front().map(|f| f.header.kind));
-    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
-    let idle_from = m.idle_from();
-    let at = if head_kind == Some(FrameKind::Beacon) {
-        (idle_from + m.timing.pifs()).max(now)
-    } else {
-        // A frame that finds the medium busy (or busy within AIFS) with no backoff running
-        // draws one; one that finds it idle long enough goes at once (IEEE 802.11 10.3.4.3).
-        if !m.backoff_pending && idle_from + ifs > now {
-            m.draw_backoff(ifs);
-        }
-        let earliest = idle_from + ifs;
-        m.anchor = if m.anchor == Time::MAX { earliest } else { m.anchor.max(earliest) };
-        (m.anchor + m.timing.slot * i64::from(m.slots)).max(now)
+        m.mgmt_txop()
     };
-    let event = sim.schedule_call(at - now, access_granted, mac, 0).expect("at >= now");
-    sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut().access_event = Some(event);
+    queue_frame(sim, mac, t, Mpdu { header, body, enqueued: now });
 }
 
-/// The medium is busy (PHY or NAV) until `until`: freeze the counter, move the access event.
-fn medium_busy(sim: &mut Simulation, mac: ObjectId, until: Time, nav: bool) {
+/// Puts a frame in access function `t`'s queue (ns-3 `Txop::Queue`): one that finds the
+/// function idle with no backoff left draws one if the medium is busy, and goes without one
+/// otherwise; then the function asks for access.
+fn queue_frame(sim: &mut Simulation, mac: ObjectId, t: usize, mpdu: Mpdu) {
     let now = sim.now();
     let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
-    if nav {
-        m.nav_until = m.nav_until.max(until);
-    } else {
-        m.medium_busy_until = m.medium_busy_until.max(until);
+    m.settle(now);
+    m.update_backoffs(now);
+    let txop = &m.txops[t];
+    if !txop.has_frames() && m.active != Some(t) && txop.backoff.slots == 0 {
+        let medium = m.medium;
+        if medium.immediate_access(&mut m.txops[t].backoff, now) {
+            m.draw_backoff(t, now);
+        }
     }
-    if m.idle_from() <= now {
+    m.txops[t].queue.push_back(mpdu);
+    request_access(sim, mac, t);
+}
+
+/// Access function `t` contends for the medium if it has a frame and is not already (ns-3
+/// `ChannelAccessManager::RequestAccess`).
+fn request_access(sim: &mut Simulation, mac: ObjectId, t: usize) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    let txop = &m.txops[t];
+    if txop.backoff.requested || m.active == Some(t) || !txop.has_frames() {
         return;
     }
-    m.freeze(now);
+    let medium = m.medium;
+    medium.align(&mut m.txops[t].backoff);
+    m.update_backoffs(now);
+    m.txops[t].backoff.requested = true;
+    grant(sim, mac);
+}
+
+/// Gives the medium to the first contending function whose backoff has ended (the others
+/// that ended too lose an internal collision), then arms the access event for the next one.
+fn grant(sim: &mut Simulation, mac: ObjectId) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    if m.active.is_none() && !m.medium.is_busy(now) {
+        let medium = m.medium;
+        let due: Vec<usize> = (0..m.txops.len())
+            .filter(|&t| m.txops[t].backoff.requested && medium.backoff_end(&m.txops[t].backoff) <= now)
+            .collect();
+        if let Some((&winner, losers)) = due.split_first() {
+            m.txops[winner].backoff.requested = false;
+            for &t in losers {
+                internal_collision(sim, mac, t);
+            }
+            start_transmission(sim, mac, winner);
+        }
+    }
+    arm_access(sim, mac);
+}
+
+/// Schedules the access event at the earliest backoff end of the contending functions.
+fn arm_access(sim: &mut Simulation, mac: ObjectId) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    let medium = m.medium;
+    let next =
+        m.txops.iter().filter(|t| t.backoff.requested).map(|t| medium.backoff_end(&t.backoff).max(now)).min();
+    let current = m.access_event.map(|e| e.time());
+    if next == current {
+        return;
+    }
     if let Some(ev) = m.access_event.take() {
         sim.cancel(ev);
-        request_access(sim, mac);
+    }
+    if let Some(at) = next {
+        let ev = sim.schedule_call(at - now, access_timeout, mac, 0).expect("at >= now");
+        sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut().access_event = Some(ev);
     }
 }
 
-/// The counter reached zero with the medium idle: send the next frame.
-fn access_granted(sim: &mut Simulation, mac: ObjectId, _: u64) {
+/// The access event: a backoff may have ended.
+fn access_timeout(sim: &mut Simulation, mac: ObjectId, _: u64) {
     let now = sim.now();
-    let threshold = sim
-        .get_as::<dyn WifiMac>(mac)
-        .ok()
-        .and_then(|m| m.mac().manager_core(sim))
-        .map_or(usize::MAX, |c| c.fragmentation_threshold as usize);
     let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
     m.access_event = None;
-    if m.idle_from() > now {
-        request_access(sim, mac);
+    m.settle(now);
+    m.update_backoffs(now);
+    grant(sim, mac);
+    // A busy period that began after this access is applied now.
+    if let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) {
+        if let Some((from, until)) = m.pending_busy.take() {
+            m.update_backoffs(from.max(now));
+            m.medium.mark_busy(from, until);
+            arm_access(sim, mac);
+        }
+    }
+}
+
+/// Function `t` reached zero together with a higher-priority one: its frame counts a failed
+/// attempt (and is dropped at its retry limit), and it draws a new backoff.
+fn internal_collision(sim: &mut Simulation, mac: ObjectId, t: usize) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    let txop = &mut m.txops[t];
+    if txop.current.is_none() {
+        if let Some(mpdu) = txop.queue.pop_front() {
+            txop.current = Some(Exchange::new(mpdu, TxVector::new(super::mode::WifiMode::OFDM_6MBPS, 20)));
+        }
+    }
+    let Some(ex) = m.txops[t].current.clone() else {
+        release(sim, mac, t);
+        return;
+    };
+    if ex.mpdu.is_group() {
+        release(sim, mac, t);
         return;
     }
-    m.slots = 0;
-    m.backoff_pending = false;
-    m.anchor = Time::MAX;
-    if m.current.is_none() {
-        // Management frames first; data frames older than MaxQueueDelay are dropped.
-        let next = match m.mgmt.pop_front() {
-            Some(f) => Some(f),
-            None => loop {
-                match m.queue.pop_front() {
-                    Some(f) if now - f.enqueued > m.max_queue_delay => m.mac_tx_drop.fire(now, &f.body),
-                    other => break other,
-                }
-            },
-        };
-        let Some(mut mpdu) = next else { return };
-        if mpdu.header.kind.is_data()
-            && !mpdu.is_group()
-            && mpdu.size() > threshold
-            && mpdu.header.fragment == 0
-        {
-            let mut parts: VecDeque<Mpdu> = fragment(mpdu, threshold).into();
-            mpdu = parts.pop_front().expect("at least one fragment");
-            m.burst = parts;
-        }
-        // The vector is chosen at each transmission.
-        m.current = Some(Exchange::new(mpdu, TxVector::new(super::mode::WifiMode::OFDM_6MBPS, 20)));
+    let _ = now;
+    count_failure(sim, mac, t, ex, false);
+}
+
+/// The medium is busy (PHY or NAV) from `from` until `until`: the backoffs count up to `from`,
+/// and the access event moves, unless an access is due before the MAC senses the medium busy
+/// (then the busy period waits for it).
+fn medium_busy(sim: &mut Simulation, mac: ObjectId, from: Time, until: Time, nav: bool) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    m.settle(now);
+    if until <= now {
+        return;
     }
-    transmit_current(sim, mac);
+    if nav {
+        m.update_backoffs(now);
+        m.medium.nav_end = m.medium.nav_end.max(until);
+    } else if from > now && m.access_event.is_some_and(|ev| ev.time() <= from) {
+        let (f, u) = m.pending_busy.map_or((from, until), |(f, u)| (f.min(from), u.max(until)));
+        m.pending_busy = Some((f, u));
+        return;
+    } else {
+        m.update_backoffs(from.max(now));
+        m.medium.mark_busy(from, until);
+    }
+    arm_access(sim, mac);
 }
 
 /// The vector of the current frame and whether RTS/CTS protects it.
@@ -886,10 +1093,65 @@ fn choose_vector(sim: &mut Simulation, manager: ObjectId, mpdu: &Mpdu) -> (TxVec
     (mgr.data_vector(now, mpdu.header.addr1), rts)
 }
 
+/// Function `t` won the medium: its next frame goes (data frames older than `MaxQueueDelay`
+/// are dropped first).
+fn start_transmission(sim: &mut Simulation, mac: ObjectId, t: usize) {
+    let now = sim.now();
+    let threshold = sim
+        .get_as::<dyn WifiMac>(mac)
+        .ok()
+        .and_then(|m| m.mac().manager_core(sim))
+        .map_or(usize::MAX, |c| c.fragmentation_threshold as usize);
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    let max_delay = m.max_queue_delay;
+    let txop = &mut m.txops[t];
+    // A data frame whose lifetime ran out while it was being retried goes too (ns-3 wipes
+    // expired frames at every access; the window and retry counts stay as they are).
+    if let Some(ex) =
+        txop.current.take_if(|ex| ex.mpdu.header.kind.is_data() && now - ex.mpdu.enqueued >= max_delay)
+    {
+        txop.burst.clear();
+        m.mac_tx_drop.fire(now, &ex.mpdu.body);
+    }
+    let txop = &mut m.txops[t];
+    if txop.current.is_none() {
+        let next = loop {
+            match txop.queue.pop_front() {
+                Some(f) if f.header.kind.is_data() && now - f.enqueued >= max_delay => {
+                    m.mac_tx_drop.fire(now, &f.body)
+                }
+                other => break other,
+            }
+        };
+        let txop = &mut m.txops[t];
+        let Some(mut mpdu) = next else {
+            release(sim, mac, t);
+            return;
+        };
+        if mpdu.header.kind.is_data()
+            && !mpdu.is_group()
+            && mpdu.size() > threshold
+            && mpdu.header.fragment == 0
+        {
+            let mut parts: VecDeque<Mpdu> = fragment(mpdu, threshold).into();
+            mpdu = parts.pop_front().expect("at least one fragment");
+            txop.burst = parts;
+        }
+        // The vector is chosen at each transmission.
+        txop.current = Some(Exchange::new(mpdu, TxVector::new(super::mode::WifiMode::OFDM_6MBPS, 20)));
+    }
+    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+    if m.txops[t].txop_start.is_none() {
+        m.txops[t].txop_start = Some(now);
+    }
+    m.active = Some(t);
+    transmit_current(sim, mac);
+}
+
 fn transmit_current(sim: &mut Simulation, mac: ObjectId) {
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
-    let (Some(phy), Some(manager)) = (m.phy, m.manager) else { return };
-    let Some(mut ex) = m.current.clone() else { return };
+    let (Some(phy), Some(manager), Some(t)) = (m.phy, m.manager, m.active) else { return };
+    let Some(mut ex) = m.txops[t].current.clone() else { return };
     let (sifs, band) = (m.timing.sifs, m.band());
     let (tx, rts) = choose_vector(sim, manager, &ex.mpdu);
     ex.tx = tx;
@@ -921,9 +1183,9 @@ const CONTROL_RESPONSE_BYTES: usize = 14;
 /// for its ACK (or, for a group frame, its end).
 fn send_data(sim: &mut Simulation, mac: ObjectId, mut ex: Exchange) {
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
-    let Some(phy) = m.phy else { return };
+    let (Some(phy), Some(t)) = (m.phy, m.active) else { return };
     let (sifs, band) = (m.timing.sifs, m.band());
-    let next_fragment = m.burst.front().map(Mpdu::size);
+    let next_fragment = m.txops[t].burst.front().map(Mpdu::size);
     let tx = ex.tx;
     ex.mpdu.header.retry |= ex.data_sent;
     ex.data_sent = true;
@@ -960,23 +1222,35 @@ fn send_and_wait(
     let Ok(duration) = phy::send(sim, phy, psdu, tx) else {
         // A mode the PHY cannot send: the frame is dropped (the scenario check reports such
         // modes before a run).
-        finish_exchange(sim, mac);
+        if let Ok(Some(t)) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac().active) {
+            finish_exchange(sim, mac, t, false);
+        }
         return;
     };
     let now = sim.now();
     let m = sim.get_as::<dyn WifiMac>(mac).expect("the MAC is sending").mac();
+    // ns-3's ACK (CTS) timeout: the frame, SIFS, a slot and the response's preamble and header.
     let timeout = match waiting {
         Waiting::TxEnd => duration,
         _ => duration + m.timing.sifs + m.timing.slot + preamble_and_header(&response),
     };
     let ev = sim.schedule_call(timeout, response_timeout, mac, 0).expect("a delay >= 0");
     let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("the MAC is sending").mac_mut();
-    m.medium_busy_until = m.medium_busy_until.max(now + duration);
-    // EIFS follows a failed reception until the medium is next used: after our own frame the
-    // next access waits AIFS (ns-3 anchors EIFS to the failed reception's end).
-    m.use_eifs = false;
-    m.current = Some(ex);
+    own_transmission(m, now, duration);
+    if waiting != Waiting::TxEnd {
+        m.medium.timeout_end = now + timeout;
+    }
+    if let Some(t) = m.active {
+        m.txops[t].current = Some(ex);
+    }
     m.timeout_event = Some(ev);
+}
+
+/// Our transmission occupies the medium from `now` for `duration`; it ends an EIFS.
+fn own_transmission(m: &mut MacCore, now: Time, duration: Time) {
+    m.update_backoffs(now);
+    m.medium.tx_end = m.medium.tx_end.max(now + duration);
+    m.medium.rx_failed = false;
 }
 
 /// A control frame (no body) as a PSDU.
@@ -993,74 +1267,151 @@ fn micros(t: Time) -> u16 {
 
 /// No response came in time (or a group frame ended).
 fn response_timeout(sim: &mut Simulation, mac: ObjectId, _: u64) {
+    let now = sim.now();
     let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
     m.timeout_event = None;
-    let Some(ex) = &m.current else { return };
+    m.settle(now);
+    let Some(t) = m.active else { return };
+    let Some(ex) = m.txops[t].current.clone() else { return };
     if ex.waiting == Waiting::TxEnd {
-        finish_exchange(sim, mac);
+        finish_exchange(sim, mac, t, true);
         return;
     }
     // A response that has started is waited for.
     let phy = m.phy;
     if let Some(end) = phy.and_then(|p| sim.get::<YansWifiPhy>(p).ok()).and_then(|p| p.receiving_until()) {
-        let now = sim.now();
         if end >= now {
             let ev = sim.schedule_call(end - now, response_timeout, mac, 0).expect("end >= now");
-            sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut().timeout_event = Some(ev);
+            let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+            m.timeout_event = Some(ev);
+            m.medium.timeout_end = m.medium.timeout_end.max(end);
             return;
         }
     }
-    attempt_failed(sim, mac);
+    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+    // The wait counts as busy: the new backoff runs AIFS after the timeout.
+    m.medium.timeout_end = now;
+    m.active = None;
+    m.txops[t].txop_start = None;
+    let rts_failed = ex.waiting == Waiting::Cts;
+    count_failure(sim, mac, t, ex, rts_failed);
 }
 
-fn attempt_failed(sim: &mut Simulation, mac: ObjectId) {
+/// The frame of function `t` failed an attempt (no response, or an internal collision): the
+/// manager learns of it, the frame is retried with a doubled window or dropped at its retry
+/// limit, and the function draws a new backoff.
+fn count_failure(sim: &mut Simulation, mac: ObjectId, t: usize, mut ex: Exchange, rts_failed: bool) {
     let now = sim.now();
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
     let manager = m.manager;
-    let Some(mut ex) = m.current.clone() else { return };
-    let rts_failed = ex.waiting == Waiting::Cts;
     let (long, max_ssrc, max_slrc) =
         manager.and_then(|g| sim.get_as::<dyn WifiRemoteStationManager>(g).ok()).map_or((false, 7, 4), |g| {
             (g.core().needs_rts(ex.mpdu.size()), g.core().max_ssrc, g.core().max_slrc)
         });
     // Rate control learns from data frames only (ns-3 reports an RTS failure apart).
-    if let Some(g) =
-        manager.filter(|_| !rts_failed).and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok())
+    let data = ex.mpdu.header.kind.is_data();
+    if let Some(g) = manager
+        .filter(|_| !rts_failed && data)
+        .and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok())
     {
         g.report_data_failed(ex.mpdu.header.addr1);
     }
-    if ex.count_failure(rts_failed, long, max_ssrc, max_slrc) {
+    let dropped = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut().txops[t]
+        .retries
+        .count_failure(rts_failed, long, max_ssrc, max_slrc);
+    if dropped {
+        if let Some(g) =
+            manager.filter(|_| data).and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok())
+        {
+            g.report_final_data_failed(ex.mpdu.header.addr1);
+        }
         let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
-        m.burst.clear();
+        m.txops[t].burst.clear();
         m.mac_tx_drop.fire(now, &ex.mpdu.body);
-        finish_exchange(sim, mac);
+        m.txops[t].current = None;
+        m.txops[t].backoff.reset();
+        release(sim, mac, t);
         return;
     }
     let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
-    m.cw = (2 * (m.cw + 1) - 1).min(m.timing.cw_max);
+    m.txops[t].backoff.fail();
     ex.waiting = Waiting::Access;
-    m.current = Some(ex);
-    redraw(sim, mac);
+    m.txops[t].current = Some(ex);
+    release(sim, mac, t);
 }
 
-/// The exchange is over (acknowledged, sent to a group, or dropped): reset the window,
-/// post-backoff, next frame.
-fn finish_exchange(sim: &mut Simulation, mac: ObjectId) {
+/// The exchange of function `t` is over (acknowledged, or a group frame sent): reset the
+/// window, and go on within the TXOP or release the medium.
+fn finish_exchange(sim: &mut Simulation, mac: ObjectId, t: usize, success: bool) {
+    let now = sim.now();
     let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
-    m.current = None;
-    m.cw = m.timing.cw_min;
     if let Some(ev) = m.timeout_event.take() {
         sim.cancel(ev);
     }
-    redraw(sim, mac);
+    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+    let group = m.txops[t].current.as_ref().is_some_and(|c| c.mpdu.is_group());
+    m.txops[t].current = None;
+    if success && !group {
+        m.txops[t].backoff.reset();
+    }
+    // Within a TXOP the next frame follows SIFS after the ACK if its exchange fits.
+    if success && !group && continues_txop(sim, mac, t, now) {
+        let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+        let sifs = m.timing.sifs;
+        sim.schedule(sifs, move |s| {
+            let Ok(m) = s.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+            if m.active == Some(t) && m.txops[t].current.is_none() && !m.txops[t].queue.is_empty() {
+                start_transmission(s, mac, t);
+            } else if m.active == Some(t) {
+                m.active = None;
+                release(s, mac, t);
+            }
+        })
+        .expect("SIFS >= 0");
+        return;
+    }
+    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+    m.active = None;
+    m.txops[t].txop_start = None;
+    release(sim, mac, t);
 }
 
-fn redraw(sim: &mut Simulation, mac: ObjectId) {
-    let Ok(ifs) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac().ifs(sim)) else { return };
-    if let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac) {
-        m.mac_mut().draw_backoff(ifs);
+/// Whether function `t`'s TXOP (begun at its first frame) leaves room, SIFS from now, for the
+/// exchange of its next frame (the frame, SIFS and an ACK).
+fn continues_txop(sim: &mut Simulation, mac: ObjectId, t: usize, now: Time) -> bool {
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return false };
+    let txop = &m.txops[t];
+    let (Some(start), Some(next), Some(manager)) = (txop.txop_start, txop.queue.front(), m.manager) else {
+        return false;
+    };
+    let limit = txop.backoff.params.txop_limit;
+    if limit <= Time::ZERO
+        || next.is_group()
+        || next.size() > m.manager_core(sim).map_or(usize::MAX, |c| c.fragmentation_threshold as usize)
+    {
+        return false;
     }
-    request_access(sim, mac);
+    let (sifs, band) = (m.timing.sifs, m.band());
+    let next = next.clone();
+    let (tx, rts) = choose_vector(sim, manager, &next);
+    let exchange = sifs * 2
+        + airtime(next.size(), &tx, band)
+        + airtime(CONTROL_RESPONSE_BYTES, &answer_vector(&tx, band), band);
+    !rts && now + exchange <= start + limit
+}
+
+/// Function `t` gives the medium back (ns-3 `NotifyChannelReleased`): a new backoff from its
+/// window, and access again if frames remain.
+fn release(sim: &mut Simulation, mac: ObjectId, t: usize) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    m.txops[t].backoff.requested = false;
+    m.draw_backoff(t, now);
+    if m.txops[t].has_frames() {
+        request_access(sim, mac, t);
+    } else {
+        arm_access(sim, mac);
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1069,13 +1420,22 @@ fn redraw(sim: &mut Simulation, mac: ObjectId) {
 /// The PHY's events.
 fn on_event(sim: &mut Simulation, mac: ObjectId, event: PhyEvent) {
     match event {
-        PhyEvent::MediumBusy(until) => medium_busy(sim, mac, until, false),
+        PhyEvent::MediumBusy { from, until } => medium_busy(sim, mac, from, until, false),
         PhyEvent::RxFailed => {
-            if let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac) {
-                m.mac_mut().use_eifs = true;
+            let now = sim.now();
+            if let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) {
+                m.settle(now);
+                (m.medium.rx_end, m.medium.rx_failed) = (now, true);
             }
         }
-        PhyEvent::RxOk(ok) => receive(sim, mac, ok),
+        PhyEvent::RxOk(ok) => {
+            let now = sim.now();
+            if let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) {
+                m.settle(now);
+                (m.medium.rx_end, m.medium.rx_failed) = (now, false);
+            }
+            receive(sim, mac, ok)
+        }
     }
 }
 
@@ -1086,19 +1446,19 @@ fn receive(sim: &mut Simulation, mac: ObjectId, ok: RxOk) {
     else {
         return;
     };
-    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
-    m.use_eifs = false;
-    let (me, nav_until, sifs, band) = (m.address, m.nav_until, m.timing.sifs, m.band());
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    let (me, nav_until, sifs, band) = (m.address, m.medium.nav_end, m.timing.sifs, m.band());
     if header.addr1 != me && !header.addr1.is_group() {
         // Virtual carrier sense: another exchange reserves the medium.
         if header.duration_us > 0 && header.duration_us <= 32_767 {
-            medium_busy(sim, mac, now + Time::from_micros(i64::from(header.duration_us)), true);
+            let until = now + Time::from_micros(i64::from(header.duration_us));
+            medium_busy(sim, mac, now, until, true);
         }
         return;
     }
     match header.kind {
         FrameKind::Ack => ack_received(sim, mac, &ok),
-        FrameKind::Cts => cts_received(sim, mac),
+        FrameKind::Cts => cts_received(sim, mac, &ok),
         FrameKind::Rts => {
             if nav_until <= now {
                 let cts_tx = answer_vector(&ok.tx, band);
@@ -1208,50 +1568,69 @@ fn respond(sim: &mut Simulation, mac: ObjectId, header: WifiMacHeader, tx: TxVec
     sim.schedule(sifs, move |s| {
         let now = s.now();
         if let Ok(d) = phy::send(s, phy, p, tx) {
-            medium_busy(s, mac, now + d, false);
+            if let Ok(m) = s.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) {
+                m.settle(now);
+                own_transmission(m, now, d);
+                arm_access(s, mac);
+            }
         }
     })
     .expect("SIFS >= 0");
 }
 
 fn ack_received(sim: &mut Simulation, mac: ObjectId, ok: &RxOk) {
+    let now = sim.now();
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
-    let Some(ex) = m.current.clone() else { return };
+    let Some(t) = m.active else { return };
+    let Some(ex) = m.txops[t].current.clone() else { return };
     if ex.waiting != Waiting::Ack {
         return;
     }
     let data_snr = ok.psdu.packet_tag::<SnrTag>().map_or(ok.snr, |t| t.0);
+    let long = m.manager_core(sim).is_some_and(|c| c.needs_rts(ex.mpdu.size()));
     if let Some(g) = m.manager.and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok()) {
-        g.report_data_ok(ex.mpdu.header.addr1, ok.snr, data_snr);
+        g.report_data_ok(ex.mpdu.header.addr1, ok.snr, data_snr, &ex.tx);
     }
     let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
-    if let Some(next) = m.burst.pop_front() {
+    m.medium.timeout_end = now;
+    m.txops[t].retries.success(long);
+    if let Some(next) = m.txops[t].burst.pop_front() {
         // The next fragment follows SIFS after the ACK, without contending again.
         if let Some(ev) = m.timeout_event.take() {
             sim.cancel(ev);
         }
         let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
-        m.current = Some(Exchange::new(next, ex.tx));
+        m.txops[t].current = Some(Exchange::new(next, ex.tx));
         let sifs = m.timing.sifs;
         sim.schedule(sifs, move |s| transmit_current(s, mac)).expect("SIFS >= 0");
         return;
     }
-    finish_exchange(sim, mac);
+    finish_exchange(sim, mac, t, true);
 }
 
-fn cts_received(sim: &mut Simulation, mac: ObjectId) {
+fn cts_received(sim: &mut Simulation, mac: ObjectId, ok: &RxOk) {
+    let now = sim.now();
     let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
-    let Some(ex) = m.current.as_mut() else { return };
+    let Some(t) = m.active else { return };
+    let Some(ex) = m.txops[t].current.as_mut() else { return };
     if ex.waiting != Waiting::Cts {
         return;
     }
     ex.waiting = Waiting::Ack;
-    let (timeout, sifs) = (m.timeout_event.take(), m.timing.sifs);
+    let peer = ex.mpdu.header.addr1;
+    m.medium.timeout_end = now;
+    m.txops[t].retries.success(false);
+    let (timeout, sifs, manager) = (m.timeout_event.take(), m.timing.sifs, m.manager);
     if let Some(ev) = timeout {
         sim.cancel(ev);
     }
+    let rts_snr = ok.psdu.packet_tag::<SnrTag>().map_or(ok.snr, |t| t.0);
+    if let Some(g) = manager.and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok()) {
+        g.report_rts_ok(peer, ok.snr, rts_snr);
+    }
     sim.schedule(sifs, move |s| {
-        let Ok(Some(ex)) = s.get_as::<dyn WifiMac>(mac).map(|m| m.mac().current.clone()) else { return };
+        let Ok(m) = s.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+        let Some(ex) = m.active.and_then(|t| m.txops[t].current.clone()) else { return };
         send_data(s, mac, ex);
     })
     .expect("SIFS >= 0");
@@ -1323,10 +1702,18 @@ fn send_beacon(sim: &mut Simulation, mac: ObjectId, _: u64) {
     let Role::Ap(ap) = &m.role else { return };
     let interval = ap.beacon_interval;
     let channel = operating_channel_number(sim, m);
-    let body = bss_description(FrameKind::Beacon, now, interval, m.ssid.clone(), supported_rates(m), channel);
+    let cap = m.capability();
+    let body =
+        bss_description(FrameKind::Beacon, now, interval, m.ssid.clone(), supported_rates(m), channel, cap);
     let h = WifiMacHeader::new(FrameKind::Beacon, Mac48Address::BROADCAST, m.address, m.address);
-    enqueue_mgmt(sim, mac, h, &body, true);
+    enqueue_mgmt(sim, mac, h, &body);
     sim.schedule_call(interval, send_beacon, mac, 0).expect("interval > 0");
+    // The AP's slot follows what its BSS uses from this beacon on (ns-3 `SendOneBeacon`).
+    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+    if m.is_erp() {
+        let short = matches!(&m.role, Role::Ap(ap) if ap.short_slot);
+        m.set_slot(short);
+    }
 }
 
 /// The body of a beacon or probe response: what an AP tells stations of its BSS.
@@ -1337,11 +1724,12 @@ fn bss_description(
     ssid: String,
     rates: Vec<u8>,
     channel: Option<u8>,
+    capability: u16,
 ) -> MgmtBody {
     let mut body = MgmtBody::new(kind);
     body.timestamp_us = (now.as_nanos() / 1000) as u64;
     body.beacon_interval_tu = (interval.as_nanos() / 1_024_000).clamp(1, 65_535) as u16;
-    body.capability = capability::ESS;
+    body.capability = capability;
     body.ssid = Some(ssid);
     body.rates = rates;
     body.channel = channel;
@@ -1363,12 +1751,13 @@ fn ap_management(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: &
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
     let channel = operating_channel_number(sim, m);
     let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
-    let (me, rates, ssid) = (m.address, supported_rates(m), m.ssid.clone());
+    let (me, rates, ssid, cap) = (m.address, supported_rates(m), m.ssid.clone(), m.capability());
+    let erp = m.is_erp() && m.short_slot_time_supported;
     let Role::Ap(ap) = &mut m.role else { return };
     let response = match h.kind {
         FrameKind::ProbeRequest if body.ssid.as_deref().is_some_and(|s| s.is_empty() || s == ssid) => {
             let kind = FrameKind::ProbeResponse;
-            Some((kind, bss_description(kind, now, ap.beacon_interval, ssid, rates, channel)))
+            Some((kind, bss_description(kind, now, ap.beacon_interval, ssid, rates, channel, cap)))
         }
         FrameKind::AssocRequest | FrameKind::ReassocRequest => {
             let accepted = body.ssid.as_deref() == Some(ssid.as_str());
@@ -1382,13 +1771,23 @@ fn ap_management(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: &
                 }
                 None => 0,
             };
+            if accepted {
+                // The BSS keeps the short slot while every station asks for it (from the next
+                // beacon on).
+                ap.long_slot_stations.retain(|a| *a != h.addr2);
+                if body.capability & capability::SHORT_SLOT == 0 {
+                    ap.long_slot_stations.push(h.addr2);
+                }
+                ap.short_slot = erp && ap.long_slot_stations.is_empty();
+            }
             let kind = if h.kind == FrameKind::AssocRequest {
                 FrameKind::AssocResponse
             } else {
                 FrameKind::ReassocResponse
             };
             let mut resp = MgmtBody::new(kind);
-            resp.capability = capability::ESS;
+            resp.capability =
+                if ap.short_slot { cap | capability::SHORT_SLOT } else { cap & !capability::SHORT_SLOT };
             resp.status = if accepted { 0 } else { 1 };
             resp.aid = aid;
             resp.rates = rates;
@@ -1396,12 +1795,14 @@ fn ap_management(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: &
         }
         FrameKind::Disassociation => {
             ap.stations.retain(|(a, _)| *a != h.addr2);
+            ap.long_slot_stations.retain(|a| *a != h.addr2);
+            ap.short_slot = erp && ap.long_slot_stations.is_empty();
             None
         }
         _ => None,
     };
     if let Some((kind, body)) = response {
-        enqueue_mgmt(sim, mac, WifiMacHeader::new(kind, h.addr2, me, me), &body, false);
+        enqueue_mgmt(sim, mac, WifiMacHeader::new(kind, h.addr2, me, me), &body);
     }
 }
 
@@ -1420,10 +1821,12 @@ fn sta_management(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: 
                         && best.is_none_or(|(_, b)| snr > b) =>
                 {
                     *best = Some((bssid, snr));
+                    s.best_capability = body.capability;
                 }
                 StaLink::Associated(b, _) if *b == bssid && h.kind == FrameKind::Beacon => {
                     s.last_beacon = now;
                     s.beacon_interval = Time::from_micros(i64::from(body.beacon_interval_tu) * 1024);
+                    m.follow_ap_slot(body.capability);
                 }
                 _ => {}
             }
@@ -1433,7 +1836,9 @@ fn sta_management(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: 
                 if h.addr2 == bssid && body.status == 0 {
                     s.link = StaLink::Associated(bssid, body.aid);
                     s.last_beacon = now;
-                    if let Some(ev) = s.timer.take() {
+                    let timer = s.timer.take();
+                    m.follow_ap_slot(body.capability);
+                    if let Some(ev) = timer {
                         sim.cancel(ev);
                     }
                     let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
@@ -1479,7 +1884,7 @@ fn start_scanning(sim: &mut Simulation, mac: ObjectId, _: u64) {
         body.rates = rates;
         let h =
             WifiMacHeader::new(FrameKind::ProbeRequest, Mac48Address::BROADCAST, me, Mac48Address::BROADCAST);
-        enqueue_mgmt(sim, mac, h, &body, false);
+        enqueue_mgmt(sim, mac, h, &body);
     }
     set_sta_timer(sim, mac, wait, scanning_done);
 }
@@ -1491,6 +1896,8 @@ fn scanning_done(sim: &mut Simulation, mac: ObjectId, _: u64) {
     match s.link {
         StaLink::Scanning(Some((bssid, _))) => {
             s.link = StaLink::WaitAssocResp(bssid);
+            let capability = s.best_capability;
+            m.follow_ap_slot(capability);
             send_assoc_request(sim, mac, 0);
         }
         StaLink::Scanning(None) => start_scanning(sim, mac, 0),
@@ -1503,15 +1910,16 @@ fn send_assoc_request(sim: &mut Simulation, mac: ObjectId, _: u64) {
     let ssid = m.ssid.clone();
     let me = m.address;
     let rates = supported_rates(m);
+    let cap = m.capability();
     let Role::Sta(s) = &mut m.role else { return };
     let StaLink::WaitAssocResp(bssid) = s.link else { return };
     let timeout = s.assoc_request_timeout;
     let mut body = MgmtBody::new(FrameKind::AssocRequest);
-    body.capability = capability::ESS;
+    body.capability = cap;
     body.listen_interval = 1;
     body.ssid = Some(ssid);
     body.rates = rates;
-    enqueue_mgmt(sim, mac, WifiMacHeader::new(FrameKind::AssocRequest, bssid, me, bssid), &body, false);
+    enqueue_mgmt(sim, mac, WifiMacHeader::new(FrameKind::AssocRequest, bssid, me, bssid), &body);
     set_sta_timer(sim, mac, timeout, send_assoc_request);
 }
 
@@ -1554,30 +1962,27 @@ iodsim_core::log_component!("WifiMac", "iodsim::wifi");
 mod tests {
     use super::*;
 
-    fn exchange() -> Exchange {
-        let header = WifiMacHeader::control(FrameKind::Ack, Mac48Address::default(), None, 0);
-        let mpdu = Mpdu { header, body: Packet::from_vec(0, Vec::new()), enqueued: Time::ZERO };
-        Exchange::new(mpdu, TxVector::new(super::super::mode::WifiMode::OFDM_6MBPS, 20))
-    }
-
     #[test]
     fn unanswered_rts_and_unacknowledged_long_data_count_against_their_own_limits() {
         // MaxSsrc 7, MaxSlrc 4: three lost RTS leave the long data frame its four attempts.
-        let mut ex = exchange();
+        let mut r = RetryCounts::default();
         for _ in 0..3 {
-            assert!(!ex.count_failure(true, true, 7, 4));
+            assert!(!r.count_failure(true, true, 7, 4));
         }
         for _ in 0..3 {
-            assert!(!ex.count_failure(false, true, 7, 4));
+            assert!(!r.count_failure(false, true, 7, 4));
         }
-        assert!(ex.count_failure(false, true, 7, 4), "the fourth data failure drops it");
+        assert!(r.count_failure(false, true, 7, 4), "the fourth data failure drops it");
+        assert_eq!(r.long, 0, "the count restarts after a drop");
         // A short frame counts every failure against MaxSsrc.
-        let mut ex = exchange();
-        assert!((0..6).all(|_| !ex.count_failure(false, false, 7, 4)));
-        assert!(ex.count_failure(false, false, 7, 4));
-        // Lost RTS alone reach MaxSsrc.
-        let mut ex = exchange();
-        assert!((0..6).all(|_| !ex.count_failure(true, true, 7, 4)));
-        assert!(ex.count_failure(true, true, 7, 4));
+        let mut r = RetryCounts::default();
+        assert!((0..6).all(|_| !r.count_failure(false, false, 7, 4)));
+        assert!(r.count_failure(false, false, 7, 4));
+        // Lost RTS alone reach MaxSsrc; an answered RTS restarts the short count.
+        let mut r = RetryCounts::default();
+        assert!((0..5).all(|_| !r.count_failure(true, true, 7, 4)));
+        r.success(false);
+        assert!((0..6).all(|_| !r.count_failure(true, true, 7, 4)));
+        assert!(r.count_failure(true, true, 7, 4));
     }
 }

@@ -9,18 +9,20 @@
 //! - [`IdealWifiManager`]: the fastest mode whose SNR threshold (the SNR at which the error
 //!   model gives a bit error rate of `BerThreshold`) does not exceed the SNR the peer measured
 //!   on our last frame (returned with its ACK, an idealised feedback as in ns-3); the slowest
-//!   mode until the first feedback. Thresholds come from the NIST model (the PHY's default
-//!   error model here); ns-3 asks the PHY's own error model.
+//!   mode until the first feedback and after a drop. Thresholds come from the PHY's own error
+//!   model (the table-based one by default), as ns-3's.
 
-use super::error_rate::{nist_success_rate, snr_for_success, TxParams};
+use super::error_rate::{snr_for_success, table_success_rate, ErrorRateModel, TxParams};
 use super::mode::{modes_of, non_ht_modes, ModulationClass, WifiMode, WifiModeKind, WIFI_MODE};
+use super::phy::YansWifiPhy;
 use super::standard::WifiPhyStandard;
 use super::timing::TxVector;
 use crate::network::Mac48Address;
 use iodsim_core::attribute::{AttrType, AttrValue, CustomKind, CustomValue, SetCtx, Unit};
 use iodsim_core::registry::TypeBuilder;
 use iodsim_core::{
-    impl_custom_value, register_interface, register_type, AttrKind, Object, ObjectType, Time, TracedCallback,
+    impl_custom_value, register_interface, register_type, AttrKind, InitError, Object, ObjectId, ObjectType,
+    Simulation, Time, TracedCallback,
 };
 use std::fmt;
 
@@ -77,6 +79,9 @@ impl AttrType for OptionalWifiMode {
     }
 }
 
+/// The guard interval of HE frames (ns-3's `HeConfiguration::GuardInterval` default).
+pub const HE_GUARD_INTERVAL_NS: u16 = 3200;
+
 /// What every manager has.
 #[derive(Clone, Debug)]
 pub struct ManagerCore {
@@ -98,6 +103,8 @@ pub struct ManagerCore {
     pub gi_ns: u16,
     /// Streams the PHY sends.
     pub max_streams: u8,
+    /// The PHY (set at installation).
+    pub phy: Option<ObjectId>,
 }
 
 impl Default for ManagerCore {
@@ -112,6 +119,7 @@ impl Default for ManagerCore {
             width_mhz: 20,
             gi_ns: 800,
             max_streams: 1,
+            phy: None,
         }
     }
 }
@@ -126,8 +134,11 @@ impl ManagerCore {
     /// A TX vector for `mode` on this PHY.
     pub fn vector(&self, mode: WifiMode) -> TxVector {
         let mut tx = TxVector::new(mode, self.width_mhz);
-        if matches!(mode.modulation_class(), ModulationClass::Ht | ModulationClass::Vht) {
-            tx.gi_ns = self.gi_ns;
+        match mode.modulation_class() {
+            ModulationClass::Ht | ModulationClass::Vht => tx.gi_ns = self.gi_ns,
+            // ns-3's HeConfiguration: a 3.2 µs guard interval by default.
+            ModulationClass::He => tx.gi_ns = HE_GUARD_INTERVAL_NS,
+            _ => {}
         }
         if matches!(mode.modulation_class(), ModulationClass::Vht | ModulationClass::He) {
             tx.nss = self.max_streams.max(1);
@@ -163,14 +174,22 @@ pub trait WifiRemoteStationManager: Object {
         let core = self.core();
         core.vector(core.default_mode())
     }
-    /// A data frame to `peer` was acknowledged; `ack_snr` is the SNR of the ACK here,
-    /// `data_snr` the SNR the peer measured of the data frame.
-    fn report_data_ok(&mut self, peer: Mac48Address, ack_snr: f64, data_snr: f64) {
-        let _ = (peer, ack_snr, data_snr);
+    /// A data frame to `peer`, sent with `tx`, was acknowledged; `ack_snr` is the SNR of the
+    /// ACK here, `data_snr` the SNR the peer measured of the data frame.
+    fn report_data_ok(&mut self, peer: Mac48Address, ack_snr: f64, data_snr: f64, tx: &TxVector) {
+        let _ = (peer, ack_snr, data_snr, tx);
     }
     /// A data frame to `peer` was not acknowledged.
     fn report_data_failed(&mut self, peer: Mac48Address) {
         let _ = peer;
+    }
+    /// A data frame to `peer` was dropped at its retry limit.
+    fn report_final_data_failed(&mut self, peer: Mac48Address) {
+        let _ = peer;
+    }
+    /// An RTS to `peer` was answered; `rts_snr` is the SNR the peer measured of it.
+    fn report_rts_ok(&mut self, peer: Mac48Address, cts_snr: f64, rts_snr: f64) {
+        let _ = (peer, cts_snr, rts_snr);
     }
     /// The modes the attributes fix (with the attribute names), which must exist for the
     /// PHY's standard: `NonUnicastMode` if set, plus a manager's own mode attributes.
@@ -295,17 +314,55 @@ impl WifiRemoteStationManager for ConstantRateWifiManager {
     }
 }
 
-/// `ns3::IdealWifiManager`: the fastest mode the last SNR feedback allows.
+/// `ns3::IdealWifiManager`: the fastest mode whose SNR threshold is below the SNR the peer
+/// measured of our last acknowledged frame.
+///
+/// As ns-3's: the thresholds are the SNRs at which the PHY's own error-rate model gives a bit
+/// error rate of `BerThreshold` on one bit (with the table-based model: the SNR at which the
+/// one-byte packet error rate falls under its 1e-5 floor), per mode, stream count and channel
+/// width, computed when the manager is initialised. The feedback is the SNR the peer measured
+/// of our data frame (carried on its ACK; or of our RTS, on its CTS), with the width and streams
+/// it was sent with; a candidate of another width or stream count sees it scaled by the ratio
+/// (3 dB less per doubling). A frame dropped at its retry limit forgets the feedback, and the
+/// next goes at the slowest mode. Only the PHY's best family is used between HT-capable peers
+/// (HE, else VHT, else HT), at the channel's width.
 #[derive(Debug)]
 pub struct IdealWifiManager {
     core: ManagerCore,
     ber_threshold: f64,
-    /// (vector, SNR threshold), fastest first; computed on first use.
-    thresholds: Vec<(TxVector, f64)>,
-    /// Last SNR feedback per peer.
-    peers: Vec<(Mac48Address, f64)>,
+    /// (mode, streams, width, SNR threshold); built on first use.
+    thresholds: Vec<(WifiMode, u8, u16, f64)>,
+    /// The last feedback per peer.
+    peers: Vec<(Mac48Address, Feedback)>,
     rate: TracedCallback<(u64, u64)>,
     last_rate: u64,
+}
+
+/// What a peer last told of our frames: the SNR it measured (linear; 0 for none) of a frame of
+/// this width and stream count.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Feedback {
+    snr: f64,
+    width_mhz: u16,
+    nss: u8,
+}
+
+impl Feedback {
+    /// The SNR a frame of `width_mhz` and `nss` streams would see: the noise grows with the
+    /// width, the power per stream falls with the streams.
+    fn scaled(&self, width_mhz: u16, nss: u8) -> f64 {
+        if self.width_mhz == 0 {
+            return 0.0;
+        }
+        let mut snr = self.snr;
+        if width_mhz != self.width_mhz {
+            snr *= f64::from(self.width_mhz) / f64::from(width_mhz);
+        }
+        if nss != self.nss {
+            snr *= f64::from(self.nss.max(1)) / f64::from(nss);
+        }
+        snr
+    }
 }
 
 impl Default for IdealWifiManager {
@@ -321,7 +378,18 @@ impl Default for IdealWifiManager {
     }
 }
 
-impl Object for IdealWifiManager {}
+impl Object for IdealWifiManager {
+    /// Computes the thresholds from the PHY's error-rate model (ns-3 `BuildSnrThresholds`).
+    fn initialize(&mut self, _: ObjectId, sim: &mut Simulation) -> Result<(), InitError> {
+        let model =
+            self.core.phy.and_then(|p| sim.get::<YansWifiPhy>(p).ok()).and_then(|p| p.error_rate_model());
+        match model.and_then(|m| sim.get_as::<dyn ErrorRateModel>(m).ok()) {
+            Some(m) => self.build_thresholds(|tx, snr| m.chunk_success_rate(tx, snr, 1)),
+            None => self.build_thresholds(|tx, snr| table_success_rate(tx, snr, 1, 400)),
+        }
+        Ok(())
+    }
+}
 
 impl ObjectType for IdealWifiManager {
     const NAME: &'static str = "ns3::IdealWifiManager";
@@ -344,38 +412,121 @@ impl ObjectType for IdealWifiManager {
 register_type!(IdealWifiManager);
 
 impl IdealWifiManager {
-    fn ensure_thresholds(&mut self) {
-        if !self.thresholds.is_empty() {
-            return;
-        }
+    /// The threshold of every vector the PHY can send: its non-HT modes (on 22 MHz for DSSS,
+    /// 20 otherwise), and every MCS on each width up to the channel's, with each stream count.
+    fn build_thresholds(&mut self, success: impl Fn(&TxParams, f64) -> f64) {
         let Some(standard) = self.core.standard else { return };
-        let modes = modes_of(&standard);
-        let ht_capable = modes.iter().any(|m| m.mcs().is_some());
-        let best_class = modes.iter().map(|m| m.modulation_class()).max();
         let target = 1.0 - self.ber_threshold;
-        for mode in modes {
-            let class = mode.modulation_class();
-            // An HT-capable peer is sent the PHY's own family (ns-3 uses non-HT modes only for
-            // non-HT peers; every peer here runs the same standard).
-            if ht_capable && Some(class) != best_class {
-                continue;
-            }
-            let tx = self.core.vector(mode);
-            if tx.nss > self.core.max_streams.max(1) || tx.data_rate().is_none() {
-                continue;
-            }
-            let params = TxParams { mode, width_mhz: tx.width_mhz, gi_ns: tx.gi_ns, nss: tx.nss };
-            if let Some(snr) = snr_for_success(|s| nist_success_rate(&params, s, 1), target) {
-                self.thresholds.push((tx, snr));
+        let mut entries = Vec::new();
+        for mode in modes_of(&standard) {
+            for tx in self.candidates(mode, None) {
+                let params = TxParams { mode, width_mhz: tx.width_mhz, gi_ns: tx.gi_ns, nss: tx.nss };
+                let snr = snr_for_success(|s| success(&params, s), target).unwrap_or(f64::INFINITY);
+                entries.push((mode, tx.nss, tx.width_mhz, snr));
             }
         }
-        self.thresholds.sort_by_key(|t| std::cmp::Reverse(t.0.data_rate()));
+        self.thresholds = entries;
     }
 
-    /// The SNR thresholds, fastest mode first.
-    pub fn thresholds(&mut self) -> &[(TxVector, f64)] {
+    /// The vectors of `mode` on this PHY: one for a non-HT mode; for an MCS, each width up to
+    /// the channel's (or only `width`) and each stream count the PHY has (HT: the MCS's own).
+    fn candidates(&self, mode: WifiMode, width: Option<u16>) -> Vec<TxVector> {
+        if mode.mcs().is_none() {
+            return vec![self.core.vector(mode)];
+        }
+        let widths: Vec<u16> = match width {
+            Some(w) => vec![w],
+            None => [20, 40, 80, 160].into_iter().filter(|&w| w <= self.core.width_mhz.max(20)).collect(),
+        };
+        let streams: Vec<u8> = match mode.ht_streams() {
+            Some(n) => vec![n],
+            None => (1..=self.core.max_streams.max(1)).collect(),
+        };
+        let mut out = Vec::new();
+        for &w in &widths {
+            for &nss in &streams {
+                let mut tx = self.core.vector(mode);
+                tx.width_mhz = w;
+                tx.nss = nss;
+                if tx.nss <= self.core.max_streams.max(1) && tx.data_rate().is_some() {
+                    out.push(tx);
+                }
+            }
+        }
+        out
+    }
+
+    fn ensure_thresholds(&mut self) {
+        if self.thresholds.is_empty() {
+            self.build_thresholds(|tx, snr| table_success_rate(tx, snr, 1, 400));
+        }
+    }
+
+    fn threshold(&self, tx: &TxVector) -> f64 {
+        self.thresholds
+            .iter()
+            .find(|(m, n, w, _)| *m == tx.mode && *n == tx.nss && *w == tx.width_mhz)
+            .map_or(f64::INFINITY, |t| t.3)
+    }
+
+    /// The SNR thresholds: (vector, threshold), fastest first.
+    pub fn thresholds(&mut self) -> Vec<(TxVector, f64)> {
         self.ensure_thresholds();
-        &self.thresholds
+        let mut out: Vec<(TxVector, f64)> = self
+            .thresholds
+            .iter()
+            .map(|&(mode, nss, w, t)| {
+                let mut tx = self.core.vector(mode);
+                (tx.nss, tx.width_mhz) = (nss, w);
+                (tx, t)
+            })
+            .collect();
+        out.sort_by_key(|t| std::cmp::Reverse(t.0.data_rate()));
+        out
+    }
+
+    fn feedback(&self, peer: Mac48Address) -> Feedback {
+        self.peers.iter().find(|(p, _)| *p == peer).map_or(Feedback::default(), |(_, f)| *f)
+    }
+
+    fn set_feedback(&mut self, peer: Mac48Address, f: Feedback) {
+        match self.peers.iter_mut().find(|(p, _)| *p == peer) {
+            Some(e) => e.1 = f,
+            None => self.peers.push((peer, f)),
+        }
+    }
+
+    /// The vector for `peer` (ns-3 `DoGetDataTxVector`).
+    fn choose(&self, peer: Mac48Address) -> TxVector {
+        let Some(standard) = self.core.standard else { return self.core.vector(self.core.default_mode()) };
+        let feedback = self.feedback(peer);
+        let modes = modes_of(&standard);
+        let best_class = modes.iter().filter(|m| m.mcs().is_some()).map(|m| m.modulation_class()).max();
+        let candidates: Vec<WifiMode> = match best_class {
+            Some(class) => modes.iter().copied().filter(|m| m.modulation_class() == class).collect(),
+            None => modes.iter().copied().filter(|m| m.mcs().is_none()).collect(),
+        };
+        // Before any feedback (or when nothing qualifies): the slowest mode of the family.
+        let default = match best_class {
+            Some(_) => candidates.first().map_or(self.core.vector(self.core.default_mode()), |m| {
+                let mut tx = self.core.vector(*m);
+                tx.nss = 1;
+                tx
+            }),
+            None => self.core.vector(self.core.default_mode()),
+        };
+        let mut best = (default, 0u64);
+        let width = self.core.width_mhz.max(20);
+        for mode in candidates {
+            let at = if mode.mcs().is_some() { Some(width) } else { None };
+            for tx in self.candidates(mode, at) {
+                let rate = tx.data_rate().unwrap_or(0);
+                if rate > best.1 && self.threshold(&tx) < feedback.scaled(tx.width_mhz, tx.nss) {
+                    best = (tx, rate);
+                }
+            }
+        }
+        best.0
     }
 }
 
@@ -388,12 +539,7 @@ impl WifiRemoteStationManager for IdealWifiManager {
     }
     fn data_vector(&mut self, now: Time, peer: Mac48Address) -> TxVector {
         self.ensure_thresholds();
-        let snr = self.peers.iter().find(|(p, _)| *p == peer).map(|(_, s)| *s);
-        let chosen = match snr {
-            Some(snr) => self.thresholds.iter().find(|(_, t)| *t <= snr).or(self.thresholds.last()),
-            None => self.thresholds.last(),
-        };
-        let tx = chosen.map_or_else(|| self.core.vector(self.core.default_mode()), |(tx, _)| *tx);
+        let tx = self.choose(peer);
         let rate = tx.data_rate().unwrap_or(0);
         if rate != self.last_rate {
             let old = self.last_rate;
@@ -402,11 +548,31 @@ impl WifiRemoteStationManager for IdealWifiManager {
         }
         tx
     }
-    fn report_data_ok(&mut self, peer: Mac48Address, _ack_snr: f64, data_snr: f64) {
-        match self.peers.iter_mut().find(|(p, _)| *p == peer) {
-            Some(e) => e.1 = data_snr,
-            None => self.peers.push((peer, data_snr)),
+    /// The basic mode with the highest threshold under the last feedback (unscaled).
+    fn rts_vector(&mut self, peer: Mac48Address) -> TxVector {
+        self.ensure_thresholds();
+        let snr = self.feedback(peer).snr;
+        let best = self
+            .thresholds
+            .iter()
+            .filter(|(m, _, _, t)| m.mcs().is_none() && m.is_bss_basic() && *t < snr && *t > 0.0)
+            .max_by(|a, b| a.3.total_cmp(&b.3))
+            .map(|(m, ..)| *m);
+        self.core.vector(best.unwrap_or_else(|| self.core.default_mode()))
+    }
+    fn report_data_ok(&mut self, peer: Mac48Address, _ack_snr: f64, data_snr: f64, tx: &TxVector) {
+        if data_snr > 0.0 {
+            // A non-HT frame on a wide channel is duplicated: its SNR is that of 20 MHz.
+            let width_mhz = if tx.width_mhz == 22 { 22 } else { tx.rate_width_mhz() };
+            self.set_feedback(peer, Feedback { snr: data_snr, width_mhz, nss: tx.nss.max(1) });
         }
+    }
+    fn report_rts_ok(&mut self, peer: Mac48Address, _cts_snr: f64, rts_snr: f64) {
+        let width = if self.core.width_mhz >= 40 { 20 } else { self.core.width_mhz };
+        self.set_feedback(peer, Feedback { snr: rts_snr, width_mhz: width, nss: 1 });
+    }
+    fn report_final_data_failed(&mut self, peer: Mac48Address) {
+        self.set_feedback(peer, Feedback::default());
     }
 }
 
@@ -421,14 +587,35 @@ mod tests {
         m.core.standard = Some(WifiPhyStandard::new(WifiStandard::A, WifiPhyBand::Band5GHz).unwrap());
         let peer = Mac48Address::from_u64(9);
         assert_eq!(m.data_vector(Time::ZERO, peer).mode, WifiMode::OFDM_6MBPS, "no feedback: slowest");
-        m.report_data_ok(peer, 0.0, 1e4); // 40 dB
+        let data = TxVector::new(WifiMode::OFDM_6MBPS, 20);
+        m.report_data_ok(peer, 0.0, 1e4, &data); // 40 dB
         assert_eq!(m.data_vector(Time::ZERO, peer).mode.name(), "OfdmRate54Mbps");
-        m.report_data_ok(peer, 0.0, 10f64.powf(0.8)); // 8 dB: QPSK at most
-        let mode = m.data_vector(Time::ZERO, peer).mode;
-        assert!(mode.nominal_data_rate() <= 18_000_000 && mode.nominal_data_rate() >= 9_000_000, "{mode}");
+        // 8 dB: above the table thresholds of 18 Mb/s (6.985 dB), under 24 Mb/s (10.375 dB).
+        m.report_data_ok(peer, 0.0, 10f64.powf(0.8), &data);
+        assert_eq!(m.data_vector(Time::ZERO, peer).mode.name(), "OfdmRate18Mbps");
+        // A drop forgets the feedback.
+        m.report_final_data_failed(peer);
+        assert_eq!(m.data_vector(Time::ZERO, peer).mode, WifiMode::OFDM_6MBPS);
         // Thresholds grow with the rate.
         let t: Vec<f64> = m.thresholds().iter().map(|(_, s)| *s).collect();
         assert!(t.windows(2).all(|w| w[0] >= w[1]), "{t:?}");
+    }
+
+    /// Feedback measured on a 20 MHz frame is 6 dB too optimistic for an 80 MHz candidate
+    /// (ns-3 scales it by the widths).
+    #[test]
+    fn ideal_scales_feedback_to_the_candidate_width() {
+        let mut m = IdealWifiManager::default();
+        m.core.standard = Some(WifiPhyStandard::new(WifiStandard::Ac, WifiPhyBand::Band5GHz).unwrap());
+        m.core.width_mhz = 80;
+        let peer = Mac48Address::from_u64(3);
+        let db = |x: f64| 10f64.powf(x / 10.0);
+        // 24 dB on an 80 MHz frame: VhtMcs7 (20.775 dB) but not VhtMcs8 (24.525 dB).
+        m.report_data_ok(peer, 0.0, db(24.0), &TxVector::new("VhtMcs0".parse().unwrap(), 80));
+        assert_eq!(m.data_vector(Time::ZERO, peer).mode.name(), "VhtMcs7");
+        // The same 24 dB on a duplicated 20 MHz non-HT frame is 18 dB at 80 MHz: VhtMcs5 (17.865).
+        m.report_data_ok(peer, 0.0, db(24.0), &TxVector::new(WifiMode::OFDM_6MBPS, 80));
+        assert_eq!(m.data_vector(Time::ZERO, peer).mode.name(), "VhtMcs5");
     }
 
     #[test]

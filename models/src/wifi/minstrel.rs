@@ -218,7 +218,7 @@ impl WifiRemoteStationManager for MinstrelWifiManager {
         self.modes[k]
     }
 
-    fn report_data_ok(&mut self, peer: Mac48Address, _ack_snr: f64, _data_snr: f64) {
+    fn report_data_ok(&mut self, peer: Mac48Address, _ack_snr: f64, _data_snr: f64, _tx: &TxVector) {
         self.record(peer, true);
     }
 

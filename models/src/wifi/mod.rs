@@ -11,6 +11,7 @@
 //! data rates and which standards allow them) and [`error_rate`] (chunk success rates from SNR,
 //! mode and length: `ns3::NistErrorRateModel`, `ns3::YansErrorRateModel` and the DSSS model).
 
+pub mod access;
 pub mod channel;
 pub mod device;
 pub mod error_rate;

@@ -133,12 +133,19 @@ pub struct RxOk {
 /// What the PHY tells its MAC.
 #[derive(Clone, Debug)]
 pub enum PhyEvent {
-    /// The medium is busy (transmitting, receiving, or energy above `CcaEdThreshold`) until the
-    /// given instant, as far as now known.
-    MediumBusy(Time),
+    /// The medium is busy (transmitting, receiving, or energy above `CcaEdThreshold`) from
+    /// `from` (now, or the end of the preamble detection window of a signal that has just
+    /// arrived) until `until`, as far as now known.
+    MediumBusy {
+        /// When the MAC senses it busy.
+        from: Time,
+        /// When it will be idle.
+        until: Time,
+    },
     /// A PSDU was received.
     RxOk(RxOk),
-    /// A PPDU whose preamble was detected was not received (the MAC waits EIFS after it).
+    /// A PPDU whose payload was not received (the MAC waits EIFS after it; a PHY header that
+    /// fails does not cause EIFS, as in ns-3).
     RxFailed,
 }
 
@@ -743,6 +750,11 @@ impl YansWifiPhy {
     pub fn set_listener(&mut self, listener: PhyListener) {
         self.listener = Some(listener);
     }
+    /// The error-rate model (none: NIST).
+    pub fn error_rate_model(&self) -> Option<ObjectId> {
+        self.error_rate_model
+    }
+
     /// Gives the PHY the models of ns-3's `YansWifiPhyHelper` where none is set: threshold
     /// preamble detection and the error-rate model.
     pub fn set_default_models(&mut self, preamble_detection: ObjectId, error_rate_model: ObjectId) {
@@ -893,15 +905,17 @@ fn notify(sim: &mut Simulation, listener: Option<PhyListener>, event: PhyEvent) 
     }
 }
 
-/// Tells the MAC how long the medium is busy if that is later than it was last told.
-fn notify_busy(sim: &mut Simulation, phy: ObjectId) {
+/// Tells the MAC how long the medium is busy if that is later than it was last told; `from` is
+/// when it learns of it (the end of a preamble detection window for a signal reaching an idle
+/// medium, else now).
+fn notify_busy(sim: &mut Simulation, phy: ObjectId, from: Time) {
     let now = sim.now();
     let Ok(p) = sim.get_mut::<YansWifiPhy>(phy) else { return };
     let until = p.busy_until(now);
     if until > now && until > p.notified_busy_until {
         p.notified_busy_until = until;
         let listener = p.listener;
-        notify(sim, listener, PhyEvent::MediumBusy(until));
+        notify(sim, listener, PhyEvent::MediumBusy { from: from.min(until), until });
     }
 }
 
@@ -983,7 +997,19 @@ fn device_traces(sim: &mut Simulation, device: Option<ObjectId>, now: Time, psdu
     }
 }
 
+/// How long a PHY listens to a preamble before it decides whether it detected it (ns-3's
+/// `PreambleDetectionDuration`): the MAC hears of a signal only then.
+const PREAMBLE_DETECTION: Time = Time::from_micros(4);
+
 /// The channel's delivery function: a signal reaches the PHY.
+///
+/// As in ns-3, a PHY decides at the end of a 4 µs detection window whether it detected a
+/// preamble, on the SINR then: a signal arriving within the window of the reception in progress
+/// either takes its place (when stronger) or counts against its SINR (two equally strong
+/// frames arriving together are both lost, the collision of 802.11). The decision is made here,
+/// at each arrival, with the signals known so far; only arrivals within the window can change
+/// it. The medium turns busy for the MAC at the end of the window, not at the arrival: a
+/// station whose backoff ends within those microseconds still transmits.
 fn receive(sim: &mut Simulation, phy: ObjectId, arrival: RxArrival) {
     let now = sim.now();
     let Ok(ppdu) = arrival.payload.clone().downcast::<WifiPpdu>() else { return };
@@ -996,6 +1022,7 @@ fn receive(sim: &mut Simulation, phy: ObjectId, arrival: RxArrival) {
         (capture, p.detected(sim, sinr_db, arrival.rx_power_dbm))
     };
     let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
+    let was_idle = p.notified_busy_until <= now;
     let Ok(signal) = p.interference.add(now, now + arrival.duration, power_w) else {
         return;
     };
@@ -1003,12 +1030,12 @@ fn receive(sim: &mut Simulation, phy: ObjectId, arrival: RxArrival) {
     if now < p.tx_end {
         drop(p, PhyDropReason::Txing);
     } else if let Some(cur) = &p.rx {
-        let stronger_in_detection =
-            now < cur.start + Time::from_micros(4) && arrival.rx_power_dbm > cur.rx_power_dbm;
+        let in_detection = now < cur.start + PREAMBLE_DETECTION;
+        let stronger_in_detection = in_detection && arrival.rx_power_dbm > cur.rx_power_dbm;
         let captured = capture.is_some_and(|c| {
             now - cur.start <= c.window && arrival.rx_power_dbm >= cur.rx_power_dbm + c.margin_db
         });
-        if (stronger_in_detection || captured) && detection_ok {
+        if stronger_in_detection || (captured && detection_ok) {
             let reason = if stronger_in_detection {
                 PhyDropReason::PreambleDetectionPacketSwitch
             } else {
@@ -1018,8 +1045,21 @@ fn receive(sim: &mut Simulation, phy: ObjectId, arrival: RxArrival) {
             sim.cancel(old.end_event);
             let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
             p.phy_rx_drop.fire_with(now, || (old.ppdu.psdu.clone(), reason));
-            start_reception(sim, phy, signal, ppdu, &arrival);
+            if detection_ok {
+                start_reception(sim, phy, signal, ppdu, &arrival);
+            } else {
+                drop(p, PhyDropReason::PreambleDetectFailure);
+            }
+        } else if in_detection && !still_detected(sim, phy) {
+            // The weaker or equal newcomer spoils the preamble being detected: neither is.
+            let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
+            let old = p.rx.take().expect("a reception");
+            sim.cancel(old.end_event);
+            let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
+            p.phy_rx_drop.fire_with(now, || (old.ppdu.psdu.clone(), PhyDropReason::PreambleDetectFailure));
+            drop(p, PhyDropReason::PreambleDetectFailure);
         } else {
+            let p = sim.get_mut::<YansWifiPhy>(phy).expect("looked up above");
             drop(p, PhyDropReason::Rxing);
         }
     } else if detection_ok {
@@ -1027,7 +1067,20 @@ fn receive(sim: &mut Simulation, phy: ObjectId, arrival: RxArrival) {
     } else {
         drop(p, PhyDropReason::PreambleDetectFailure);
     }
-    notify_busy(sim, phy);
+    // Nothing was on the air for the MAC: it learns of this signal when the window ends.
+    let from = if was_idle { now + PREAMBLE_DETECTION } else { now };
+    notify_busy(sim, phy, from);
+}
+
+/// Whether the reception in progress, still in its detection window, passes detection with the
+/// signals now on the air.
+fn still_detected(sim: &Simulation, phy: ObjectId) -> bool {
+    let now = sim.now();
+    let Ok(p) = sim.get::<YansWifiPhy>(phy) else { return false };
+    let Some(cur) = &p.rx else { return false };
+    let noise = p.noise_for(&cur.ppdu.tx) + p.interference.power_at_w(now, Some(cur.signal));
+    let sinr_db = ratio_to_db(dbm_to_w(cur.rx_power_dbm) / noise);
+    p.detected(sim, sinr_db, cur.rx_power_dbm)
 }
 
 fn start_reception(
@@ -1149,8 +1202,10 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
         let device = p.device;
         p.phy_rx_drop.fire(now, &(psdu.clone(), reason));
         device_traces(sim, device, now, &psdu, DeviceEvent::RxDrop);
-        notify(sim, listener, PhyEvent::RxFailed);
-        notify_busy(sim, phy);
+        if reason == PhyDropReason::PayloadDecodeError {
+            notify(sim, listener, PhyEvent::RxFailed);
+        }
+        notify_busy(sim, phy, now);
         return;
     }
     // SNR for the MAC and the sniffer: signal over the noise and the interference present when
@@ -1173,7 +1228,7 @@ fn end_reception(sim: &mut Simulation, phy: ObjectId, _: u64) {
     device_traces(sim, device, now, &psdu, DeviceEvent::RxEnd);
     let ok = RxOk { psdu, tx, snr: signal_w / noise_w, rx_power_dbm: rx.rx_power_dbm };
     notify(sim, listener, PhyEvent::RxOk(ok));
-    notify_busy(sim, phy);
+    notify_busy(sim, phy, now);
 }
 
 iodsim_core::log_component!("WifiPhy", "iodsim::wifi");
