@@ -245,3 +245,52 @@ fn the_association_storm_resolves_as_in_ns3() {
         assert!(off(resp, resp3) < 0.2, "{n} stations: {resp:.1} responses, ns-3 {resp3}");
     }
 }
+
+/// MinstrelWifiManager follows ns-3's (its sampling table, its four-stage retry chain, its
+/// throughput ranking): the same rate at every distance and the goodput within 2 %. One
+/// station offered 40 Mb/s (802.11a, Friis at 2.4 GHz), 16 Mb/s (802.11b, log-distance, 50 m),
+/// 40 Mb/s (802.11g, 30 m); ns-3 `--manager=minstrel`, RngRun 1 to 3.
+#[test]
+fn minstrel_rate_control_matches_ns3() {
+    let a = |d: f64| WifiCell {
+        rate_control: RateControl::Minstrel,
+        offered_bps: 40e6,
+        distance_m: d,
+        loss: Loss::Friis,
+        frequency_hz: 2.4e9,
+        ..WifiCell::new("802.11a".parse().expect("a standard"))
+    };
+    let other = |standard: &str, rate: f64, d: f64| WifiCell {
+        rate_control: RateControl::Minstrel,
+        offered_bps: rate,
+        distance_m: d,
+        ..WifiCell::new(standard.parse().expect("a standard"))
+    };
+    let cases = [
+        (a(10.0), 24.419, "OfdmRate54Mbps"),
+        (a(300.0), 24.269, "OfdmRate54Mbps"),
+        (a(400.0), 22.136, "OfdmRate48Mbps"),
+        (a(500.0), 17.103, "OfdmRate36Mbps"),
+        (other("802.11b", 16e6, 50.0), 4.894, "DsssRate11Mbps"),
+        (other("802.11g", 40e6, 30.0), 23.089, "ErpOfdmRate54Mbps"),
+    ];
+    for (cell, g3, mode3) in cases {
+        let (g, _, mode) = mean(&cell, 2);
+        let what = format!("{} at {} m", cell.standard, cell.distance_m);
+        assert_eq!(mode, mode3, "{what}");
+        assert!(off(g, g3) < 0.02, "{what}: {g:.3} Mb/s, ns-3 {g3}");
+    }
+}
+
+/// ns-3 refuses Minstrel on HT devices (MinstrelHt serves them); so does the installer, with an
+/// error that says what to use.
+#[test]
+fn minstrel_on_an_ht_device_is_refused_with_a_reason() {
+    let cell = WifiCell {
+        rate_control: RateControl::Minstrel,
+        ..WifiCell::new("802.11n-5GHz".parse().expect("a standard"))
+    };
+    let mut sim = Simulation::new();
+    let e = cell.build(&mut sim).err().expect("refused").to_string();
+    assert!(e.contains("MinstrelHtWifiManager") && e.contains("802.11n"), "{e}");
+}

@@ -205,6 +205,8 @@ pub enum WifiInstallError {
     },
     /// The PHY could not be configured (channel settings) or attached.
     Phy(String),
+    /// The station manager cannot serve the standard.
+    Manager(String),
 }
 
 impl fmt::Display for WifiInstallError {
@@ -216,7 +218,7 @@ impl fmt::Display for WifiInstallError {
                 write!(f, "node {n} has no mobility model; a Wi-Fi PHY needs one")
             }
             WifiInstallError::Mode { attribute, reason } => write!(f, "{attribute}: {reason}"),
-            WifiInstallError::Phy(s) => f.write_str(s),
+            WifiInstallError::Phy(s) | WifiInstallError::Manager(s) => f.write_str(s),
         }
     }
 }
@@ -272,6 +274,14 @@ fn install_one(
 ) -> Result<ObjectId, WifiInstallError> {
     let mobility = sim.find_aggregate::<dyn MobilityModel>(node).ok_or(WifiInstallError::NoMobility(node))?;
     let standard = cfg.standard;
+    if cfg.manager_type == super::minstrel::MinstrelWifiManager::NAME
+        && matches!(standard.standard(), WifiStandard::N | WifiStandard::Ac | WifiStandard::Ax)
+    {
+        return Err(WifiInstallError::Manager(format!(
+            "{} handles the non-HT standards (802.11a/b/g/p); ns-3 refuses it on {standard} devices and uses ns3::MinstrelHtWifiManager there, which iodsim does not have yet",
+            cfg.manager_type
+        )));
+    }
     let manager = sim.create_by_name(&cfg.manager_type, &inputs(&cfg.manager_attributes))?;
     let detection = sim.create::<ThresholdPreambleDetectionModel>()?.id();
     // ns-3's YansWifiPhyHelper default.

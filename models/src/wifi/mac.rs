@@ -121,17 +121,20 @@ struct RetryCounts {
 
 impl RetryCounts {
     /// Counts a failed attempt (`rts`: the RTS went unanswered; `long`: the frame is longer
-    /// than the RTS threshold); true when the retry limit is reached and the frame is dropped
-    /// (its count restarts).
+    /// than the RTS threshold); true when the retry limit is reached.
     fn count_failure(&mut self, rts: bool, long: bool, max_ssrc: u32, max_slrc: u32) -> bool {
         let (count, max) =
             if long && !rts { (&mut self.long, max_slrc) } else { (&mut self.short, max_ssrc) };
         *count += 1;
-        let drop = *count >= max;
-        if drop {
-            *count = 0;
+        *count >= max
+    }
+    /// The frame was dropped: the count it reached restarts.
+    fn dropped(&mut self, rts: bool, long: bool) {
+        if long && !rts {
+            self.long = 0;
+        } else {
+            self.short = 0;
         }
-        drop
     }
     /// A frame (long or not) was acknowledged, or an RTS answered (`long` false).
     fn success(&mut self, long: bool) {
@@ -1308,24 +1311,31 @@ fn count_failure(sim: &mut Simulation, mac: ObjectId, t: usize, mut ex: Exchange
         manager.and_then(|g| sim.get_as::<dyn WifiRemoteStationManager>(g).ok()).map_or((false, 7, 4), |g| {
             (g.core().needs_rts(ex.mpdu.size()), g.core().max_ssrc, g.core().max_slrc)
         });
-    // Rate control learns from data frames only (ns-3 reports an RTS failure apart).
+    // Rate control learns from data frames (and RTS failures apart).
     let data = ex.mpdu.header.kind.is_data();
-    if let Some(g) = manager
-        .filter(|_| !rts_failed && data)
-        .and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok())
-    {
-        g.report_data_failed(ex.mpdu.header.addr1);
-    }
-    let dropped = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut().txops[t]
+    let peer = ex.mpdu.header.addr1;
+    let limit_reached = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut().txops[t]
         .retries
         .count_failure(rts_failed, long, max_ssrc, max_slrc);
-    if dropped {
-        if let Some(g) =
-            manager.filter(|_| data).and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok())
-        {
-            g.report_final_data_failed(ex.mpdu.header.addr1);
+    let mut retransmit = !limit_reached;
+    if let Some(g) =
+        manager.filter(|_| data).and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok())
+    {
+        if rts_failed {
+            // Unanswered RTS stay within MaxSsrc whatever the manager (ns-3's Minstrel would
+            // retry them forever: its own limit counts data failures only).
+            g.report_rts_failed(peer);
+        } else {
+            g.report_data_failed(peer);
+            retransmit = g.need_retransmission(peer, retransmit);
         }
+        if !retransmit {
+            g.report_final_data_failed(now, peer);
+        }
+    }
+    if !retransmit {
         let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+        m.txops[t].retries.dropped(rts_failed, long);
         m.txops[t].burst.clear();
         m.mac_tx_drop.fire(now, &ex.mpdu.body);
         m.txops[t].current = None;
@@ -1589,7 +1599,7 @@ fn ack_received(sim: &mut Simulation, mac: ObjectId, ok: &RxOk) {
     let data_snr = ok.psdu.packet_tag::<SnrTag>().map_or(ok.snr, |t| t.0);
     let long = m.manager_core(sim).is_some_and(|c| c.needs_rts(ex.mpdu.size()));
     if let Some(g) = m.manager.and_then(|g| sim.get_as_mut::<dyn WifiRemoteStationManager>(g).ok()) {
-        g.report_data_ok(ex.mpdu.header.addr1, ok.snr, data_snr, &ex.tx);
+        g.report_data_ok(now, ex.mpdu.header.addr1, ok.snr, data_snr, &ex.tx);
     }
     let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
     m.medium.timeout_end = now;
@@ -1973,11 +1983,13 @@ mod tests {
             assert!(!r.count_failure(false, true, 7, 4));
         }
         assert!(r.count_failure(false, true, 7, 4), "the fourth data failure drops it");
+        r.dropped(false, true);
         assert_eq!(r.long, 0, "the count restarts after a drop");
         // A short frame counts every failure against MaxSsrc.
         let mut r = RetryCounts::default();
         assert!((0..6).all(|_| !r.count_failure(false, false, 7, 4)));
         assert!(r.count_failure(false, false, 7, 4));
+        r.dropped(false, false);
         // Lost RTS alone reach MaxSsrc; an answered RTS restarts the short count.
         let mut r = RetryCounts::default();
         assert!((0..5).all(|_| !r.count_failure(true, true, 7, 4)));

@@ -176,16 +176,26 @@ pub trait WifiRemoteStationManager: Object {
     }
     /// A data frame to `peer`, sent with `tx`, was acknowledged; `ack_snr` is the SNR of the
     /// ACK here, `data_snr` the SNR the peer measured of the data frame.
-    fn report_data_ok(&mut self, peer: Mac48Address, ack_snr: f64, data_snr: f64, tx: &TxVector) {
-        let _ = (peer, ack_snr, data_snr, tx);
+    fn report_data_ok(&mut self, now: Time, peer: Mac48Address, ack_snr: f64, data_snr: f64, tx: &TxVector) {
+        let _ = (now, peer, ack_snr, data_snr, tx);
     }
     /// A data frame to `peer` was not acknowledged.
     fn report_data_failed(&mut self, peer: Mac48Address) {
         let _ = peer;
     }
     /// A data frame to `peer` was dropped at its retry limit.
-    fn report_final_data_failed(&mut self, peer: Mac48Address) {
+    fn report_final_data_failed(&mut self, now: Time, peer: Mac48Address) {
+        let _ = (now, peer);
+    }
+    /// An RTS to `peer` was not answered.
+    fn report_rts_failed(&mut self, peer: Mac48Address) {
         let _ = peer;
+    }
+    /// Whether a failed frame to `peer` is sent again; `normally` is the answer of the retry
+    /// limits (`MaxSsrc`, `MaxSlrc`), which a manager may replace with its own.
+    fn need_retransmission(&mut self, peer: Mac48Address, normally: bool) -> bool {
+        let _ = peer;
+        normally
     }
     /// An RTS to `peer` was answered; `rts_snr` is the SNR the peer measured of it.
     fn report_rts_ok(&mut self, peer: Mac48Address, cts_snr: f64, rts_snr: f64) {
@@ -560,7 +570,7 @@ impl WifiRemoteStationManager for IdealWifiManager {
             .map(|(m, ..)| *m);
         self.core.vector(best.unwrap_or_else(|| self.core.default_mode()))
     }
-    fn report_data_ok(&mut self, peer: Mac48Address, _ack_snr: f64, data_snr: f64, tx: &TxVector) {
+    fn report_data_ok(&mut self, _: Time, peer: Mac48Address, _ack_snr: f64, data_snr: f64, tx: &TxVector) {
         if data_snr > 0.0 {
             // A non-HT frame on a wide channel is duplicated: its SNR is that of 20 MHz.
             let width_mhz = if tx.width_mhz == 22 { 22 } else { tx.rate_width_mhz() };
@@ -571,7 +581,7 @@ impl WifiRemoteStationManager for IdealWifiManager {
         let width = if self.core.width_mhz >= 40 { 20 } else { self.core.width_mhz };
         self.set_feedback(peer, Feedback { snr: rts_snr, width_mhz: width, nss: 1 });
     }
-    fn report_final_data_failed(&mut self, peer: Mac48Address) {
+    fn report_final_data_failed(&mut self, _: Time, peer: Mac48Address) {
         self.set_feedback(peer, Feedback::default());
     }
 }
@@ -588,13 +598,13 @@ mod tests {
         let peer = Mac48Address::from_u64(9);
         assert_eq!(m.data_vector(Time::ZERO, peer).mode, WifiMode::OFDM_6MBPS, "no feedback: slowest");
         let data = TxVector::new(WifiMode::OFDM_6MBPS, 20);
-        m.report_data_ok(peer, 0.0, 1e4, &data); // 40 dB
+        m.report_data_ok(Time::ZERO, peer, 0.0, 1e4, &data); // 40 dB
         assert_eq!(m.data_vector(Time::ZERO, peer).mode.name(), "OfdmRate54Mbps");
         // 8 dB: above the table thresholds of 18 Mb/s (6.985 dB), under 24 Mb/s (10.375 dB).
-        m.report_data_ok(peer, 0.0, 10f64.powf(0.8), &data);
+        m.report_data_ok(Time::ZERO, peer, 0.0, 10f64.powf(0.8), &data);
         assert_eq!(m.data_vector(Time::ZERO, peer).mode.name(), "OfdmRate18Mbps");
         // A drop forgets the feedback.
-        m.report_final_data_failed(peer);
+        m.report_final_data_failed(Time::ZERO, peer);
         assert_eq!(m.data_vector(Time::ZERO, peer).mode, WifiMode::OFDM_6MBPS);
         // Thresholds grow with the rate.
         let t: Vec<f64> = m.thresholds().iter().map(|(_, s)| *s).collect();
@@ -611,10 +621,10 @@ mod tests {
         let peer = Mac48Address::from_u64(3);
         let db = |x: f64| 10f64.powf(x / 10.0);
         // 24 dB on an 80 MHz frame: VhtMcs7 (20.775 dB) but not VhtMcs8 (24.525 dB).
-        m.report_data_ok(peer, 0.0, db(24.0), &TxVector::new("VhtMcs0".parse().unwrap(), 80));
+        m.report_data_ok(Time::ZERO, peer, 0.0, db(24.0), &TxVector::new("VhtMcs0".parse().unwrap(), 80));
         assert_eq!(m.data_vector(Time::ZERO, peer).mode.name(), "VhtMcs7");
         // The same 24 dB on a duplicated 20 MHz non-HT frame is 18 dB at 80 MHz: VhtMcs5 (17.865).
-        m.report_data_ok(peer, 0.0, db(24.0), &TxVector::new(WifiMode::OFDM_6MBPS, 80));
+        m.report_data_ok(Time::ZERO, peer, 0.0, db(24.0), &TxVector::new(WifiMode::OFDM_6MBPS, 80));
         assert_eq!(m.data_vector(Time::ZERO, peer).mode.name(), "VhtMcs5");
     }
 
