@@ -244,6 +244,14 @@ fn the_association_storm_resolves_as_in_ns3() {
         assert!(off(req, req3) < 0.2, "{n} stations: {req:.1} requests, ns-3 {req3}");
         assert!(off(resp, resp3) < 0.2, "{n} stations: {resp:.1} responses, ns-3 {resp3}");
     }
+    // A hundred stations do not all make it within 5 s: ns-3.37 associates 60 of them and its
+    // AP answers 145 requests (mean of its 6 runs that do not abort); runs differ by ±10.
+    let storm = AssociationStorm { stations: 100, distance_m: 10.0, stop_s: 5.0 };
+    let reports: Vec<_> = (1..=6).map(|run| storm.run(run).expect("the storm runs")).collect();
+    let associated = reports.iter().map(|r| r.associated as f64).sum::<f64>() / 6.0;
+    let resp = reports.iter().map(|r| r.assoc_responses as f64).sum::<f64>() / 6.0;
+    assert!(off(associated, 60.0) < 0.2, "100 stations: {associated:.1} associated, ns-3 60");
+    assert!(off(resp, 145.0) < 0.2, "100 stations: {resp:.1} responses, ns-3 145");
 }
 
 /// MinstrelWifiManager follows ns-3's (its sampling table, its four-stage retry chain, its

@@ -51,6 +51,8 @@ pub enum FrameKind {
     Cts,
     /// Acknowledgement (control 13).
     Ack,
+    /// CF-End (control 14): a TXOP holder gives back what its TXOP had left.
+    CfEnd,
     /// Data (data 0).
     Data,
     /// QoS data (data 8), with the QoS control field.
@@ -73,6 +75,7 @@ impl FrameKind {
             Rts => (1, 11),
             Cts => (1, 12),
             Ack => (1, 13),
+            CfEnd => (1, 14),
             Data => (2, 0),
             QosData => (2, 8),
         }
@@ -92,6 +95,7 @@ impl FrameKind {
             (1, 11) => Rts,
             (1, 12) => Cts,
             (1, 13) => Ack,
+            (1, 14) => CfEnd,
             (2, 0) => Data,
             (2, 8) => QosData,
             _ => return None,
@@ -214,7 +218,7 @@ impl Header for WifiMacHeader {
     fn serialized_size(&self) -> usize {
         match self.kind {
             FrameKind::Ack | FrameKind::Cts => 10,
-            FrameKind::Rts => 16,
+            FrameKind::Rts | FrameKind::CfEnd => 16,
             FrameKind::QosData => 26,
             _ => 24,
         }
@@ -228,7 +232,7 @@ impl Header for WifiMacHeader {
             | (u8::from(self.retry) << 3);
         b[2..4].copy_from_slice(&self.duration_us.to_le_bytes());
         b[4..10].copy_from_slice(&self.addr1.0);
-        if self.kind == FrameKind::Rts {
+        if matches!(self.kind, FrameKind::Rts | FrameKind::CfEnd) {
             b[10..16].copy_from_slice(&self.addr2.0);
         }
         if self.kind.is_control() {
@@ -267,7 +271,7 @@ impl Header for WifiMacHeader {
         h.retry = b[1] & 8 != 0;
         let size = h.serialized_size();
         HeaderError::need("WifiMacHeader", size, b)?;
-        if kind == FrameKind::Rts || !kind.is_control() {
+        if matches!(kind, FrameKind::Rts | FrameKind::CfEnd) || !kind.is_control() {
             h.addr2 = mac(10);
         }
         if !kind.is_control() {
@@ -299,6 +303,7 @@ impl fmt::Display for WifiMacHeader {
             FrameKind::Rts => "CTL_RTS",
             FrameKind::Cts => "CTL_CTS",
             FrameKind::Ack => "CTL_ACK",
+            FrameKind::CfEnd => "CTL_END",
             FrameKind::Data => "DATA",
             FrameKind::QosData => "QOSDATA",
         };
@@ -308,7 +313,7 @@ impl fmt::Display for WifiMacHeader {
             FrameKind::Rts => {
                 write!(f, "Duration/ID={}us, RA={}, TA={}", self.duration_us, self.addr1, self.addr2)
             }
-            FrameKind::QosData => Ok(()),
+            FrameKind::QosData | FrameKind::CfEnd => Ok(()),
             _ => write!(
                 f,
                 "ToDS={}, FromDS={}, MoreFrag={}, Retry={}, PowerManagement=0, MoreData=0 Duration/ID={}us, DA={}, SA={}, BSSID={}, FragNumber={}, SeqNumber={}",
@@ -455,11 +460,31 @@ pub fn fcs_of(mpdu_without_fcs: &[u8]) -> u32 {
 // Management bodies
 
 /// Element ids of the information elements used.
-mod element {
+pub mod element {
+    /// SSID.
     pub const SSID: u8 = 0;
+    /// Supported Rates (the first eight).
     pub const SUPPORTED_RATES: u8 = 1;
+    /// DS Parameter Set (the channel, at 2.4 GHz).
     pub const DS_PARAMETER_SET: u8 = 3;
+    /// EDCA Parameter Set.
+    pub const EDCA_PARAMETER_SET: u8 = 12;
+    /// ERP Information.
+    pub const ERP_INFORMATION: u8 = 42;
+    /// HT Capabilities.
+    pub const HT_CAPABILITIES: u8 = 45;
+    /// Extended Supported Rates (the rates beyond eight).
     pub const EXTENDED_SUPPORTED_RATES: u8 = 50;
+    /// HT Operation.
+    pub const HT_OPERATION: u8 = 61;
+    /// Extended Capabilities.
+    pub const EXTENDED_CAPABILITIES: u8 = 127;
+    /// VHT Capabilities.
+    pub const VHT_CAPABILITIES: u8 = 191;
+    /// VHT Operation.
+    pub const VHT_OPERATION: u8 = 192;
+    /// Element ID Extension (HE Capabilities 35, HE Operation 36 follow as the first byte).
+    pub const EXTENSION: u8 = 255;
 }
 
 /// Capability information: ESS (an AP's BSS) or IBSS.
@@ -468,6 +493,8 @@ pub mod capability {
     pub const ESS: u16 = 0x0001;
     /// An independent (ad hoc) BSS.
     pub const IBSS: u16 = 0x0002;
+    /// Short preamble supported.
+    pub const SHORT_PREAMBLE: u16 = 0x0020;
     /// Short slot time in use.
     pub const SHORT_SLOT: u16 = 0x0400;
 }
@@ -505,6 +532,13 @@ pub struct MgmtBody {
     pub rates: Vec<u8>,
     /// DS parameter set: the channel (beacon, probe response).
     pub channel: Option<u8>,
+    /// ERP Information (an ERP AP's beacons and probe responses).
+    pub erp: Option<u8>,
+    /// A byte ns-3 appends to the Extended Supported Rates of HT, VHT and HE stations (0, its
+    /// BSS membership selector; Wireshark shows it as an unknown rate).
+    pub rate_selector: Option<u8>,
+    /// The other elements, in order: (element id, contents).
+    pub elements: Vec<(u8, Vec<u8>)>,
 }
 
 impl MgmtBody {
@@ -570,9 +604,18 @@ impl MgmtBody {
             };
             match id {
                 element::SSID => m.ssid = Some(String::from_utf8_lossy(v).into_owned()),
-                element::SUPPORTED_RATES | element::EXTENDED_SUPPORTED_RATES => m.rates.extend_from_slice(v),
+                element::SUPPORTED_RATES | element::EXTENDED_SUPPORTED_RATES => {
+                    for &r in v {
+                        if r & 0x7f == 0 {
+                            m.rate_selector = Some(r);
+                        } else {
+                            m.rates.push(r);
+                        }
+                    }
+                }
                 element::DS_PARAMETER_SET if len == 1 => m.channel = Some(v[0]),
-                _ => {}
+                element::ERP_INFORMATION if len == 1 => m.erp = Some(v[0]),
+                _ => m.elements.push((id, v.to_vec())),
             }
             at += 2 + len;
         }
@@ -599,7 +642,8 @@ impl MgmtBody {
             FrameKind::AssocResponse | FrameKind::ReassocResponse => {
                 b.extend_from_slice(&self.capability.to_le_bytes());
                 b.extend_from_slice(&self.status.to_le_bytes());
-                b.extend_from_slice(&(self.aid | 0xc000).to_le_bytes());
+                // The AID alone, bits 14 and 15 clear (as ns-3 and IEEE 802.11-2020 write it).
+                b.extend_from_slice(&self.aid.to_le_bytes());
             }
             FrameKind::Disassociation => b.extend_from_slice(&self.reason.to_le_bytes()),
             _ => {}
@@ -620,9 +664,18 @@ impl MgmtBody {
         if let Some(ch) = self.channel {
             b.extend_from_slice(&[element::DS_PARAMETER_SET, 1, ch]);
         }
-        if !extended.is_empty() {
-            b.extend_from_slice(&[element::EXTENDED_SUPPORTED_RATES, extended.len() as u8]);
+        if let Some(erp) = self.erp {
+            b.extend_from_slice(&[element::ERP_INFORMATION, 1, erp]);
+        }
+        let selector = usize::from(self.rate_selector.is_some());
+        if !extended.is_empty() || selector > 0 {
+            b.extend_from_slice(&[element::EXTENDED_SUPPORTED_RATES, (extended.len() + selector) as u8]);
             b.extend_from_slice(extended);
+            b.extend(self.rate_selector);
+        }
+        for (id, v) in &self.elements {
+            b.extend_from_slice(&[*id, v.len().min(255) as u8]);
+            b.extend_from_slice(&v[..v.len().min(255)]);
         }
         b
     }
@@ -743,6 +796,7 @@ mod tests {
             WifiMacHeader::new(FrameKind::Beacon, Mac48Address::BROADCAST, mac(5), mac(5)),
             WifiMacHeader::control(FrameKind::Rts, mac(1), Some(mac(2)), 300),
             WifiMacHeader::control(FrameKind::Cts, mac(1), None, 200),
+            WifiMacHeader::control(FrameKind::CfEnd, Mac48Address::BROADCAST, Some(mac(2)), 0),
         ] {
             let mut buf = vec![0u8; h.serialized_size()];
             h.serialize(&mut buf);

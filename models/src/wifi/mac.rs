@@ -34,6 +34,7 @@
 //! other three EDCA categories, power save.
 
 use super::access::{AccessParams, Backoff, Medium};
+use super::elements::{Capabilities, Carrier};
 use super::frame::{capability, rate_octet, FrameKind, MgmtBody, WifiMacHeader, WifiMacTrailer};
 use super::manager::WifiRemoteStationManager;
 use super::mode::non_ht_modes;
@@ -209,6 +210,14 @@ impl Txop {
     }
     fn has_frames(&self) -> bool {
         self.current.is_some() || !self.queue.is_empty()
+    }
+    /// What is left at `now` of the TXOP in progress (zero without a TXOP limit).
+    fn txop_left(&self, now: Time) -> Time {
+        let limit = self.backoff.params.txop_limit;
+        match self.txop_start {
+            Some(start) if limit > Time::ZERO => (start + limit - now).max(Time::ZERO),
+            _ => Time::ZERO,
+        }
     }
 }
 
@@ -474,11 +483,16 @@ impl MacCore {
     /// The capability field of our management frames: ESS, and the short slot (an AP: when
     /// its BSS uses it; a station: when it supports it, as ns-3's).
     fn capability(&self) -> u16 {
-        let short = match &self.role {
-            Role::Ap(ap) => ap.short_slot,
-            _ => self.is_erp() && self.short_slot_time_supported,
-        };
-        capability::ESS | if short { capability::SHORT_SLOT } else { 0 }
+        let slot = |short: bool| if short { capability::SHORT_SLOT } else { 0 };
+        match &self.role {
+            Role::Ap(ap) => capability::ESS | slot(ap.short_slot),
+            // A station: short preamble and slot when ERP (no ESS bit, as ns-3's).
+            Role::Sta(_) if self.is_erp() => {
+                capability::SHORT_PREAMBLE | slot(self.short_slot_time_supported)
+            }
+            Role::Sta(_) => 0,
+            Role::Adhoc => capability::IBSS,
+        }
     }
 
     /// A station takes the slot its AP advertises (ERP PHYs only; ns-3 `UpdateApInfo`).
@@ -1195,13 +1209,19 @@ fn send_data(sim: &mut Simulation, mac: ObjectId, mut ex: Exchange) {
     let ack_tx = answer_vector(&tx, band);
     let ack_time = airtime(CONTROL_RESPONSE_BYTES, &ack_tx, band);
     let group = ex.mpdu.is_group();
+    // Within a TXOP (an EDCA function with a TXOP limit), Duration/ID covers what is left of
+    // it after the frame, at least the ACK (IEEE 802.11-2020 9.2.5.2, as ns-3 sets it): the
+    // others defer for the whole TXOP, until its holder's CF-End.
+    let txop = &m.txops[t];
+    let txop_left = (txop.backoff.params.txop_limit > Time::ZERO)
+        .then(|| (txop.txop_left(sim.now()) - airtime(ex.mpdu.size(), &tx, band)).max(Time::ZERO));
     ex.mpdu.header.duration_us = match (group, next_fragment) {
-        (true, _) => 0,
+        (true, _) => micros(txop_left.unwrap_or(Time::ZERO)),
         // A fragment reserves the medium up to the ACK of the next one.
         (false, Some(next)) if ex.mpdu.header.more_fragments => {
             micros(sifs * 3 + ack_time * 2 + airtime(next, &tx, band))
         }
-        (false, _) => micros(sifs + ack_time),
+        (false, _) => micros(txop_left.unwrap_or(Time::ZERO).max(sifs + ack_time)),
     };
     let waiting = if group { Waiting::TxEnd } else { Waiting::Ack };
     let psdu = ex.mpdu.psdu();
@@ -1364,50 +1384,96 @@ fn finish_exchange(sim: &mut Simulation, mac: ObjectId, t: usize, success: bool)
     if success && !group {
         m.txops[t].backoff.reset();
     }
-    // Within a TXOP the next frame follows SIFS after the ACK if its exchange fits.
-    if success && !group && continues_txop(sim, mac, t, now) {
-        let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
-        let sifs = m.timing.sifs;
-        sim.schedule(sifs, move |s| {
-            let Ok(m) = s.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
-            if m.active == Some(t) && m.txops[t].current.is_none() && !m.txops[t].queue.is_empty() {
-                start_transmission(s, mac, t);
-            } else if m.active == Some(t) {
-                m.active = None;
-                release(s, mac, t);
-            }
-        })
-        .expect("SIFS >= 0");
+    // Within a TXOP with more than SIFS left, the holder looks SIFS later for a frame that
+    // fits (ns-3's QosFrameExchangeManager::TransmissionSucceeded).
+    let sifs = m.timing.sifs;
+    if success && m.txops[t].txop_left(now) > sifs {
+        sim.schedule(sifs, move |s| continue_txop(s, mac, t)).expect("SIFS >= 0");
         return;
     }
-    let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
+    end_txop(sim, mac, t);
+}
+
+/// Function `t`'s TXOP is over: it gives the medium back.
+fn end_txop(sim: &mut Simulation, mac: ObjectId, t: usize) {
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
     m.active = None;
     m.txops[t].txop_start = None;
     release(sim, mac, t);
 }
 
-/// Whether function `t`'s TXOP (begun at its first frame) leaves room, SIFS from now, for the
-/// exchange of its next frame (the frame, SIFS and an ACK).
-fn continues_txop(sim: &mut Simulation, mac: ObjectId, t: usize, now: Time) -> bool {
+/// SIFS after a success within function `t`'s TXOP: its next frame goes if its exchange fits
+/// in what is left, else a CF-End gives the rest back.
+fn continue_txop(sim: &mut Simulation, mac: ObjectId, t: usize) {
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    if m.active != Some(t) || m.txops[t].current.is_some() {
+        return;
+    }
+    if next_fits_txop(sim, mac, t) {
+        start_transmission(sim, mac, t);
+    } else {
+        send_cf_end(sim, mac, t);
+    }
+}
+
+/// Whether the exchange of function `t`'s next frame (the frame, and SIFS and an ACK if it
+/// is unicast) fits in what is left of its TXOP. Frames needing RTS/CTS or fragmentation wait
+/// for the next TXOP.
+fn next_fits_txop(sim: &mut Simulation, mac: ObjectId, t: usize) -> bool {
+    let now = sim.now();
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return false };
     let txop = &m.txops[t];
-    let (Some(start), Some(next), Some(manager)) = (txop.txop_start, txop.queue.front(), m.manager) else {
-        return false;
-    };
-    let limit = txop.backoff.params.txop_limit;
-    if limit <= Time::ZERO
-        || next.is_group()
-        || next.size() > m.manager_core(sim).map_or(usize::MAX, |c| c.fragmentation_threshold as usize)
-    {
+    let (Some(next), Some(manager)) = (txop.queue.front(), m.manager) else { return false };
+    let left = txop.txop_left(now);
+    if next.size() > m.manager_core(sim).map_or(usize::MAX, |c| c.fragmentation_threshold as usize) {
         return false;
     }
-    let (sifs, band) = (m.timing.sifs, m.band());
+    let (sifs, band, group) = (m.timing.sifs, m.band(), next.is_group());
     let next = next.clone();
     let (tx, rts) = choose_vector(sim, manager, &next);
-    let exchange = sifs * 2
-        + airtime(next.size(), &tx, band)
-        + airtime(CONTROL_RESPONSE_BYTES, &answer_vector(&tx, band), band);
-    !rts && now + exchange <= start + limit
+    let ack = if group {
+        Time::ZERO
+    } else {
+        sifs + airtime(CONTROL_RESPONSE_BYTES, &answer_vector(&tx, band), band)
+    };
+    !rts && airtime(next.size(), &tx, band) + ack <= left
+}
+
+/// Ends function `t`'s TXOP with a CF-End (at the RTS vector, to the broadcast address) when
+/// what is left is longer than it, so that the others' NAV is reset (ns-3
+/// `SendCfEndIfNeeded`); the medium is given back at its end.
+fn send_cf_end(sim: &mut Simulation, mac: ObjectId, t: usize) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
+    let (Some(phy), Some(manager)) = (m.phy, m.manager) else { return end_txop(sim, mac, t) };
+    let (left, band, me) = (m.txops[t].txop_left(now), m.band(), m.address);
+    let Ok(tx) = sim
+        .get_as_mut::<dyn WifiRemoteStationManager>(manager)
+        .map(|g| g.rts_vector(Mac48Address::BROADCAST))
+    else {
+        return end_txop(sim, mac, t);
+    };
+    let psdu = control_frame(WifiMacHeader::control(FrameKind::CfEnd, Mac48Address::BROADCAST, Some(me), 0));
+    if airtime(psdu.len(), &tx, band) >= left {
+        return end_txop(sim, mac, t);
+    }
+    let Ok(duration) = phy::send(sim, phy, psdu, tx) else { return end_txop(sim, mac, t) };
+    if let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) {
+        own_transmission(m, now, duration);
+    }
+    sim.schedule(duration, move |s| end_txop(s, mac, t)).expect("a duration >= 0");
+}
+
+/// A CF-End: the TXOP it ends no longer reserves the medium (ns-3 `NavResetTimeout`).
+fn reset_nav(sim: &mut Simulation, mac: ObjectId) {
+    let now = sim.now();
+    let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
+    m.settle(now);
+    if m.medium.nav_end > now {
+        m.update_backoffs(now);
+        m.medium.nav_end = now;
+        arm_access(sim, mac);
+    }
 }
 
 /// Function `t` gives the medium back (ns-3 `NotifyChannelReleased`): a new backoff from its
@@ -1479,16 +1545,17 @@ fn receive(sim: &mut Simulation, mac: ObjectId, ok: RxOk) {
                 respond(sim, mac, h, cts_tx, ok.snr);
             }
         }
+        FrameKind::CfEnd => reset_nav(sim, mac),
         _ => {
             if !header.addr1.is_group() {
+                // The ACK's Duration/ID is what the frame's leaves after it (ns-3
+                // SendNormalAck): the rest of a TXOP, or nothing.
                 let ack_tx = answer_vector(&ok.tx, band);
-                respond(
-                    sim,
-                    mac,
-                    WifiMacHeader::control(FrameKind::Ack, header.addr2, None, 0),
-                    ack_tx,
-                    ok.snr,
-                );
+                let rest = Time::from_micros(i64::from(header.duration_us))
+                    - sifs
+                    - airtime(CONTROL_RESPONSE_BYTES, &ack_tx, band);
+                let ack = WifiMacHeader::control(FrameKind::Ack, header.addr2, None, micros(rest));
+                respond(sim, mac, ack, ack_tx, ok.snr);
             }
             let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
             if is_duplicate(m, &header) {
@@ -1702,8 +1769,33 @@ fn supported_rates(m: &MacCore) -> Vec<u8> {
     non_ht_modes(&standard).map(|x| rate_octet(x, ap && x.is_bss_basic())).collect()
 }
 
+/// The DS Parameter Set of our beacons: the channel, at 2.4 GHz only (as ns-3's).
 fn operating_channel_number(sim: &Simulation, m: &MacCore) -> Option<u8> {
-    m.phy.and_then(|p| sim.get::<YansWifiPhy>(p).ok()).and_then(|p| p.operating_channel()).map(|o| o.number)
+    let channel = m.phy.and_then(|p| sim.get::<YansWifiPhy>(p).ok()).and_then(|p| p.operating_channel())?;
+    (channel.band == WifiPhyBand::Band2_4GHz).then_some(channel.number)
+}
+
+/// What the MAC's capability elements describe (none without a PHY).
+fn capabilities(sim: &Simulation, m: &MacCore) -> Option<Capabilities> {
+    let p = m.phy.and_then(|p| sim.get::<YansWifiPhy>(p).ok())?;
+    Some(Capabilities {
+        standard: m.standard?,
+        channel: p.operating_channel()?,
+        short_gi: p.short_guard_interval(),
+        streams: p.max_tx_streams(),
+        qos: m.qos_supported,
+    })
+}
+
+/// Adds the capability elements to a management body (ERP Information in beacons only, as
+/// ns-3.42 writes them).
+fn add_elements(body: &mut MgmtBody, caps: Option<Capabilities>, carrier: Carrier) {
+    let Some(c) = caps else { return };
+    if carrier == Carrier::Beacon {
+        body.erp = c.erp_information();
+    }
+    body.rate_selector = c.rate_selector();
+    body.elements = c.elements(carrier);
 }
 
 fn send_beacon(sim: &mut Simulation, mac: ObjectId, _: u64) {
@@ -1713,8 +1805,9 @@ fn send_beacon(sim: &mut Simulation, mac: ObjectId, _: u64) {
     let interval = ap.beacon_interval;
     let channel = operating_channel_number(sim, m);
     let cap = m.capability();
-    let body =
+    let mut body =
         bss_description(FrameKind::Beacon, now, interval, m.ssid.clone(), supported_rates(m), channel, cap);
+    add_elements(&mut body, capabilities(sim, m), Carrier::Beacon);
     let h = WifiMacHeader::new(FrameKind::Beacon, Mac48Address::BROADCAST, m.address, m.address);
     enqueue_mgmt(sim, mac, h, &body);
     sim.schedule_call(interval, send_beacon, mac, 0).expect("interval > 0");
@@ -1760,6 +1853,7 @@ fn ap_management(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: &
     let now = sim.now();
     let Ok(m) = sim.get_as::<dyn WifiMac>(mac).map(|m| m.mac()) else { return };
     let channel = operating_channel_number(sim, m);
+    let caps = capabilities(sim, m);
     let m = sim.get_as_mut::<dyn WifiMac>(mac).expect("looked up above").mac_mut();
     let (me, rates, ssid, cap) = (m.address, supported_rates(m), m.ssid.clone(), m.capability());
     let erp = m.is_erp() && m.short_slot_time_supported;
@@ -1767,7 +1861,9 @@ fn ap_management(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: &
     let response = match h.kind {
         FrameKind::ProbeRequest if body.ssid.as_deref().is_some_and(|s| s.is_empty() || s == ssid) => {
             let kind = FrameKind::ProbeResponse;
-            Some((kind, bss_description(kind, now, ap.beacon_interval, ssid, rates, channel, cap)))
+            let mut body = bss_description(kind, now, ap.beacon_interval, ssid, rates, channel, cap);
+            add_elements(&mut body, caps, Carrier::Beacon);
+            Some((kind, body))
         }
         FrameKind::AssocRequest | FrameKind::ReassocRequest => {
             let accepted = body.ssid.as_deref() == Some(ssid.as_str());
@@ -1801,6 +1897,7 @@ fn ap_management(sim: &mut Simulation, mac: ObjectId, h: &WifiMacHeader, body: &
             resp.status = if accepted { 0 } else { 1 };
             resp.aid = aid;
             resp.rates = rates;
+            add_elements(&mut resp, caps, Carrier::AssocResponse);
             Some((kind, resp))
         }
         FrameKind::Disassociation => {
@@ -1880,6 +1977,7 @@ fn set_sta_timer(sim: &mut Simulation, mac: ObjectId, after: Time, f: fn(&mut Si
 }
 
 fn start_scanning(sim: &mut Simulation, mac: ObjectId, _: u64) {
+    let caps = sim.get_as::<dyn WifiMac>(mac).ok().and_then(|m| capabilities(sim, m.mac()));
     let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
     let ssid = m.ssid.clone();
     let me = m.address;
@@ -1892,6 +1990,7 @@ fn start_scanning(sim: &mut Simulation, mac: ObjectId, _: u64) {
         let mut body = MgmtBody::new(FrameKind::ProbeRequest);
         body.ssid = Some(ssid);
         body.rates = rates;
+        add_elements(&mut body, caps, Carrier::Request);
         let h =
             WifiMacHeader::new(FrameKind::ProbeRequest, Mac48Address::BROADCAST, me, Mac48Address::BROADCAST);
         enqueue_mgmt(sim, mac, h, &body);
@@ -1916,6 +2015,7 @@ fn scanning_done(sim: &mut Simulation, mac: ObjectId, _: u64) {
 }
 
 fn send_assoc_request(sim: &mut Simulation, mac: ObjectId, _: u64) {
+    let caps = sim.get_as::<dyn WifiMac>(mac).ok().and_then(|m| capabilities(sim, m.mac()));
     let Ok(m) = sim.get_as_mut::<dyn WifiMac>(mac).map(|m| m.mac_mut()) else { return };
     let ssid = m.ssid.clone();
     let me = m.address;
@@ -1926,9 +2026,11 @@ fn send_assoc_request(sim: &mut Simulation, mac: ObjectId, _: u64) {
     let timeout = s.assoc_request_timeout;
     let mut body = MgmtBody::new(FrameKind::AssocRequest);
     body.capability = cap;
-    body.listen_interval = 1;
+    // ns-3 asks for no listen interval (it has no power save).
+    body.listen_interval = 0;
     body.ssid = Some(ssid);
     body.rates = rates;
+    add_elements(&mut body, caps, Carrier::Request);
     enqueue_mgmt(sim, mac, WifiMacHeader::new(FrameKind::AssocRequest, bssid, me, bssid), &body);
     set_sta_timer(sim, mac, timeout, send_assoc_request);
 }

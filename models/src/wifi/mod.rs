@@ -14,6 +14,7 @@
 pub mod access;
 pub mod channel;
 pub mod device;
+pub mod elements;
 pub mod error_rate;
 pub mod error_rate_tables;
 pub mod frame;
