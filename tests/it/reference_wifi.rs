@@ -1,7 +1,8 @@
 //! `simple_wifi.json` against the reference's outputs of the same file
 //! (`../shared/iodsim-reference-results/simple_wifi`): the routing tables byte for byte, the
 //! RSSI the ZSP reports, the element structure of `summary.xml`, the first telemetry line of
-//! the ASCII trace, and the frames of the ZSP's radiotap capture counted by kind.
+//! the ASCII trace, the frames of the ZSP's radiotap capture counted by kind and its
+//! association exchanges frame by frame.
 //!
 //! Tolerances: beacons and the other management frames must match exactly (AP beacons every
 //! 102.4 ms, one association per drone); UDP data frames within 2 % (the reference's shared
@@ -17,15 +18,20 @@ fn reference_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/iodsim-reference-results/simple_wifi")
 }
 
-fn count(file: &Path, filter: &str) -> usize {
-    let out = std::process::Command::new("tshark")
-        .arg("-r")
-        .arg(file)
-        .args(["-Y", filter, "-T", "fields", "-e", "frame.number"])
-        .output()
-        .expect("tshark runs");
+/// The values of tshark `fields` (tab-separated) of the frames of `file` that match `filter`.
+fn fields(file: &Path, filter: &str, fields: &[&str]) -> Vec<String> {
+    let mut cmd = std::process::Command::new("tshark");
+    cmd.arg("-r").arg(file).args(["-Y", filter, "-T", "fields"]);
+    for f in fields {
+        cmd.args(["-e", f]);
+    }
+    let out = cmd.output().expect("tshark runs");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8_lossy(&out.stdout).lines().count()
+    String::from_utf8_lossy(&out.stdout).lines().map(str::to_owned).collect()
+}
+
+fn count(file: &Path, filter: &str) -> usize {
+    fields(file, filter, &["frame.number"]).len()
 }
 
 /// Every (element path, attribute names) of an XML document, e.g. `simulation/ZSPs/ZSP/NetDevices`,
@@ -161,6 +167,13 @@ fn simple_wifi_matches_the_reference_routing_and_frame_counts() {
     within("wlan.fc.type == 0", 0.0);
     within("udp", 0.02);
     within("wlan.fc.type_subtype == 0x001d", 0.03);
+    within("wlan.fc.type_subtype == 0x001e", 0.0);
+    // The association exchanges in their TXOPs, frame by frame: request (Duration/ID the rest
+    // of AC_VO's 2080 us TXOP), ACK (what is left after it), CF-End; then the response's.
+    let exchange = "wlan.fc.type_subtype <= 1 || wlan.fc.type_subtype == 0x001e \
+                    || (wlan.fc.type_subtype == 0x001d && wlan.duration > 0)";
+    let frames = |f: &Path| fields(f, exchange, &["wlan.fc.type_subtype", "wlan.duration", "wlan.ra"]);
+    assert_eq!(frames(&a), frames(&b), "the association exchanges");
 }
 
 /// The rates printed starred (basic) in the lines of the ASCII trace that print `header`.
