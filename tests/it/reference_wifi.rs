@@ -144,11 +144,11 @@ fn simple_wifi_matches_the_reference_routing_and_frame_counts() {
         let ((ta, ra), (tb, rb)) = (split(&a), split(&b));
         assert_eq!(ra, rb, "first UDP transmission line");
         assert!((ta - tb).abs() <= 9.1e-6 + 5e-6, "first UDP transmission at {ta} s here, {tb} s there");
-        // The basic rates marked in the management frames: the access point's BSS basic rates
-        // (1, 2, 6, 12, 24 Mb/s at 2.4 GHz), none in a station's association request.
-        for header in ["MgtProbeResponseHeader", "MgtAssocResponseHeader", "MgtAssocRequestHeader"] {
-            assert_eq!(basic_rates(&ours, header), basic_rates(&theirs, header), "basic rates of {header}");
-        }
+        // The management bodies, as ns-3 prints them: every element of the beacons and the
+        // association frames, the AP's basic rates starred, none in a station's request.
+        let (a, b) = (management_bodies(&ours), management_bodies(&theirs));
+        assert_eq!(a.len(), 4, "a beacon, a request and two responses (AIDs 1 and 2): {a:#?}");
+        assert_eq!(a, b, "management bodies");
     }
     if !crate::tshark::available("the reference frame counts") {
         return;
@@ -176,11 +176,8 @@ fn simple_wifi_matches_the_reference_routing_and_frame_counts() {
     assert_eq!(frames(&a), frames(&b), "the association exchanges");
 }
 
-/// The rates printed starred (basic) in the lines of the ASCII trace that print `header`.
-fn basic_rates(text: &str, header: &str) -> std::collections::BTreeSet<String> {
-    text.lines()
-        .filter(|l| l.contains(header))
-        .flat_map(|l| l.split([' ', '[', ']']))
-        .filter_map(|token| token.strip_prefix('*')?.strip_suffix("mbs").map(str::to_owned))
-        .collect()
+/// The distinct management bodies the lines of an ASCII trace print (from the body's header
+/// class to the end of the line).
+fn management_bodies(text: &str) -> std::collections::BTreeSet<String> {
+    text.lines().filter_map(|l| l.find("ns3::Mgt").map(|at| l[at..].trim_end().to_owned())).collect()
 }

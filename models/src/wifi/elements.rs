@@ -71,6 +71,12 @@ impl Capabilities {
                 out.push((element::HT_OPERATION, self.ht_operation()));
             }
         }
+        if self.ht() {
+            // After the HT elements, as ns-3.40 writes it. One octet for HT stations, eight
+            // from VHT on (all zero: nothing extended).
+            let n = if self.vht() || self.he() { 8 } else { 1 };
+            out.push((element::EXTENDED_CAPABILITIES, vec![0; n]));
+        }
         if self.vht() {
             out.push((element::VHT_CAPABILITIES, self.vht_capabilities()));
             if ap {
@@ -82,11 +88,6 @@ impl Capabilities {
             if ap {
                 out.push((element::EXTENSION, he_operation()));
             }
-        }
-        if self.ht() {
-            // One octet for HT stations, eight from VHT on (all zero: nothing extended).
-            let n = if self.vht() || self.he() { 8 } else { 1 };
-            out.push((element::EXTENDED_CAPABILITIES, vec![0; n]));
         }
         out
     }
@@ -205,9 +206,116 @@ fn he_capabilities() -> Vec<u8> {
     ]
 }
 
-/// HE Operation (element extension 36), as ns-3.37 writes it.
+/// HE Operation (element extension 36), as ns-3.40 writes it: no parameters, BSS colour 0,
+/// HE-MCS 0–11 basic on one stream and the others marked unsupported (ns-3.37 wrote 0x0002,
+/// which reads as MCS 0–7 on streams 2 to 8).
 fn he_operation() -> Vec<u8> {
-    vec![0x24, 0x00, 0x00, 0x00, 0x00, 0x02, 0x00]
+    vec![0x24, 0x00, 0x00, 0x00, 0x00, 0xfe, 0xff]
+}
+
+/// Appends ns-3.40's print of element `id` with `contents` (its `Print` after the element is
+/// rebuilt from these bytes), as the ASCII traces show management bodies.
+pub fn element_text(out: &mut String, id: u8, v: &[u8]) {
+    use std::fmt::Write as _;
+    let byte = |i: usize| v.get(i).copied().unwrap_or(0);
+    let le = |from: usize, n: usize| (0..n).fold(0u64, |acc, k| acc | u64::from(byte(from + k)) << (8 * k));
+    let flag = |x: u64, bit: u32| x >> bit & 1;
+    match id {
+        element::SSID => {
+            let end = v.iter().position(|&b| b == 0).unwrap_or(v.len());
+            let _ = write!(out, "ssid={}", String::from_utf8_lossy(&v[..end]));
+        }
+        element::SUPPORTED_RATES | element::EXTENDED_SUPPORTED_RATES => {
+            // 5.5 Mb/s prints as 5; ns-3's selector byte (0) as 0mbs.
+            out.push_str("rates=[");
+            for (i, r) in v.iter().enumerate() {
+                let star = if r & 0x80 != 0 { "*" } else { "" };
+                let sep = if i + 1 < v.len() { " " } else { "" };
+                let _ = write!(out, "{star}{}mbs{sep}", (r & 0x7f) / 2);
+            }
+            out.push(']');
+        }
+        element::ERP_INFORMATION => {
+            let e = u64::from(byte(0));
+            let _ = write!(out, "{}|{}|{}", flag(e, 2), flag(e, 1), flag(e, 0));
+        }
+        element::HT_CAPABILITIES => {
+            let info = le(0, 2);
+            let _ = write!(out, "HT Capabilities={}|{}|{}|", flag(info, 0), flag(info, 1), flag(info, 5));
+            mcs_bits(out, &v[v.len().min(3)..]);
+        }
+        element::HT_OPERATION => {
+            let (info1, info2, info3) = (le(1, 1), le(2, 2), le(4, 2));
+            let tx = le(18, 1);
+            let fields = [
+                u64::from(byte(0) != 0),
+                info1 & 3,
+                flag(info1, 2),
+                flag(info1, 3),
+                info2 & 3,
+                flag(info2, 2),
+                flag(info2, 4),
+                flag(info3, 6),
+                flag(info3, 7),
+                flag(info3, 8),
+                flag(info3, 9),
+                flag(info3, 10),
+                flag(info3, 11),
+                le(16, 2) & 0x3ff,
+                flag(tx, 0),
+                flag(tx, 1),
+                tx >> 2 & 3,
+                flag(tx, 4),
+            ];
+            out.push_str("HT Operation=");
+            for f in fields {
+                let _ = write!(out, "{f}|");
+            }
+            mcs_bits(out, &v[v.len().min(6)..]);
+        }
+        element::EXTENDED_CAPABILITIES => {
+            let _ = write!(out, "Extended Capabilities={}", byte(0));
+        }
+        element::VHT_CAPABILITIES => {
+            let _ = write!(out, "VHT Capabilities={}|{}", le(0, 4), le(4, 8));
+        }
+        element::VHT_OPERATION => {
+            let _ = write!(out, "VHT Operation={}|{}|{}|{}", byte(0), byte(1), byte(2), le(3, 2));
+        }
+        element::EXTENSION if byte(0) == HE_CAPABILITIES => {
+            // ns-3.40 reads bit 58 of the first PHY word from bit 0 of the second.
+            let (phy2, phy3) = (le(15, 2), le(17, 1));
+            let phy1 = (le(7, 8) & !(1 << 58)) | (phy2 & 1) << 58;
+            let (mac1, mac2, mcs) = (le(1, 4), le(5, 2), le(18, 2));
+            let _ = write!(out, "HE Capabilities={mac1}|{mac2}|{phy1}|{phy2}|{phy3}|{mcs}");
+        }
+        element::EXTENSION if byte(0) == HE_OPERATION => {
+            // ns-3's parameter word: BSS colour in bits 0-5, the rest zero here.
+            let (params, color) = (le(1, 3), u64::from(byte(4)));
+            let word = (color & 0x3f)
+                | (params & 7) << 6
+                | flag(params, 3) << 9
+                | (params >> 4 & 0x3ff) << 10
+                | flag(color, 6) << 20
+                | flag(color, 7) << 30;
+            let _ = write!(out, "HE Operation={word}|{}", le(5, 2));
+        }
+        // DS Parameter Set, EDCA Parameter Set and the rest print nothing.
+        _ => {}
+    }
+}
+
+/// HE Capabilities and HE Operation: the first byte of an element-extension element.
+const HE_CAPABILITIES: u8 = 35;
+const HE_OPERATION: u8 = 36;
+
+/// ns-3's print of an MCS bitmask: the 77 bits of MCS 0 to 76, each followed by a space.
+fn mcs_bits(out: &mut String, mask: &[u8]) {
+    for i in 0..77 {
+        let bit = mask.get(i / 8).map_or(0, |b| b >> (i % 8) & 1);
+        out.push(char::from(b'0' + bit));
+        out.push(' ');
+    }
 }
 
 #[cfg(test)]
@@ -249,11 +357,49 @@ mod tests {
         let ids = |c: &Capabilities, k| c.elements(k).iter().map(|(id, _)| *id).collect::<Vec<_>>();
         assert_eq!(ids(&n24, Carrier::Beacon), [12, 45, 61, 127]);
         assert_eq!(ids(&n24, Carrier::Request), [45, 127]);
-        assert_eq!(ids(&ac, Carrier::AssocResponse), [12, 45, 61, 191, 192, 127]);
+        assert_eq!(ids(&ac, Carrier::AssocResponse), [12, 45, 61, 127, 191, 192]);
         let ax = caps("802.11ax-5GHz", 80, 42);
-        assert_eq!(ids(&ax, Carrier::Beacon), [12, 45, 61, 191, 192, 255, 255, 127]);
+        assert_eq!(ids(&ax, Carrier::Beacon), [12, 45, 61, 127, 191, 192, 255, 255]);
         assert_eq!(hex(&he_capabilities()), "23000000000000040000000000000000000020000000");
-        assert_eq!(hex(&he_operation()), "24000000000200");
+        assert_eq!(hex(&he_operation()), "2400000000feff");
         assert!(caps("802.11a", 20, 36).elements(Carrier::Beacon).is_empty());
+    }
+
+    fn text(id: u8, v: &[u8]) -> String {
+        let mut s = String::new();
+        element_text(&mut s, id, v);
+        s
+    }
+
+    /// The prints of IoD-Sim's simple_wifi trace (802.11n at 2.4 GHz), and ns-3.40's for the
+    /// VHT and HE elements of one stream.
+    #[test]
+    fn elements_print_as_ns3() {
+        let n24 = caps("802.11n-2.4GHz", 20, 1);
+        let bits = |ones: usize| "1 ".repeat(ones) + &"0 ".repeat(77 - ones);
+        assert_eq!(
+            text(element::HT_CAPABILITIES, &n24.ht_capabilities()),
+            format!("HT Capabilities=0|1|0|{}", bits(8))
+        );
+        assert_eq!(
+            text(element::HT_OPERATION, &n24.ht_operation()),
+            format!("HT Operation=1|0|0|0|0|1|0|0|0|0|0|0|0|65|1|0|0|0|{}", bits(1))
+        );
+        assert_eq!(text(element::ERP_INFORMATION, &[0x04]), "1|0|0");
+        assert_eq!(
+            text(element::EXTENDED_SUPPORTED_RATES, &[0x30 | 0x80, 72, 96, 108, 0]),
+            "rates=[*24mbs 36mbs 48mbs 54mbs 0mbs]"
+        );
+        assert_eq!(text(element::EXTENDED_CAPABILITIES, &[0; 8]), "Extended Capabilities=0");
+        assert_eq!(text(element::EDCA_PARAMETER_SET, &edca_parameter_set()), "");
+        assert_eq!(text(element::DS_PARAMETER_SET, &[1]), "");
+        let ac = caps("802.11ac", 80, 42);
+        assert_eq!(
+            text(element::VHT_CAPABILITIES, &ac.vht_capabilities()),
+            "VHT Capabilities=25165828|110056707329556478"
+        );
+        assert_eq!(text(element::VHT_OPERATION, &ac.vht_operation()), "VHT Operation=1|42|0|2");
+        assert_eq!(text(element::EXTENSION, &he_capabilities()), "HE Capabilities=0|0|4|0|0|32");
+        assert_eq!(text(element::EXTENSION, &he_operation()), "HE Operation=0|65534");
     }
 }

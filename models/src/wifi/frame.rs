@@ -332,52 +332,44 @@ impl fmt::Display for WifiMacHeader {
     }
 }
 
-/// ns-3's print of a management body: the header class and its SSID, rates and status.
+/// ns-3's print of a management body (ns-3.40's `Print` of the header rebuilt from its bytes):
+/// the header class, the status and AID of a response, then every element in the frame's
+/// order, each followed by `" , "` (elements that print nothing too).
 pub fn mgmt_body_text(kind: FrameKind, body: &MgmtBody) -> String {
     use std::fmt::Write as _;
     let class = match kind {
         FrameKind::Beacon | FrameKind::ProbeResponse => "MgtProbeResponseHeader",
         FrameKind::ProbeRequest => "MgtProbeRequestHeader",
-        FrameKind::AssocRequest | FrameKind::ReassocRequest => "MgtAssocRequestHeader",
+        FrameKind::AssocRequest => "MgtAssocRequestHeader",
+        FrameKind::ReassocRequest => "MgtReassocRequestHeader",
         FrameKind::AssocResponse | FrameKind::ReassocResponse => "MgtAssocResponseHeader",
         _ => "MgtDisassociationHeader",
     };
-    let mut out = String::with_capacity(128);
-    out.push_str("ns3::");
-    out.push_str(class);
-    out.push_str(" (");
+    let mut out = String::with_capacity(256);
+    let _ = write!(out, "ns3::{class} (");
     match kind {
         FrameKind::AssocResponse | FrameKind::ReassocResponse => {
             let status = if body.status == 0 { "success" } else { "failure" };
             let _ = write!(out, "status code={status}, aid={}, ", body.aid);
         }
+        FrameKind::ReassocRequest => {
+            let _ = write!(out, "current AP address={}, ", body.current_ap);
+        }
         FrameKind::Disassociation => {
             let _ = write!(out, "reason={})", body.reason);
             return out;
         }
-        _ => {
-            out.push_str("ssid=");
-            out.push_str(body.ssid.as_deref().unwrap_or(""));
-            out.push_str(" , ");
-        }
+        _ => {}
     }
-    // Rates in Mb/s, basic ones starred: `rates=[*1mbs *2mbs 5mbs 11mbs]`.
-    out.push_str("rates=[");
-    for (i, r) in body.rates.iter().enumerate() {
-        if i > 0 {
-            out.push(' ');
-        }
-        if r & 0x80 != 0 {
-            out.push('*');
-        }
-        let mbps = (r & 0x7f) / 2;
-        if mbps >= 10 {
-            out.push(char::from(b'0' + mbps / 10));
-        }
-        out.push(char::from(b'0' + mbps % 10));
-        out.push_str("mbs");
+    let bytes = body.to_bytes();
+    let mut at = MgmtBody::fixed_size(kind);
+    while let (Some(&id), Some(&len)) = (bytes.get(at), bytes.get(at + 1)) {
+        let contents = bytes.get(at + 2..at + 2 + usize::from(len)).unwrap_or(&[]);
+        super::elements::element_text(&mut out, id, contents);
+        out.push_str(" , ");
+        at += 2 + usize::from(len);
     }
-    out.push_str("] )");
+    out.push(')');
     out
 }
 
@@ -838,15 +830,22 @@ mod tests {
         let mut b = MgmtBody::new(FrameKind::Beacon);
         b.ssid = Some("wifi-default".into());
         b.rates = vec![0x82, 0x84, 0x0b, 0x16, 0x8c, 108];
+        b.channel = Some(1);
         assert_eq!(
             mgmt_body_text(FrameKind::Beacon, &b),
-            "ns3::MgtProbeResponseHeader (ssid=wifi-default , rates=[*1mbs *2mbs 5mbs 11mbs *6mbs 54mbs] )"
+            "ns3::MgtProbeResponseHeader (ssid=wifi-default , rates=[*1mbs *2mbs 5mbs 11mbs *6mbs 54mbs] ,  , )"
         );
         let mut r = MgmtBody::new(FrameKind::AssocResponse);
         (r.status, r.aid, r.rates) = (0, 2, vec![0x82]);
         assert_eq!(
             mgmt_body_text(FrameKind::AssocResponse, &r),
-            "ns3::MgtAssocResponseHeader (status code=success, aid=2, rates=[*1mbs] )"
+            "ns3::MgtAssocResponseHeader (status code=success, aid=2, rates=[*1mbs] , )"
+        );
+        let mut q = MgmtBody::new(FrameKind::ReassocRequest);
+        (q.ssid, q.current_ap) = (Some(String::new()), Mac48Address::from_u64(2));
+        assert_eq!(
+            mgmt_body_text(FrameKind::ReassocRequest, &q),
+            "ns3::MgtReassocRequestHeader (current AP address=00:00:00:00:00:02, ssid= , )"
         );
     }
 
