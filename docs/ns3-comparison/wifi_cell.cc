@@ -8,7 +8,7 @@
 //   ./wifi_cell --standard=80211b --manager=constant --mode=DsssRate1Mbps --n=10
 //   ./wifi_cell --standard=80211a --manager=ideal --n=1 --distance=300 --rate=30e6
 // Options: --standard 80211a|80211b|80211g|80211n-2.4|80211n-5|80211ac|80211ax-5|80211ax-2.4,
-// --width (MHz, 0: the standard's default), --manager constant|ideal|minstrel, --mode (data mode
+// --width (MHz, 0: the standard's default), --manager constant|ideal|minstrel|minstrelht, --mode (data mode
 // of constant), --n stations, --distance (m, stations on a circle of that radius around the AP),
 // --rate (offered bit/s per station), --size (UDP payload bytes), --rts (RtsCtsThreshold),
 // --loss friis|logdistance, --frequency (Hz, of the Friis model; 0: the band's first channel),
@@ -108,7 +108,7 @@ main(int argc, char* argv[])
     CommandLine cmd(__FILE__);
     cmd.AddValue("standard", "802.11 standard", standard);
     cmd.AddValue("width", "channel width (MHz), 0 for the default", width);
-    cmd.AddValue("manager", "constant, ideal or minstrel", manager);
+    cmd.AddValue("manager", "constant, ideal, minstrel or minstrelht", manager);
     cmd.AddValue("mode", "data mode of the constant-rate manager", mode);
     cmd.AddValue("loss", "friis or logdistance", loss);
     cmd.AddValue("frequency", "Friis frequency (Hz), 0 for the band's first channel", frequency);
@@ -192,6 +192,10 @@ main(int argc, char* argv[])
     else if (manager == "ideal")
     {
         wifi.SetRemoteStationManager("ns3::IdealWifiManager");
+    }
+    else if (manager == "minstrelht")
+    {
+        wifi.SetRemoteStationManager("ns3::MinstrelHtWifiManager");
     }
     else
     {

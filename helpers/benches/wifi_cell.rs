@@ -2,7 +2,7 @@
 //! ns-3 twin `docs/ns3-comparison/wifi_cell.cc`, so that the two can be run side by side:
 //! `cargo bench -p iodsim-helpers --bench wifi_cell -- --standard=80211b --n=10`.
 //! Options: --standard 80211a|80211b|80211g|80211n-2.4|80211n-5|80211ac|80211ax-5|80211ax-2.4,
-//! --width, --manager constant|ideal|minstrel, --mode, --n, --distance, --rate, --size, --rts,
+//! --width, --manager constant|ideal|minstrel|minstrelht, --mode, --n, --distance, --rate, --size, --rts,
 //! --loss friis|logdistance, --frequency, --maxdelay, --start, --stop, --run; `--runs=K` repeats runs 1..=K and prints the
 //! mean of each figure.
 
@@ -38,6 +38,7 @@ fn main() {
     cell.rate_control = match get("manager").unwrap_or("constant") {
         "ideal" => RateControl::Ideal,
         "minstrel" => RateControl::Minstrel,
+        "minstrelht" => RateControl::MinstrelHt,
         _ => RateControl::Constant(get("mode").unwrap_or("DsssRate1Mbps").into()),
     };
     cell.stations = num("n", 1.0) as usize;

@@ -47,6 +47,8 @@ pub enum RateControl {
     Ideal,
     /// `ns3::MinstrelWifiManager` with its defaults.
     Minstrel,
+    /// `ns3::MinstrelHtWifiManager` with its defaults.
+    MinstrelHt,
 }
 
 /// The propagation loss of the channel.
@@ -193,6 +195,7 @@ impl WifiCell {
             }
             RateControl::Ideal => cfg.manager("ns3::IdealWifiManager", vec![rts]),
             RateControl::Minstrel => cfg.manager("ns3::MinstrelWifiManager", vec![rts]),
+            RateControl::MinstrelHt => cfg.manager("ns3::MinstrelHtWifiManager", vec![rts]),
         }
     }
 }

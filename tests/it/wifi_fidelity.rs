@@ -302,3 +302,37 @@ fn minstrel_on_an_ht_device_is_refused_with_a_reason() {
     let e = cell.build(&mut sim).err().expect("refused").to_string();
     assert!(e.contains("MinstrelHtWifiManager") && e.contains("802.11n"), "{e}");
 }
+
+/// MinstrelHtWifiManager follows ns-3's (its groups, airtime estimates, sampling rotation and
+/// three-stage chain): the same rate used most and the goodput within 5 % on 802.11n, ac and
+/// ax. One station saturating its uplink (80 Mb/s offered on 802.11n, 300 Mb/s on the wider
+/// channels), Friis at 2.4 GHz, one stream, default guard intervals; ns-3
+/// `--manager=minstrelht`, mean of RngRun 1 to 10; here runs 1 to 3. VHT frames are 4 µs
+/// longer here (VHT-SIG-B, which ns-3 leaves out), 2 % of the goodput at these rates.
+#[test]
+fn minstrel_ht_rate_control_matches_ns3() {
+    let cell = |standard: &str, d: f64| WifiCell {
+        rate_control: RateControl::MinstrelHt,
+        offered_bps: if standard.starts_with("802.11n") { 80e6 } else { 300e6 },
+        distance_m: d,
+        loss: Loss::Friis,
+        frequency_hz: 2.4e9,
+        ..WifiCell::new(standard.parse().expect("a standard"))
+    };
+    let cases = [
+        (cell("802.11n-5GHz", 400.0), 19.092, "HtMcs5"),
+        (cell("802.11n-5GHz", 500.0), 17.487, "HtMcs4"),
+        (cell("802.11n-2.4GHz", 400.0), 18.957, "HtMcs5"),
+        (cell("802.11ac", 100.0), 33.452, "VhtMcs8"),
+        (cell("802.11ac", 200.0), 31.029, "VhtMcs5"),
+        (cell("802.11ax-5GHz", 60.0), 33.305, "HeMcs9"),
+        (cell("802.11ax-5GHz", 150.0), 32.294, "HeMcs7"),
+        (cell("802.11ax-2.4GHz", 100.0), 25.419, "HeMcs9"),
+    ];
+    for (cell, g3, mode3) in cases {
+        let (g, _, mode) = mean(&cell, 3);
+        let what = format!("{} at {} m", cell.standard, cell.distance_m);
+        assert_eq!(mode, mode3, "{what}");
+        assert!(off(g, g3) < 0.05, "{what}: {g:.3} Mb/s, ns-3 {g3}");
+    }
+}

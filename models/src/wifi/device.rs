@@ -278,7 +278,7 @@ fn install_one(
         && matches!(standard.standard(), WifiStandard::N | WifiStandard::Ac | WifiStandard::Ax)
     {
         return Err(WifiInstallError::Manager(format!(
-            "{} handles the non-HT standards (802.11a/b/g/p); ns-3 refuses it on {standard} devices and uses ns3::MinstrelHtWifiManager there, which iodsim does not have yet",
+            "{} handles the non-HT standards (802.11a/b/g/p); ns-3 refuses it on {standard} devices: use ns3::MinstrelHtWifiManager there",
             cfg.manager_type
         )));
     }

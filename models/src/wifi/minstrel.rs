@@ -175,6 +175,28 @@ impl ObjectType for MinstrelWifiManager {
 register_type!(MinstrelWifiManager);
 
 impl MinstrelWifiManager {
+    /// A Minstrel with these settings (MinstrelHt's, for a non-HT device).
+    pub(super) fn with_settings(
+        core: ManagerCore,
+        update_interval: Time,
+        look_around_rate: u32,
+        ewma_level: u32,
+        sample_columns: u32,
+        packet_length: u32,
+        sampler: Option<RandomVariable>,
+    ) -> MinstrelWifiManager {
+        MinstrelWifiManager {
+            core,
+            update_interval,
+            look_around_rate,
+            ewma_level,
+            sample_columns,
+            packet_length,
+            sampler,
+            ..MinstrelWifiManager::default()
+        }
+    }
+
     /// The peer's modes, by Minstrel's index: the default mode first, then the others.
     fn modes(&self) -> Vec<WifiMode> {
         let Some(standard) = self.core.standard else { return vec![self.core.default_mode()] };

@@ -22,6 +22,7 @@ pub mod interference;
 pub mod mac;
 pub mod manager;
 pub mod minstrel;
+pub mod minstrel_ht;
 pub mod mode;
 pub mod phy;
 pub mod standard;
@@ -52,6 +53,7 @@ pub use interference::{
 pub use mac::{AdhocWifiMac, ApWifiMac, MacCore, Role, StaLink, StaWifiMac, WifiMac};
 pub use manager::{ConstantRateWifiManager, IdealWifiManager, OptionalWifiMode, WifiRemoteStationManager};
 pub use minstrel::MinstrelWifiManager;
+pub use minstrel_ht::MinstrelHtWifiManager;
 pub use mode::{check_mode, mode_allowed, modes_of, CodeRate, ModulationClass, WifiMode, WIFI_MODE};
 pub use phy::{
     ChannelSettings, MonitorInfo, PhyDropReason, SimpleFrameCaptureModel, ThresholdPreambleDetectionModel,
