@@ -10,9 +10,8 @@
 //!   channels, queues, point-to-point, CSMA), [`tcp`] (the sans-I/O TCP state machine),
 //!   [`internet`] (IPv4, ARP, ICMP, UDP and TCP sockets, routes), [`applications`];
 //! - radios: [`propagation`] (loss and delay models, buildings-aware ones included), [`wifi`]
-//!   (the YANS medium and per-receiver interference).
-//!
-//! The Wi-Fi PHY and MAC, LTE and the IoD applications come next.
+//!   (the YANS medium, PHY, MAC and rate controls), [`spectrum`] (power spectral densities over
+//!   frequency bands), [`lte`] (being built: carriers and their spectrum so far).
 //!
 //! Call [`link`] once from a binary that uses models only by name (through JSON or config
 //! paths), so the linker keeps every type registration.
@@ -25,11 +24,13 @@ pub mod drone;
 pub mod energy;
 pub mod internet;
 pub mod link;
+pub mod lte;
 pub mod mobility;
 pub mod network;
 pub mod node;
 pub mod peripherals;
 pub mod propagation;
+pub mod spectrum;
 pub mod tcp;
 pub mod wifi;
 pub mod world;
