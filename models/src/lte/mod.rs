@@ -3,5 +3,8 @@
 //! Built bottom-up; what exists so far:
 //! - [`spectrum`]: E-UTRA channel numbers and carrier frequencies (3GPP TS 36.101), the
 //!   resource-block spectrum model of a carrier, transmit and noise power spectral densities.
+//! - [`amc`]: CQI from SINR, MCS from CQI, transport block sizes (3GPP TS 36.213).
 
+pub mod amc;
 pub mod spectrum;
+mod tbs_table;
