@@ -30,6 +30,7 @@ pub mod network;
 pub mod node;
 pub mod peripherals;
 pub mod propagation;
+pub mod special;
 pub mod spectrum;
 pub mod tcp;
 pub mod wifi;

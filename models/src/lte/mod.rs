@@ -4,7 +4,10 @@
 //! - [`spectrum`]: E-UTRA channel numbers and carrier frequencies (3GPP TS 36.101), the
 //!   resource-block spectrum model of a carrier, transmit and noise power spectral densities.
 //! - [`amc`]: CQI from SINR, MCS from CQI, transport block sizes (3GPP TS 36.213).
+//! - [`mi_error_model`]: transport block and PCFICH/PDCCH error rates (MIESM), with HARQ.
 
 pub mod amc;
+pub mod mi_error_model;
+mod mi_tables;
 pub mod spectrum;
 mod tbs_table;
