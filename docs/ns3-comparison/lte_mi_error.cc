@@ -2,6 +2,7 @@
 // prints ns-3.37's LteMiErrorModel results for a fixed set of cases, one per line:
 //   tb <mcs> <size bytes> <n rb> <sinr dB> <tbler> <mi>
 //   pdcch <sinr dB> <error rate>
+//   cqi <model> <rbg size> <sinr dB of block i = base + 0.5 i> <CQI of block 0> ... (25 blocks)
 //   g++ -O2 -std=c++17 lte_mi_error.cc -o lte_mi_error -I/usr/include -lns3-lte -lns3-spectrum -lns3-core -lns3-network
 #include "ns3/core-module.h"
 #include "ns3/lte-amc.h"
@@ -45,6 +46,28 @@ main()
         SpectrumValue sinr(model);
         sinr = std::pow(10.0, snr / 10.0);
         std::printf("pdcch %.2f %.17g\n", snr, LteMiErrorModel::GetPcfichPdcchError(sinr));
+    }
+    for (int vienna = 0; vienna <= 1; vienna++)
+    {
+        amc->SetAttribute("AmcModel", EnumValue(vienna ? LteAmc::MiErrorModel : LteAmc::PiroEW2010));
+        for (int rbg : {1, 2})
+        {
+            for (double base = -8.0; base <= 20.0; base += 2.0)
+            {
+                SpectrumValue sinr(model);
+                for (int i = 0; i < 25; i++)
+                {
+                    sinr[i] = std::pow(10.0, (base + 0.5 * i) / 10.0);
+                }
+                std::vector<int> cqi = amc->CreateCqiFeedbacks(sinr, rbg);
+                std::printf("cqi %s %d %.1f", vienna ? "Vienna" : "PiroEW2010", rbg, base);
+                for (int c : cqi)
+                {
+                    std::printf(" %d", c);
+                }
+                std::printf("\n");
+            }
+        }
     }
     return 0;
 }

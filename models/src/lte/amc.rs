@@ -6,8 +6,9 @@
 //! 3GPP TS 36.213 Tables 7.1.7.1-1 (PDSCH), 8.6.1-1 (PUSCH) and 7.1.7.2.1-1. The CQI model here
 //! is ns-3's `PiroEW2010`: the efficiency of a block is log2(1 + SINR / Γ) with
 //! Γ = −ln(5·BER) / 1.5 for the target `Ber` (5e-5), and its CQI the highest whose efficiency
-//! lies below it. (ns-3's default `Vienna` model asks its MI error model for the highest MCS
-//! with a block error rate under 10 %; it comes with that model.)
+//! lies below it. ns-3's default, `Vienna`, asks the MI error model
+//! ([`super::mi_error_model`]) for the highest MCS whose transport block on each resource block
+//! group fails at most 10 % of the time, and reports the CQI of that MCS's efficiency.
 //!
 //! ```
 //! use iodsim_models::lte::amc::{cqi_from_sinr, dl_tb_size, mcs_from_cqi};
@@ -19,7 +20,18 @@
 //! assert_eq!(dl_tb_size(28, 25), Some(18336));
 //! ```
 
+use super::mi_error_model::tb_error;
 use super::tbs_table::TBS;
+
+/// How CQIs are derived from the SINR (ns-3 `LteAmc::AmcModel`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum AmcModel {
+    /// The MI error model's highest MCS with a block error rate up to 10 % (ns-3's default).
+    #[default]
+    Vienna,
+    /// The Shannon-gap efficiency of each block for a target bit error rate.
+    PiroEW2010,
+}
 
 /// Spectral efficiency (bit/s/Hz) of each CQI, 0 (out of range) to 15.
 pub const SPECTRAL_EFFICIENCY_FOR_CQI: [f64; 16] =
@@ -81,6 +93,51 @@ pub fn mcs_from_cqi(cqi: u8) -> Option<u8> {
 /// The spectral efficiency of `cqi`.
 pub fn spectral_efficiency_from_cqi(cqi: u8) -> Option<f64> {
     SPECTRAL_EFFICIENCY_FOR_CQI.get(usize::from(cqi)).copied()
+}
+
+/// The CQI of each resource block of `sinr` (linear; `None` where there is no signal, for
+/// `PiroEW2010`), by groups of `rbg_size` blocks for `Vienna` (ns-3 `CreateCqiFeedbacks`).
+pub fn cqi_feedbacks(sinr: &[f64], model: AmcModel, ber: f64, rbg_size: usize) -> Vec<Option<u8>> {
+    match model {
+        AmcModel::PiroEW2010 => sinr
+            .iter()
+            .map(|&s| (s != 0.0).then(|| cqi_from_spectral_efficiency(spectral_efficiency(s, ber))))
+            .collect(),
+        AmcModel::Vienna => {
+            let mut out = Vec::with_capacity(sinr.len());
+            let rbg_size = rbg_size.max(1);
+            for group in (0..sinr.len()).collect::<Vec<_>>().chunks(rbg_size) {
+                let cqi = vienna_cqi(sinr, group, rbg_size as u16);
+                out.extend(std::iter::repeat_n(Some(cqi), group.len()));
+            }
+            out
+        }
+    }
+}
+
+/// The CQI of a resource block group: the efficiency of the highest MCS whose transport block
+/// (sized for `rbg_size` blocks) fails at most 10 % of the time on `rbs`.
+fn vienna_cqi(sinr: &[f64], rbs: &[usize], rbg_size: u16) -> u8 {
+    let bler = |mcs: u8| {
+        let bytes = dl_tb_size(mcs, rbg_size).unwrap_or(16) / 8;
+        tb_error(sinr, rbs, bytes as u16, mcs, &[]).map_or(1.0, |s| s.tbler)
+    };
+    let mut mcs = 0;
+    let mut last = bler(0);
+    while mcs <= MAX_MCS && last <= 0.1 {
+        mcs += 1;
+        if mcs <= MAX_MCS {
+            last = bler(mcs);
+        }
+    }
+    let mcs = mcs.saturating_sub(1);
+    if last > 0.1 && mcs == 0 {
+        0
+    } else if mcs == MAX_MCS {
+        15
+    } else {
+        cqi_from_spectral_efficiency(SPECTRAL_EFFICIENCY_FOR_MCS[usize::from(mcs)])
+    }
 }
 
 fn tb_size(map: &[usize; 29], mcs: u8, n_prb: u16) -> Option<u32> {
@@ -152,6 +209,27 @@ mod tests {
             let got = cqi_from_sinr(snr_db, 5e-5).and_then(mcs_from_cqi).map_or(-1, |m| m as i8);
             assert_eq!(got, mcs, "{snr_db} dB");
         }
+    }
+
+    /// ns-3.37's `CreateCqiFeedbacks` (docs/ns3-comparison/lte_mi_error.cc): 25 blocks at
+    /// base + 0.5 dB · block, both models, groups of 1 and 2 blocks.
+    #[test]
+    fn cqi_feedbacks_are_ns3s() {
+        let mut cases = 0;
+        for line in include_str!("testdata/ns3_cqi.txt").lines() {
+            let f: Vec<&str> = line.split_whitespace().collect();
+            let model = if f[1] == "Vienna" { AmcModel::Vienna } else { AmcModel::PiroEW2010 };
+            let (rbg, base): (usize, f64) = (f[2].parse().unwrap(), f[3].parse().unwrap());
+            let sinr: Vec<f64> = (0..25).map(|i| 10f64.powf((base + 0.5 * i as f64) / 10.0)).collect();
+            // ns-3 fills a whole group for the last, partial one (26 values for 25 blocks in
+            // groups of 2); the blocks' values are compared.
+            let ns3: Vec<i32> = f[4..29].iter().map(|c| c.parse().unwrap()).collect();
+            let ours: Vec<i32> =
+                cqi_feedbacks(&sinr, model, 5e-5, rbg).iter().map(|c| c.map_or(-1, i32::from)).collect();
+            assert_eq!(ours, ns3, "{line}");
+            cases += 1;
+        }
+        assert_eq!(cases, 60);
     }
 
     /// Spot values of TS 36.213 Table 7.1.7.2.1-1 and the maps.
