@@ -10,7 +10,7 @@
 //!   channels, queues, point-to-point, CSMA), [`tcp`] (the sans-I/O TCP state machine),
 //!   [`internet`] (IPv4, ARP, ICMP, UDP and TCP sockets, routes), [`applications`];
 //! - radios: [`propagation`] (loss and delay models, buildings-aware ones included), [`wifi`]
-//!   (the YANS medium, PHY, MAC and rate controls), [`spectrum`] (power spectral densities over
+//!   (the YANS medium, PHY, MAC and rate controls), [`antenna`] (radiation patterns), [`spectrum`] (power spectral densities over
 //!   frequency bands), [`lte`] (being built: carriers and their spectrum so far).
 //!
 //! Call [`link`] once from a binary that uses models only by name (through JSON or config
@@ -18,6 +18,7 @@
 
 #![warn(missing_docs)]
 
+pub mod antenna;
 pub mod applications;
 pub mod compat;
 pub mod drone;
