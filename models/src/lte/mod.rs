@@ -1,6 +1,7 @@
 //! LTE (ns-3's LENA module): the radio access network of drones and ground stations.
 //!
-//! Built bottom-up; what exists so far:
+//! Built bottom-up; what exists so far (the spectrum channel and antennas it transmits over are
+//! [`crate::spectrum::channel`] and [`crate::antenna`]):
 //! - [`spectrum`]: E-UTRA channel numbers and carrier frequencies (3GPP TS 36.101), the
 //!   resource-block spectrum model of a carrier, transmit and noise power spectral densities.
 //! - [`amc`]: CQI from SINR, MCS from CQI, transport block sizes (3GPP TS 36.213).

@@ -6,7 +6,8 @@
 //! by every value defined over it through an `Rc` (no global registry: one simulation per
 //! thread). A [`SpectrumValue`] holds one number per band, W/Hz for a power spectral density,
 //! with band-wise arithmetic; values over different models do not mix (a typed error), as in
-//! ns-3, where the channel converts between models that overlap.
+//! ns-3, where the channel converts between models that overlap. [`channel`] carries them
+//! between spectrum PHYs (`ns3::MultiModelSpectrumChannel`, `ns3::SingleModelSpectrumChannel`).
 //!
 //! ```
 //! use iodsim_models::spectrum::{BandInfo, SpectrumModel, SpectrumValue};
@@ -22,6 +23,10 @@
 
 use std::fmt;
 use std::rc::Rc;
+
+pub mod channel;
+
+pub use channel::{MultiModelSpectrumChannel, SingleModelSpectrumChannel, SpectrumChannel};
 
 /// One band of a spectrum model: its edges and centre (Hz).
 #[derive(Clone, Copy, Debug, PartialEq)]
