@@ -6,8 +6,10 @@
 //!   resource-block spectrum model of a carrier, transmit and noise power spectral densities.
 //! - [`amc`]: CQI from SINR, MCS from CQI, transport block sizes (3GPP TS 36.213).
 //! - [`mi_error_model`]: transport block and PCFICH/PDCCH error rates (MIESM), with HARQ.
+//! - [`interference`]: per-block SINR of a reception, averaged over its interference changes.
 
 pub mod amc;
+pub mod interference;
 pub mod mi_error_model;
 mod mi_tables;
 pub mod spectrum;
