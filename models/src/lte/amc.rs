@@ -122,21 +122,13 @@ fn vienna_cqi(sinr: &[f64], rbs: &[usize], rbg_size: u16) -> u8 {
         let bytes = dl_tb_size(mcs, rbg_size).unwrap_or(16) / 8;
         tb_error(sinr, rbs, bytes as u16, mcs, &[]).map_or(1.0, |s| s.tbler)
     };
-    let mut mcs = 0;
-    let mut last = bler(0);
-    while mcs <= MAX_MCS && last <= 0.1 {
-        mcs += 1;
-        if mcs <= MAX_MCS {
-            last = bler(mcs);
-        }
-    }
-    let mcs = mcs.saturating_sub(1);
-    if last > 0.1 && mcs == 0 {
-        0
-    } else if mcs == MAX_MCS {
-        15
-    } else {
-        cqi_from_spectral_efficiency(SPECTRAL_EFFICIENCY_FOR_MCS[usize::from(mcs)])
+    // ns-3 stops at the first MCS above 10 % and steps back one; when that leaves MCS 0 with
+    // MCS 1 failing (or MCS 0 failing), the CQI is 0.
+    let passing = (0..=MAX_MCS).take_while(|&m| bler(m) <= 0.1).count();
+    match passing {
+        0 | 1 => 0,
+        29 => 15,
+        p => cqi_from_spectral_efficiency(SPECTRAL_EFFICIENCY_FOR_MCS[p - 1]),
     }
 }
 

@@ -201,6 +201,8 @@ pub struct SpectrumChannelCore {
     max_loss_db: f64,
     /// Single-model: PSDs and receivers must share one model.
     single: bool,
+    /// Reused by [`transmit`] so that sending allocates only the received PSDs.
+    arrivals: Vec<(SpectrumEndpoint, Time, SpectrumValue)>,
 }
 
 impl SpectrumChannelCore {
@@ -212,6 +214,7 @@ impl SpectrumChannelCore {
             delay: None,
             max_loss_db: 1e9,
             single,
+            arrivals: Vec::new(),
         }
     }
 
@@ -434,15 +437,14 @@ pub fn transmit(
     if c.single && **tx.psd.model() != *from.rx_model {
         return Err(SpectrumChannelError::OtherModel { channel });
     }
-    let (loss, delay_model, max_loss) = (c.loss, c.delay, c.max_loss_db);
-    let receivers: Vec<SpectrumEndpoint> = c
-        .endpoints
-        .iter()
-        .filter(|e| e.phy != sender && tx.psd.model().overlaps(&e.rx_model))
-        .cloned()
-        .collect();
-    let mut arrivals = Vec::with_capacity(receivers.len());
-    for r in receivers {
+    let (loss, delay_model, max_loss, attached) = (c.loss, c.delay, c.max_loss_db, c.endpoints.len());
+    let mut arrivals = std::mem::take(&mut c.arrivals);
+    // By index: the loss and delay models need the simulation while the channel is looked up.
+    for k in 0..attached {
+        let r = channel_core(sim, channel)?.endpoints[k].clone();
+        if r.phy == sender || !tx.psd.model().overlaps(&r.rx_model) {
+            continue;
+        }
         let propagation = |error| SpectrumChannelError::Propagation { receiver: r.phy, error };
         let at = (
             position_of(sim, from.mobility).map_err(propagation)?,
@@ -475,7 +477,7 @@ pub fn transmit(
     }
     let n = arrivals.len();
     arrivals.sort_by_key(|a| a.1);
-    for (r, delay, psd) in arrivals {
+    for (r, delay, psd) in arrivals.drain(..) {
         let arrival =
             SpectrumArrival { channel, sender, psd, duration: tx.duration, payload: Rc::clone(&tx.payload) };
         let context = r.node.map_or(NO_CONTEXT, ObjectId::index);
@@ -483,6 +485,7 @@ pub fn transmit(
         sim.schedule_with_context(context, delay, move |s| deliver(s, phy, arrival))
             .expect("delays were checked to be >= 0");
     }
+    channel_core(sim, channel)?.arrivals = arrivals;
     Ok(n)
 }
 

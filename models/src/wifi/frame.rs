@@ -336,6 +336,13 @@ impl fmt::Display for WifiMacHeader {
 /// the header class, the status and AID of a response, then every element in the frame's
 /// order, each followed by `" , "` (elements that print nothing too).
 pub fn mgmt_body_text(kind: FrameKind, body: &MgmtBody) -> String {
+    let mut out = String::with_capacity(256);
+    mgmt_body_text_into(&mut out, kind, body, &body.to_bytes());
+    out
+}
+
+/// [`mgmt_body_text`] appended to `out`, the elements read from `bytes` (the body as sent).
+fn mgmt_body_text_into(out: &mut String, kind: FrameKind, body: &MgmtBody, bytes: &[u8]) {
     use std::fmt::Write as _;
     let class = match kind {
         FrameKind::Beacon | FrameKind::ProbeResponse => "MgtProbeResponseHeader",
@@ -345,7 +352,6 @@ pub fn mgmt_body_text(kind: FrameKind, body: &MgmtBody) -> String {
         FrameKind::AssocResponse | FrameKind::ReassocResponse => "MgtAssocResponseHeader",
         _ => "MgtDisassociationHeader",
     };
-    let mut out = String::with_capacity(256);
     let _ = write!(out, "ns3::{class} (");
     match kind {
         FrameKind::AssocResponse | FrameKind::ReassocResponse => {
@@ -357,20 +363,18 @@ pub fn mgmt_body_text(kind: FrameKind, body: &MgmtBody) -> String {
         }
         FrameKind::Disassociation => {
             let _ = write!(out, "reason={})", body.reason);
-            return out;
+            return;
         }
         _ => {}
     }
-    let bytes = body.to_bytes();
     let mut at = MgmtBody::fixed_size(kind);
     while let (Some(&id), Some(&len)) = (bytes.get(at), bytes.get(at + 1)) {
         let contents = bytes.get(at + 2..at + 2 + usize::from(len)).unwrap_or(&[]);
-        super::elements::element_text(&mut out, id, contents);
+        super::elements::element_text(out, id, contents);
         out.push_str(" , ");
         at += 2 + usize::from(len);
     }
     out.push(')');
-    out
 }
 
 /// ns-3's `Packet::Print` of a PSDU, as the Wi-Fi ASCII traces write it: the MAC header, then
@@ -399,8 +403,9 @@ pub fn psdu_text_into(out: &mut String, psdu: &crate::network::Packet) {
     if h.kind.is_data() && h.fragment == 0 {
         packet_summary_into(out, FirstHeader::Llc, &p);
     } else if h.kind.is_management() {
-        match MgmtBody::parse(h.kind, &p.to_bytes()) {
-            Ok(body) => out.push_str(&mgmt_body_text(h.kind, &body)),
+        let bytes = p.to_bytes();
+        match MgmtBody::parse(h.kind, &bytes) {
+            Ok(body) => mgmt_body_text_into(out, h.kind, &body, &bytes),
             Err(_) => {
                 let _ = write!(out, "Payload (size={})", p.len());
             }

@@ -56,7 +56,7 @@ struct RateInfo {
 }
 
 /// One peer (ns-3 `MinstrelWifiRemoteStation`).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 struct Station {
     address: Mac48Address,
     next_stats_update: Time,
@@ -79,35 +79,99 @@ struct Station {
     sample_table: Vec<Vec<usize>>,
 }
 
-/// `ns3::MinstrelWifiManager`.
-#[derive(Debug)]
-pub struct MinstrelWifiManager {
-    core: ManagerCore,
-    update_interval: Time,
-    look_around_rate: u32,
-    ewma_level: u32,
-    sample_columns: u32,
-    packet_length: u32,
-    sampler: Option<RandomVariable>,
-    stations: Vec<Station>,
-    rate: TracedCallback<(u64, u64)>,
-    last_rate: u64,
+/// What Minstrel and MinstrelHt share: their statistics and sampling settings.
+#[derive(Clone, Debug)]
+pub(super) struct MinstrelSettings {
+    /// How often the averages are updated (`UpdateStatistics`).
+    pub update_interval: Time,
+    pub look_around_rate: u32,
+    pub ewma_level: u32,
+    pub sample_columns: u32,
+    pub packet_length: u32,
+    pub sampler: Option<RandomVariable>,
 }
 
-impl Default for MinstrelWifiManager {
+impl Default for MinstrelSettings {
     fn default() -> Self {
-        MinstrelWifiManager {
-            core: ManagerCore::default(),
+        MinstrelSettings {
             update_interval: Time::from_millis(100),
             look_around_rate: 10,
             ewma_level: 75,
             sample_columns: 10,
             packet_length: 1200,
             sampler: None,
-            stations: Vec::new(),
-            rate: TracedCallback::default(),
-            last_rate: 0,
         }
+    }
+}
+
+/// A manager with [`MinstrelSettings`].
+pub(super) trait HasMinstrelSettings {
+    fn settings(&self) -> &MinstrelSettings;
+    fn settings_mut(&mut self) -> &mut MinstrelSettings;
+}
+
+/// The attributes of [`MinstrelSettings`] but `UpdateStatistics` (whose default differs):
+/// `LookAroundRate`, `EWMA`, `SampleColumn`, `PacketLength`, `SampleVariable`.
+pub(super) fn describe_settings<T: ObjectType + HasMinstrelSettings>(t: TypeBuilder<T>) -> TypeBuilder<T> {
+    let percent = || AttrKind::uint32(Unit::Dimensionless).max(100.0);
+    t.attr(
+        "LookAroundRate",
+        "Percentage of frames that sample another mode (non-HT Minstrel; MinstrelHt samples by its own rule).",
+        percent(),
+        10u32,
+        |m| m.settings().look_around_rate,
+        |m, v| m.settings_mut().look_around_rate = v,
+    )
+    .attr(
+        "EWMA",
+        "Weight (%) of the past in the success averages.",
+        percent(),
+        75u32,
+        |m| m.settings().ewma_level,
+        |m, v| m.settings_mut().ewma_level = v,
+    )
+    .attr(
+        "SampleColumn",
+        "Columns of the sampling table.",
+        AttrKind::uint32(Unit::Dimensionless).min(1.0),
+        10u32,
+        |m| m.settings().sample_columns,
+        |m, v| m.settings_mut().sample_columns = v,
+    )
+    .attr(
+        "PacketLength",
+        "Frame length whose airtime ranks the modes by throughput.",
+        AttrKind::uint32(Unit::Byte).min(1.0),
+        1200u32,
+        |m| m.settings().packet_length,
+        |m, v| m.settings_mut().packet_length = v,
+    )
+    .attr_text(
+        "SampleVariable",
+        "Draws the sampling table (uniform in [0, 1), scaled to the modes).",
+        AttrKind::Random,
+        "ns3::UniformRandomVariable[Min=0.0|Max=1.0]",
+        |m| m.settings().sampler.clone().expect("set at construction"),
+        |m, v| m.settings_mut().sampler = Some(v),
+    )
+}
+
+/// `ns3::MinstrelWifiManager`.
+#[derive(Debug, Default)]
+pub struct MinstrelWifiManager {
+    core: ManagerCore,
+    settings: MinstrelSettings,
+    stations: Vec<Station>,
+    rate: TracedCallback<(u64, u64)>,
+    last_rate: u64,
+}
+
+impl HasMinstrelSettings for MinstrelWifiManager {
+    fn settings(&self) -> &MinstrelSettings {
+        &self.settings
+    }
+    fn settings_mut(&mut self) -> &mut MinstrelSettings {
+        &mut self.settings
     }
 }
 
@@ -116,8 +180,7 @@ impl Object for MinstrelWifiManager {}
 impl ObjectType for MinstrelWifiManager {
     const NAME: &'static str = "ns3::MinstrelWifiManager";
     fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
-        let percent = || AttrKind::uint32(Unit::Dimensionless).max(100.0);
-        t.help("Chooses the mode with the best measured throughput through a four-stage retry chain, sampling the others now and then (Minstrel, non-HT).")
+        let t = t.help("Chooses the mode with the best measured throughput through a four-stage retry chain, sampling the others now and then (Minstrel, non-HT).")
             .group("Wifi")
             .parent::<dyn WifiRemoteStationManager>()
             .implements::<dyn WifiRemoteStationManager>(|m| m, |m| m)
@@ -126,75 +189,18 @@ impl ObjectType for MinstrelWifiManager {
                 "How often the success averages are updated.",
                 AttrKind::time().min(1e-6),
                 "100ms",
-                |m| m.update_interval,
-                |m, v| m.update_interval = v,
-            )
-            .attr(
-                "LookAroundRate",
-                "Percentage of frames that sample another mode.",
-                percent(),
-                10u32,
-                |m| m.look_around_rate,
-                |m, v| m.look_around_rate = v,
-            )
-            .attr(
-                "EWMA",
-                "Weight (%) of the past in the success averages.",
-                percent(),
-                75u32,
-                |m| m.ewma_level,
-                |m, v| m.ewma_level = v,
-            )
-            .attr(
-                "SampleColumn",
-                "Columns of the sampling table.",
-                AttrKind::uint32(Unit::Dimensionless).min(1.0),
-                10u32,
-                |m| m.sample_columns,
-                |m, v| m.sample_columns = v,
-            )
-            .attr(
-                "PacketLength",
-                "Frame length whose airtime ranks the modes by throughput.",
-                AttrKind::uint32(Unit::Byte).min(1.0),
-                1200u32,
-                |m| m.packet_length,
-                |m, v| m.packet_length = v,
-            )
-            .attr_text(
-                "SampleVariable",
-                "Draws the sampling table (uniform in [0, 1), scaled to the modes).",
-                AttrKind::Random,
-                "ns3::UniformRandomVariable[Min=0.0|Max=1.0]",
-                |m| m.sampler.clone().expect("set at construction"),
-                |m, v| m.sampler = Some(v),
-            )
-            .trace("Rate", "The data rate changed (old, new, in bit/s).", |m| &mut m.rate)
+                |m| m.settings.update_interval,
+                |m, v| m.settings.update_interval = v,
+            );
+        describe_settings(t).trace("Rate", "The data rate changed (old, new, in bit/s).", |m| &mut m.rate)
     }
 }
 register_type!(MinstrelWifiManager);
 
 impl MinstrelWifiManager {
     /// A Minstrel with these settings (MinstrelHt's, for a non-HT device).
-    pub(super) fn with_settings(
-        core: ManagerCore,
-        update_interval: Time,
-        look_around_rate: u32,
-        ewma_level: u32,
-        sample_columns: u32,
-        packet_length: u32,
-        sampler: Option<RandomVariable>,
-    ) -> MinstrelWifiManager {
-        MinstrelWifiManager {
-            core,
-            update_interval,
-            look_around_rate,
-            ewma_level,
-            sample_columns,
-            packet_length,
-            sampler,
-            ..MinstrelWifiManager::default()
-        }
+    pub(super) fn with_settings(core: ManagerCore, settings: MinstrelSettings) -> MinstrelWifiManager {
+        MinstrelWifiManager { core, settings, ..MinstrelWifiManager::default() }
     }
 
     /// The peer's modes, by Minstrel's index: the default mode first, then the others.
@@ -252,8 +258,8 @@ impl MinstrelWifiManager {
         let mut rates: Vec<RateInfo> = modes
             .iter()
             .map(|&m| {
-                let t =
-                    ppdu_duration(self.packet_length as usize, &self.vector(m), band).unwrap_or(Time::ZERO);
+                let t = ppdu_duration(self.settings.packet_length as usize, &self.vector(m), band)
+                    .unwrap_or(Time::ZERO);
                 RateInfo {
                     perfect_tx_time: t,
                     retry_count: 1,
@@ -271,12 +277,12 @@ impl MinstrelWifiManager {
             }
         }
         let n = modes.len();
-        let columns = self.sample_columns.max(1) as usize;
+        let columns = self.settings.sample_columns.max(1) as usize;
         let mut table = vec![vec![0usize; n]; columns];
         for column in &mut table {
             for i in 0..n {
                 // ns-3 draws an integer in [0, n], n included.
-                let u = self.sampler.as_mut().map_or(0.0, RandomVariable::value);
+                let u = self.settings.sampler.as_mut().map_or(0.0, RandomVariable::value);
                 let uv = ((u * (n + 1) as f64) as usize).min(n);
                 let mut pos = (i + uv) % n;
                 while column[pos] != 0 {
@@ -287,7 +293,7 @@ impl MinstrelWifiManager {
         }
         self.stations.push(Station {
             address: peer,
-            next_stats_update: now + self.update_interval,
+            next_stats_update: now + self.settings.update_interval,
             col: 0,
             index: 0,
             max_tp: 0,
@@ -351,7 +357,7 @@ impl MinstrelWifiManager {
         if s.total_packets == 0 {
             return 0;
         }
-        let delta = s.total_packets * i64::from(self.look_around_rate) / 100
+        let delta = s.total_packets * i64::from(self.settings.look_around_rate) / 100
             - (s.sample_packets + s.samples_deferred / 2);
         if delta < 0 {
             return s.max_tp;
@@ -398,7 +404,7 @@ impl MinstrelWifiManager {
         if now < s.next_stats_update {
             return;
         }
-        s.next_stats_update = now + self.update_interval;
+        s.next_stats_update = now + self.settings.update_interval;
         for r in &mut s.rates {
             let us = (r.perfect_tx_time.as_nanos() / 1000).max(0) as u32;
             let us = if us == 0 { 1_000_000 } else { us };
@@ -408,7 +414,7 @@ impl MinstrelWifiManager {
                 r.ewma = if r.success_hist == 0 {
                     p
                 } else {
-                    (p * (100 - self.ewma_level) + r.ewma * self.ewma_level) / 100
+                    (p * (100 - self.settings.ewma_level) + r.ewma * self.settings.ewma_level) / 100
                 };
                 r.throughput = r.ewma * (1_000_000 / us);
             } else {
@@ -458,7 +464,7 @@ impl MinstrelWifiManager {
 
     /// After a frame's outcome: counters, statistics, and the next frame's first mode.
     fn next_frame(&mut self, now: Time, i: usize) {
-        let mut s = std::mem::replace(&mut self.stations[i], placeholder());
+        let mut s = std::mem::take(&mut self.stations[i]);
         Self::update_packet_counters(&mut s);
         (s.short_retry, s.long_retry) = (0, 0);
         self.update_stats(now, &mut s);
@@ -481,30 +487,6 @@ impl MinstrelWifiManager {
     /// The mode of index `i` for the current standard.
     fn mode_at(&self, i: usize) -> WifiMode {
         self.modes().get(i).copied().unwrap_or_else(|| self.core.default_mode())
-    }
-}
-
-/// A station to swap out while its successor is computed.
-fn placeholder() -> Station {
-    Station {
-        address: Mac48Address::default(),
-        next_stats_update: Time::ZERO,
-        col: 0,
-        index: 0,
-        max_tp: 0,
-        max_tp2: 0,
-        max_prob: 0,
-        total_packets: 0,
-        sample_packets: 0,
-        samples_deferred: 0,
-        is_sampling: false,
-        sample_rate: 0,
-        sample_deferred: false,
-        short_retry: 0,
-        long_retry: 0,
-        txrate: 0,
-        rates: Vec::new(),
-        sample_table: Vec::new(),
     }
 }
 
@@ -581,7 +563,7 @@ mod tests {
         m.core.standard = Some(WifiPhyStandard::new(standard, band).unwrap());
         let stream = iodsim_core::random::RngStream::new(1, 7, 1);
         let dist = iodsim_core::random::Distribution::Uniform { min: 0.0, max: 1.0 };
-        m.sampler = Some(RandomVariable::new(dist, stream, false));
+        m.settings.sampler = Some(RandomVariable::new(dist, stream, false));
         m
     }
 

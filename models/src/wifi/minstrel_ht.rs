@@ -32,14 +32,14 @@
 //! ns-3 does for non-HT peers.
 
 use super::manager::{ManagerCore, WifiRemoteStationManager};
-use super::minstrel::MinstrelWifiManager;
+use super::minstrel::{describe_settings, HasMinstrelSettings, MinstrelSettings, MinstrelWifiManager};
 use super::mode::{non_ht_modes, ModulationClass, WifiMode};
 use super::standard::{WifiPhyBand, WifiStandard};
 use super::timing::TxVector;
 use crate::network::Mac48Address;
 use iodsim_core::random::RandomVariable;
 use iodsim_core::registry::TypeBuilder;
-use iodsim_core::{register_type, AttrKind, Object, ObjectType, Time, TracedCallback, Unit};
+use iodsim_core::{register_type, AttrKind, Object, ObjectType, Time, TracedCallback};
 
 /// The attempt time budget of one rate in the chain.
 const SEGMENT: f64 = 6e-3;
@@ -71,7 +71,7 @@ struct RateStats {
 }
 
 /// One peer (ns-3 `MinstrelHtWifiRemoteStation`). Rates are indexed `group · R + rate id`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 struct Station {
     address: Mac48Address,
     next_stats_update: Time,
@@ -99,13 +99,9 @@ struct Station {
 #[derive(Debug)]
 pub struct MinstrelHtWifiManager {
     core: ManagerCore,
-    update_interval: Time,
+    /// `UpdateStatistics` here is the HT one (50 ms).
+    settings: MinstrelSettings,
     legacy_update_interval: Time,
-    look_around_rate: u32,
-    ewma_level: u32,
-    sample_columns: u32,
-    packet_length: u32,
-    sampler: Option<RandomVariable>,
     /// The groups of this device (built at the first station), and rates per group.
     groups: Vec<Group>,
     per_group: usize,
@@ -120,13 +116,11 @@ impl Default for MinstrelHtWifiManager {
     fn default() -> Self {
         MinstrelHtWifiManager {
             core: ManagerCore::default(),
-            update_interval: Time::from_millis(50),
+            settings: MinstrelSettings {
+                update_interval: Time::from_millis(50),
+                ..MinstrelSettings::default()
+            },
             legacy_update_interval: Time::from_millis(100),
-            look_around_rate: 10,
-            ewma_level: 75,
-            sample_columns: 10,
-            packet_length: 1200,
-            sampler: None,
             groups: Vec::new(),
             per_group: 0,
             stations: Vec::new(),
@@ -137,13 +131,21 @@ impl Default for MinstrelHtWifiManager {
     }
 }
 
+impl HasMinstrelSettings for MinstrelHtWifiManager {
+    fn settings(&self) -> &MinstrelSettings {
+        &self.settings
+    }
+    fn settings_mut(&mut self) -> &mut MinstrelSettings {
+        &mut self.settings
+    }
+}
+
 impl Object for MinstrelHtWifiManager {}
 
 impl ObjectType for MinstrelHtWifiManager {
     const NAME: &'static str = "ns3::MinstrelHtWifiManager";
     fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
-        let percent = || AttrKind::uint32(Unit::Dimensionless).max(100.0);
-        t.help("Minstrel for HT, VHT and HE devices: the rates in groups of streams, guard interval and width, ranked by measured throughput, a three-stage retry chain, regular samples of the others.")
+        let t = t.help("Minstrel for HT, VHT and HE devices: the rates in groups of streams, guard interval and width, ranked by measured throughput, a three-stage retry chain, regular samples of the others.")
             .group("Wifi")
             .parent::<dyn WifiRemoteStationManager>()
             .implements::<dyn WifiRemoteStationManager>(|m| m, |m| m)
@@ -152,8 +154,8 @@ impl ObjectType for MinstrelHtWifiManager {
                 "How often the success averages of HT/VHT/HE rates are updated.",
                 AttrKind::time().min(1e-6),
                 "50ms",
-                |m| m.update_interval,
-                |m, v| m.update_interval = v,
+                |m| m.settings.update_interval,
+                |m, v| m.settings.update_interval = v,
             )
             .attr_text(
                 "LegacyUpdateStatistics",
@@ -162,48 +164,8 @@ impl ObjectType for MinstrelHtWifiManager {
                 "100ms",
                 |m| m.legacy_update_interval,
                 |m, v| m.legacy_update_interval = v,
-            )
-            .attr(
-                "LookAroundRate",
-                "Percentage of frames that sample another mode (non-HT devices).",
-                percent(),
-                10u32,
-                |m| m.look_around_rate,
-                |m, v| m.look_around_rate = v,
-            )
-            .attr(
-                "EWMA",
-                "Weight (%) of the past in the success averages.",
-                percent(),
-                75u32,
-                |m| m.ewma_level,
-                |m, v| m.ewma_level = v,
-            )
-            .attr(
-                "SampleColumn",
-                "Columns of the sampling table.",
-                AttrKind::uint32(Unit::Dimensionless).min(1.0),
-                10u32,
-                |m| m.sample_columns,
-                |m, v| m.sample_columns = v,
-            )
-            .attr(
-                "PacketLength",
-                "MPDU length whose airtime ranks the rates by throughput.",
-                AttrKind::uint32(Unit::Byte).min(1.0),
-                1200u32,
-                |m| m.packet_length,
-                |m, v| m.packet_length = v,
-            )
-            .attr_text(
-                "SampleVariable",
-                "Draws the sampling table (uniform in [0, 1), scaled to the rate ids).",
-                AttrKind::Random,
-                "ns3::UniformRandomVariable[Min=0.0|Max=1.0]",
-                |m| m.sampler.clone().expect("set at construction"),
-                |m, v| m.sampler = Some(v),
-            )
-            .trace("Rate", "The data rate changed (old, new, in bit/s).", |m| &mut m.rate)
+            );
+        describe_settings(t).trace("Rate", "The data rate changed (old, new, in bit/s).", |m| &mut m.rate)
     }
 }
 register_type!(MinstrelHtWifiManager);
@@ -283,7 +245,7 @@ impl MinstrelHtWifiManager {
                             let mcs = if family == ModulationClass::Ht { 8 * (s - 1) + i } else { i };
                             let mode: WifiMode = format!("{prefix}{mcs}").parse().ok()?;
                             let tx = group_vector(mode, s, gi_ns, width_mhz);
-                            Some((mode, first_mpdu_time(&tx, self.packet_length)?))
+                            Some((mode, first_mpdu_time(&tx, self.settings.packet_length)?))
                         })
                         .collect();
                     groups.push(Group { class: family, streams: s, gi_ns, width_mhz, rates });
@@ -296,6 +258,11 @@ impl MinstrelHtWifiManager {
 
     fn airtime(&self, i: usize) -> f64 {
         self.groups[i / self.per_group].rates[i % self.per_group].map_or(f64::INFINITY, |(_, t)| t)
+    }
+
+    /// ns-3's lowest index: the first rate of the first group (MCS 0, 20 MHz, one stream).
+    fn lowest(&self) -> usize {
+        (0..self.groups.len() * self.per_group).find(|&i| self.supported(i)).unwrap_or(0)
     }
 
     fn supported(&self, i: usize) -> bool {
@@ -349,12 +316,12 @@ impl MinstrelHtWifiManager {
             self.build_groups(family);
         }
         let r = self.per_group;
-        let columns = self.sample_columns.max(1) as usize;
+        let columns = self.settings.sample_columns.max(1) as usize;
         let mut table = vec![vec![0usize; r]; columns];
         for column in &mut table {
             for i in 0..r {
                 // ns-3 draws an integer in [0, R], R included.
-                let u = self.sampler.as_mut().map_or(0.0, RandomVariable::value);
+                let u = self.settings.sampler.as_mut().map_or(0.0, RandomVariable::value);
                 let mut pos = (i + ((u * (r + 1) as f64) as usize).min(r)) % r;
                 while column[pos] != 0 {
                     pos = (pos + 1) % r;
@@ -366,7 +333,7 @@ impl MinstrelHtWifiManager {
         let rates = (0..n * r)
             .map(|i| RateStats { retry_count: u32::from(self.supported(i)), ..RateStats::default() })
             .collect();
-        let lowest = (0..n * r).find(|&i| self.supported(i)).unwrap_or(0);
+        let lowest = self.lowest();
         // The sampling rotation starts after group 0 of ns-3's numbering (our first group
         // when it is HT 20 MHz, long GI, one stream; before it otherwise).
         let first_is_zero = self.groups.first().is_some_and(|g| g.class == ModulationClass::Ht);
@@ -391,7 +358,7 @@ impl MinstrelHtWifiManager {
             sample_table: table,
         };
         self.advance_sample(&mut s);
-        self.update_stats(now, &mut s, lowest);
+        self.update_stats(now, &mut s);
         s.txrate = self.find_rate(&mut s);
         self.stations.push(s);
         Some(self.stations.len() - 1)
@@ -404,7 +371,7 @@ impl MinstrelHtWifiManager {
         *row += 1;
         if *row == self.per_group {
             *row = 0;
-            *col = (*col + 1) % self.sample_columns.max(1) as usize;
+            *col = (*col + 1) % self.settings.sample_columns.max(1) as usize;
         }
     }
 
@@ -418,12 +385,13 @@ impl MinstrelHtWifiManager {
     }
 
     /// Folds the interval into the averages and ranks the rates (ns-3 `UpdateStats`).
-    fn update_stats(&self, now: Time, s: &mut Station, lowest: usize) {
-        s.next_stats_update = now + self.update_interval;
+    fn update_stats(&self, now: Time, s: &mut Station) {
+        let lowest = self.lowest();
+        s.next_stats_update = now + self.settings.update_interval;
         s.samples_slow = 0;
         s.sample_count = 8 * self.groups.len() as u32;
         (s.max_tp, s.max_tp2, s.max_prob) = (lowest, lowest, lowest);
-        let weight = f64::from(self.ewma_level);
+        let weight = f64::from(self.settings.ewma_level);
         for i in 0..s.rates.len() {
             if !self.supported(i) {
                 continue;
@@ -484,7 +452,7 @@ impl MinstrelHtWifiManager {
 
     /// A frame's outcome is known: packet counters, statistics when due, the next first rate.
     fn frame_done(&mut self, now: Time, i: usize) {
-        let mut s = std::mem::replace(&mut self.stations[i], placeholder());
+        let mut s = std::mem::take(&mut self.stations[i]);
         s.total_packets += 1;
         if s.is_sampling {
             s.sample_packets += 1;
@@ -496,8 +464,7 @@ impl MinstrelHtWifiManager {
         }
         (s.is_sampling, s.long_retry) = (false, 0);
         if now >= s.next_stats_update {
-            let lowest = (0..s.rates.len()).find(|&i| self.supported(i)).unwrap_or(0);
-            self.update_stats(now, &mut s, lowest);
+            self.update_stats(now, &mut s);
         }
         s.txrate = self.find_rate(&mut s);
         self.stations[i] = s;
@@ -520,15 +487,9 @@ impl MinstrelHtWifiManager {
     /// The legacy Minstrel of a non-HT device, made on first use with this manager's settings.
     fn legacy(&mut self) -> &mut MinstrelWifiManager {
         if self.legacy.is_none() {
-            self.legacy = Some(Box::new(MinstrelWifiManager::with_settings(
-                self.core.clone(),
-                self.legacy_update_interval,
-                self.look_around_rate,
-                self.ewma_level,
-                self.sample_columns,
-                self.packet_length,
-                self.sampler.clone(),
-            )));
+            let settings =
+                MinstrelSettings { update_interval: self.legacy_update_interval, ..self.settings.clone() };
+            self.legacy = Some(Box::new(MinstrelWifiManager::with_settings(self.core.clone(), settings)));
         }
         self.legacy.as_mut().expect("made above")
     }
@@ -576,30 +537,6 @@ fn group_vector(mode: WifiMode, streams: u8, gi_ns: u16, width_mhz: u16) -> TxVe
     let mut tx = TxVector::new(mode, width_mhz);
     (tx.nss, tx.gi_ns) = (streams, gi_ns);
     tx
-}
-
-/// A station to swap out while its successor is computed.
-fn placeholder() -> Station {
-    Station {
-        address: Mac48Address::default(),
-        next_stats_update: Time::ZERO,
-        txrate: 0,
-        max_tp: 0,
-        max_tp2: 0,
-        max_prob: 0,
-        total_packets: 0,
-        sample_packets: 0,
-        is_sampling: false,
-        long_retry: 0,
-        sample_group: 0,
-        sample_wait: 0,
-        sample_tries: 0,
-        sample_count: 0,
-        samples_slow: 0,
-        cursors: Vec::new(),
-        rates: Vec::new(),
-        sample_table: Vec::new(),
-    }
 }
 
 impl WifiRemoteStationManager for MinstrelHtWifiManager {
@@ -712,7 +649,7 @@ mod tests {
         m.core.width_mhz = width_mhz;
         let stream = iodsim_core::random::RngStream::new(1, 7, 1);
         let dist = iodsim_core::random::Distribution::Uniform { min: 0.0, max: 1.0 };
-        m.sampler = Some(RandomVariable::new(dist, stream, false));
+        m.settings.sampler = Some(RandomVariable::new(dist, stream, false));
         m
     }
 
