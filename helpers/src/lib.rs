@@ -59,6 +59,7 @@
 pub mod ascii;
 pub mod bianchi;
 mod capture;
+pub mod lte_cell;
 pub mod pcap;
 pub mod routing;
 pub mod wifi_cell;

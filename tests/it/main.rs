@@ -3,6 +3,7 @@
 mod config_paths;
 mod determinism;
 mod fuzz_scenarios;
+mod lte;
 mod network;
 mod reference_trajectories;
 mod reference_wifi;

@@ -9,8 +9,16 @@
 //! - [`interference`]: per-block SINR of a reception, averaged over its interference changes.
 
 pub mod amc;
+pub mod device;
+pub mod enb;
+pub mod helper;
 pub mod interference;
+pub mod messages;
 pub mod mi_error_model;
 mod mi_tables;
+pub mod rlc;
+pub mod scheduler;
 pub mod spectrum;
+pub mod spectrum_phy;
 mod tbs_table;
+pub mod ue;

@@ -36,7 +36,7 @@
 //! let (enb, ue) = (at(&mut sim, 0.0), at(&mut sim, 1000.0));
 //! for m in [enb, ue] {
 //!     let e = SpectrumEndpoint { phy: m, mobility: m, node: None, device: None, antenna: None,
-//!                                rx_model: Rc::clone(&model), deliver };
+//!                                rx_model: Rc::clone(&model), deliver: Some(deliver) };
 //!     attach(&mut sim, channel, e).unwrap();
 //! }
 //! let psd = tx_psd(&model, 30.0, &(0..25).collect::<Vec<_>>()).unwrap();
@@ -76,8 +76,9 @@ pub struct SpectrumEndpoint {
     pub antenna: Option<ObjectId>,
     /// The bands it receives.
     pub rx_model: Rc<SpectrumModel>,
-    /// Called when a signal arrives: `deliver(sim, phy, arrival)`.
-    pub deliver: fn(&mut Simulation, ObjectId, SpectrumArrival),
+    /// Called when a signal arrives: `deliver(sim, phy, arrival)`; `None` for a PHY that only
+    /// transmits on this channel (ns-3: attached without `AddRx`), which nothing reaches.
+    pub deliver: Option<fn(&mut Simulation, ObjectId, SpectrumArrival)>,
 }
 
 /// A transmission handed to the channel.
@@ -223,7 +224,12 @@ impl SpectrumChannelCore {
         &self.endpoints
     }
 
-    /// Sets the loss model at the head of the chain.
+    /// The loss model at the head of the chain.
+    pub fn loss_model(&self) -> Option<ObjectId> {
+        self.loss
+    }
+
+    /// Sets the head of the loss chain.
     pub fn set_loss_model(&mut self, model: Option<ObjectId>) {
         self.loss = model;
     }
@@ -442,7 +448,7 @@ pub fn transmit(
     // By index: the loss and delay models need the simulation while the channel is looked up.
     for k in 0..attached {
         let r = channel_core(sim, channel)?.endpoints[k].clone();
-        if r.phy == sender || !tx.psd.model().overlaps(&r.rx_model) {
+        if r.phy == sender || r.deliver.is_none() || !tx.psd.model().overlaps(&r.rx_model) {
             continue;
         }
         let propagation = |error| SpectrumChannelError::Propagation { receiver: r.phy, error };
@@ -481,7 +487,7 @@ pub fn transmit(
         let arrival =
             SpectrumArrival { channel, sender, psd, duration: tx.duration, payload: Rc::clone(&tx.payload) };
         let context = r.node.map_or(NO_CONTEXT, ObjectId::index);
-        let (deliver, phy) = (r.deliver, r.phy);
+        let (Some(deliver), phy) = (r.deliver, r.phy) else { continue };
         sim.schedule_with_context(context, delay, move |s| deliver(s, phy, arrival))
             .expect("delays were checked to be >= 0");
     }
@@ -520,7 +526,7 @@ mod tests {
             device: None,
             antenna,
             rx_model: Rc::clone(model),
-            deliver: heard,
+            deliver: Some(heard),
         }
     }
 

@@ -1,0 +1,379 @@
+//! [`LteHelper`]: builds an LTE radio access network as ns-3's `LteHelper` does: a downlink
+//! and an uplink `MultiModelSpectrumChannel` (no propagation delay, each with its own loss
+//! model whose `Frequency` is the eNB's carrier), eNB devices (PHY, MAC, scheduler, one cell
+//! each, cell ids from 1), UE devices (IMSIs from 1), attachment and radio bearers.
+//!
+//! Attachment is ideal (ns-3's `UseIdealRrc` with the UE placed in its cell at once): the eNB
+//! gives the UE the next RNTI and SRS configuration, both start their subframes. Bearers use
+//! RLC saturation mode, the RLC ns-3 picks without an EPC.
+//!
+//! ```
+//! use iodsim_core::{attribute::Vector, Simulation, Time};
+//! use iodsim_models::lte::helper::LteHelper;
+//! use iodsim_models::mobility::MobilityModel;
+//! use iodsim_models::node::NodeContainer;
+//!
+//! let mut sim = Simulation::new();
+//! let nodes = NodeContainer::create(&mut sim, 2).unwrap();
+//! for (k, &n) in nodes.ids().iter().enumerate() {
+//!     let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+//!     sim.get_as_mut::<dyn MobilityModel>(m).unwrap().set_position(Time::ZERO, Vector::new(100.0 * k as f64, 0.0, 0.0));
+//!     sim.aggregate(n, m).unwrap();
+//! }
+//! let mut lte = LteHelper::new(&mut sim).unwrap();
+//! let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
+//! let ue = lte.install_ue(&mut sim, nodes.ids()[1]).unwrap();
+//! lte.attach(&mut sim, ue, enb).unwrap();
+//! let bearer = lte.activate_data_radio_bearer(&mut sim, ue).unwrap();
+//! assert_eq!((bearer.rnti, bearer.lcid), (1, 3));
+//! sim.stop_at(Time::from_millis(50)).unwrap();
+//! sim.run().unwrap();
+//! ```
+
+use super::device::{ComponentCarrierEnb, ComponentCarrierUe, LteEnbNetDevice, LteUeNetDevice, BANDWIDTHS};
+use super::enb::{LteEnbMac, LteEnbPhy};
+use super::rlc::LteRlcSm;
+use super::scheduler::FfMacScheduler;
+use super::spectrum::{carrier_frequency, rb_spectrum_model, LteSpectrumError};
+use super::spectrum_phy::{LteSpectrumPhy, PhySide};
+use super::ue::{LteUeMac, LteUePhy};
+use crate::link::{add_device_with_address, NetDevice};
+use crate::mobility::MobilityModel;
+use crate::network::Mac48Address;
+use crate::spectrum::channel::{attach, SpectrumChannel, SpectrumChannelError, SpectrumEndpoint};
+use crate::spectrum::MultiModelSpectrumChannel;
+use iodsim_core::registry::FactoryError;
+use iodsim_core::{ObjectError, ObjectId, Simulation};
+use std::fmt;
+
+/// Why an LTE network could not be built.
+#[derive(Debug)]
+pub enum LteInstallError {
+    /// An object could not be created (unknown type, bad attribute).
+    Factory(FactoryError),
+    /// An object was missing or of another type.
+    Object(ObjectError),
+    /// A carrier setting is not valid.
+    Spectrum(LteSpectrumError),
+    /// The spectrum channel refused an endpoint.
+    Channel(SpectrumChannelError),
+    /// `Scheduler` named a type that is not a MAC scheduler.
+    NotAScheduler(String),
+    /// A bandwidth that E-UTRA does not define.
+    Bandwidth(u16),
+    /// The node has no mobility model (the channel needs positions).
+    NoMobility(ObjectId),
+    /// A device is missing a part (not installed by this helper) or, for a bearer, not
+    /// attached to an eNB.
+    NotWired(ObjectId),
+    /// More UEs than SRS configurations (ns-3 aborts): the periodicity must grow.
+    SrsExhausted {
+        /// The cell.
+        cell: u16,
+        /// Its `SrsPeriodicity`.
+        periodicity: u32,
+    },
+}
+
+impl fmt::Display for LteInstallError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LteInstallError::Factory(e) => write!(f, "{e}"),
+            LteInstallError::Object(e) => write!(f, "{e}"),
+            LteInstallError::Spectrum(e) => write!(f, "{e}"),
+            LteInstallError::Channel(e) => write!(f, "{e}"),
+            LteInstallError::NotAScheduler(t) => {
+                write!(f, "{t} is not a MAC scheduler (expected ns3::RrFfMacScheduler or another ns3::FfMacScheduler)")
+            }
+            LteInstallError::Bandwidth(b) => {
+                write!(f, "{b} resource blocks is not an E-UTRA bandwidth (expected one of {BANDWIDTHS:?})")
+            }
+            LteInstallError::NotWired(d) => write!(f, "device {d} is not an installed and attached LTE device"),
+            LteInstallError::NoMobility(n) => write!(f, "node {n} has no mobility model"),
+            LteInstallError::SrsExhausted { cell, periodicity } => write!(
+                f,
+                "cell {cell} cannot serve more than {periodicity} UEs with SrsPeriodicity {periodicity}: raise ns3::LteEnbRrc::SrsPeriodicity (2, 5, 10, 20, 40, 80, 160 or 320)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for LteInstallError {}
+
+impl From<FactoryError> for LteInstallError {
+    fn from(e: FactoryError) -> Self {
+        LteInstallError::Factory(e)
+    }
+}
+impl From<ObjectError> for LteInstallError {
+    fn from(e: ObjectError) -> Self {
+        LteInstallError::Object(e)
+    }
+}
+impl From<LteSpectrumError> for LteInstallError {
+    fn from(e: LteSpectrumError) -> Self {
+        LteInstallError::Spectrum(e)
+    }
+}
+impl From<SpectrumChannelError> for LteInstallError {
+    fn from(e: SpectrumChannelError) -> Self {
+        LteInstallError::Channel(e)
+    }
+}
+
+/// A data radio bearer and its RLC entities.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RadioBearer {
+    /// The UE's RNTI.
+    pub rnti: u16,
+    /// The logical channel.
+    pub lcid: u8,
+    /// The UE's entity (uplink sender, downlink receiver).
+    pub ue_rlc: ObjectId,
+    /// The eNB's entity (downlink sender, uplink receiver).
+    pub enb_rlc: ObjectId,
+}
+
+/// The SRS periodicities of TS 36.213 Table 8.2-1 (ns-3's `SrsPeriodicity` values).
+pub const SRS_PERIODICITIES: [u32; 8] = [2, 5, 10, 20, 40, 80, 160, 320];
+
+/// Builds LTE networks (ns-3 `LteHelper`).
+#[derive(Debug)]
+pub struct LteHelper {
+    /// The downlink channel.
+    pub dl_channel: ObjectId,
+    /// The uplink channel.
+    pub ul_channel: ObjectId,
+    /// The scheduler type of new eNBs (`Scheduler`).
+    pub scheduler_type: String,
+    /// SRS periodicity of new cells (`ns3::LteEnbRrc::SrsPeriodicity`).
+    pub srs_periodicity: u32,
+    cells: u16,
+    imsis: u64,
+    carrier_set: bool,
+}
+
+impl LteHelper {
+    /// Channels with Friis loss (ns-3's `PathlossModel` default).
+    pub fn new(sim: &mut Simulation) -> Result<LteHelper, LteInstallError> {
+        LteHelper::with_pathloss(sim, "ns3::FriisPropagationLossModel")
+    }
+
+    /// Channels with loss models of type `pathloss` (one per direction).
+    pub fn with_pathloss(sim: &mut Simulation, pathloss: &str) -> Result<LteHelper, LteInstallError> {
+        let channel = |sim: &mut Simulation| -> Result<ObjectId, LteInstallError> {
+            let loss = sim.create_by_name(pathloss, &[])?;
+            let ch = MultiModelSpectrumChannel::create(sim, &[])?;
+            sim.get_as_mut::<dyn SpectrumChannel>(ch)?.core_mut().set_loss_model(Some(loss));
+            Ok(ch)
+        };
+        Ok(LteHelper {
+            dl_channel: channel(sim)?,
+            ul_channel: channel(sim)?,
+            scheduler_type: "ns3::RrFfMacScheduler".into(),
+            srs_periodicity: 40,
+            cells: 0,
+            imsis: 0,
+            carrier_set: false,
+        })
+    }
+
+    /// Sets the loss models' `Frequency` to the first eNB's carriers, as ns-3's helper does
+    /// (loss models without that attribute keep theirs).
+    fn set_frequencies(
+        &mut self,
+        sim: &mut Simulation,
+        dl_earfcn: u32,
+        ul_earfcn: u32,
+    ) -> Result<(), LteInstallError> {
+        if self.carrier_set {
+            return Ok(());
+        }
+        self.carrier_set = true;
+        for (ch, earfcn) in [(self.dl_channel, dl_earfcn), (self.ul_channel, ul_earfcn)] {
+            let f = carrier_frequency(earfcn)?;
+            let mut loss = sim.get_as::<dyn SpectrumChannel>(ch)?.core().loss_model();
+            while let Some(l) = loss {
+                let _ = sim.set_attribute(l, "Frequency", f);
+                loss = match sim.attribute(l, "Next") {
+                    Ok(iodsim_core::AttrValue::Pointer(next)) => next,
+                    _ => None,
+                };
+            }
+        }
+        Ok(())
+    }
+
+    /// Installs an eNB device on `node` (its carrier settings from the
+    /// `ns3::LteEnbNetDevice` defaults).
+    pub fn install_enb(&mut self, sim: &mut Simulation, node: ObjectId) -> Result<ObjectId, LteInstallError> {
+        let mobility =
+            sim.find_aggregate::<dyn MobilityModel>(node).ok_or(LteInstallError::NoMobility(node))?;
+        let device = sim.create::<LteEnbNetDevice>()?.id();
+        let d = sim.get::<LteEnbNetDevice>(device)?;
+        let (dl_bw, ul_bw, dl_earfcn, ul_earfcn) = (d.dl_bandwidth, d.ul_bandwidth, d.dl_earfcn, d.ul_earfcn);
+        for bw in [dl_bw, ul_bw] {
+            if !BANDWIDTHS.contains(&bw) {
+                return Err(LteInstallError::Bandwidth(bw));
+            }
+        }
+        let (dl_model, ul_model) =
+            (rb_spectrum_model(dl_earfcn, dl_bw)?, rb_spectrum_model(ul_earfcn, ul_bw)?);
+        self.set_frequencies(sim, dl_earfcn, ul_earfcn)?;
+        self.cells += 1;
+        let cell = self.cells;
+        let scheduler = sim.create_by_name(&self.scheduler_type, &[])?;
+        let core = sim
+            .get_as_mut::<dyn FfMacScheduler>(scheduler)
+            .map_err(|_| LteInstallError::NotAScheduler(self.scheduler_type.clone()))?
+            .core_mut();
+        (core.dl_bandwidth, core.ul_bandwidth) = (dl_bw, ul_bw);
+        let phy = sim.create::<LteEnbPhy>()?.id();
+        let mac = sim.create::<LteEnbMac>()?.id();
+        let dl_sphy = sim.create::<LteSpectrumPhy>()?.id();
+        let ul_sphy = sim.create::<LteSpectrumPhy>()?.id();
+        let nf = sim.get::<LteEnbPhy>(phy)?.noise_figure_db();
+        sim.get_mut::<LteSpectrumPhy>(dl_sphy)?.configure(PhySide::EnbDownlink, phy, &dl_model, nf);
+        let u = sim.get_mut::<LteSpectrumPhy>(ul_sphy)?;
+        u.configure(PhySide::EnbUplink, phy, &ul_model, nf);
+        u.set_cell(cell);
+        let p = sim.get_mut::<LteEnbPhy>(phy)?;
+        (p.dl_sphy, p.ul_sphy, p.mac, p.dl_channel) =
+            (Some(dl_sphy), Some(ul_sphy), Some(mac), Some(self.dl_channel));
+        (p.dl_model, p.cell, p.dl_bandwidth) = (Some(dl_model.clone()), cell, dl_bw);
+        let m = sim.get_mut::<LteEnbMac>(mac)?;
+        (m.phy, m.scheduler) = (Some(phy), Some(scheduler));
+        let carrier = sim.create::<ComponentCarrierEnb>()?.id();
+        let c = sim.get_mut::<ComponentCarrierEnb>(carrier)?;
+        (c.phy, c.mac, c.scheduler) = (Some(phy), Some(mac), Some(scheduler));
+        let d = sim.get_mut::<LteEnbNetDevice>(device)?;
+        (d.carriers, d.cell_id) = (vec![carrier], cell);
+        // ns-3 gives LTE devices 64-bit addresses from their own counter: the 48-bit one that
+        // Wi-Fi and CSMA devices draw from is left alone.
+        add_device_with_address(sim, node, device, Mac48Address::from_u64(0))?;
+        let endpoint = |phy, model, deliver| SpectrumEndpoint {
+            phy,
+            mobility,
+            node: Some(node),
+            device: Some(device),
+            antenna: None,
+            rx_model: model,
+            deliver,
+        };
+        attach(sim, self.dl_channel, endpoint(dl_sphy, dl_model, None))?;
+        attach(sim, self.ul_channel, endpoint(ul_sphy, ul_model, Some(super::spectrum_phy::arrival)))?;
+        super::enb::start(sim, phy);
+        Ok(device)
+    }
+
+    /// Installs a UE device on `node`.
+    pub fn install_ue(&mut self, sim: &mut Simulation, node: ObjectId) -> Result<ObjectId, LteInstallError> {
+        let mobility =
+            sim.find_aggregate::<dyn MobilityModel>(node).ok_or(LteInstallError::NoMobility(node))?;
+        let device = sim.create::<LteUeNetDevice>()?.id();
+        self.imsis += 1;
+        let phy = sim.create::<LteUePhy>()?.id();
+        let mac = sim.create::<LteUeMac>()?.id();
+        let dl_sphy = sim.create::<LteSpectrumPhy>()?.id();
+        let ul_sphy = sim.create::<LteSpectrumPhy>()?.id();
+        let p = sim.get_mut::<LteUePhy>(phy)?;
+        (p.dl_sphy, p.ul_sphy, p.mac, p.ul_channel) =
+            (Some(dl_sphy), Some(ul_sphy), Some(mac), Some(self.ul_channel));
+        sim.get_mut::<LteUeMac>(mac)?.phy = Some(phy);
+        let carrier = sim.create::<ComponentCarrierUe>()?.id();
+        let c = sim.get_mut::<ComponentCarrierUe>(carrier)?;
+        (c.phy, c.mac) = (Some(phy), Some(mac));
+        let d = sim.get_mut::<LteUeNetDevice>(device)?;
+        (d.carriers, d.imsi) = (vec![carrier], self.imsis);
+        add_device_with_address(sim, node, device, Mac48Address::from_u64(0))?;
+        let _ = (mobility, node);
+        Ok(device)
+    }
+
+    /// Attaches UE device `ue` to eNB device `enb` (ideal RRC: connected at once).
+    pub fn attach(
+        &mut self,
+        sim: &mut Simulation,
+        ue: ObjectId,
+        enb: ObjectId,
+    ) -> Result<(), LteInstallError> {
+        let e = sim.get::<LteEnbNetDevice>(enb)?;
+        let (cell, dl_bw, ul_bw, dl_earfcn, ul_earfcn) =
+            (e.cell_id, e.dl_bandwidth, e.ul_bandwidth, e.dl_earfcn, e.ul_earfcn);
+        let ec = sim.get::<ComponentCarrierEnb>(e.carrier().ok_or(LteInstallError::NotWired(enb))?)?;
+        let (enb_phy, enb_mac, scheduler) = (ec.phy, ec.mac, ec.scheduler);
+        let (Some(enb_mac), Some(scheduler)) = (enb_mac, scheduler) else {
+            return Err(LteInstallError::NotWired(enb));
+        };
+        let u = sim.get::<LteUeNetDevice>(ue)?;
+        let node = u.core().node.ok_or(LteInstallError::NotWired(ue))?;
+        let uc = sim.get::<ComponentCarrierUe>(u.carrier().ok_or(LteInstallError::NotWired(ue))?)?;
+        let (Some(phy), Some(mac)) = (uc.phy, uc.mac) else { return Err(LteInstallError::NotWired(ue)) };
+        let mobility =
+            sim.find_aggregate::<dyn MobilityModel>(node).ok_or(LteInstallError::NoMobility(node))?;
+        let rnti = {
+            let core = sim.get_as_mut::<dyn FfMacScheduler>(scheduler)?.core_mut();
+            let rnti = core.ues.keys().last().map_or(1, |r| r + 1);
+            core.add_ue(rnti);
+            rnti
+        };
+        let srs_offset = u32::from(rnti - 1);
+        if srs_offset >= self.srs_periodicity {
+            return Err(LteInstallError::SrsExhausted { cell, periodicity: self.srs_periodicity });
+        }
+        sim.get_mut::<LteEnbMac>(enb_mac)?.add_ue(rnti);
+        let (dl_model, ul_model) =
+            (rb_spectrum_model(dl_earfcn, dl_bw)?, rb_spectrum_model(ul_earfcn, ul_bw)?);
+        let p = sim.get_mut::<LteUePhy>(phy)?;
+        let (dl_sphy, ul_sphy, nf) = (p.dl_sphy, p.ul_sphy, p.noise_figure_db());
+        (p.rnti, p.cell, p.dl_bandwidth, p.srs) = (rnti, cell, dl_bw, (self.srs_periodicity, srs_offset));
+        (p.dl_model, p.ul_model) = (Some(dl_model.clone()), Some(ul_model.clone()));
+        sim.get_mut::<LteUeMac>(mac)?.rnti = rnti;
+        let (Some(dl_sphy), Some(ul_sphy)) = (dl_sphy, ul_sphy) else {
+            return Err(LteInstallError::NotWired(ue));
+        };
+        let s = sim.get_mut::<LteSpectrumPhy>(dl_sphy)?;
+        s.configure(PhySide::UeDownlink, phy, &dl_model, nf);
+        s.set_cell(cell);
+        sim.get_mut::<LteSpectrumPhy>(ul_sphy)?.configure(PhySide::UeUplink, phy, &ul_model, nf);
+        let endpoint = |phy, model, deliver| SpectrumEndpoint {
+            phy,
+            mobility,
+            node: Some(node),
+            device: Some(ue),
+            antenna: None,
+            rx_model: model,
+            deliver,
+        };
+        attach(sim, self.dl_channel, endpoint(dl_sphy, dl_model, Some(super::spectrum_phy::arrival)))?;
+        attach(sim, self.ul_channel, endpoint(ul_sphy, ul_model, None))?;
+        sim.get_mut::<LteUeNetDevice>(ue)?.enb = Some(enb);
+        let _ = enb_phy;
+        super::ue::start(sim, phy);
+        Ok(())
+    }
+
+    /// Sets up a data radio bearer (logical channel 3, then 4, ...; RLC saturation mode at both
+    /// ends) for attached UE device `ue`.
+    pub fn activate_data_radio_bearer(
+        &mut self,
+        sim: &mut Simulation,
+        ue: ObjectId,
+    ) -> Result<RadioBearer, LteInstallError> {
+        let u = sim.get::<LteUeNetDevice>(ue)?;
+        let enb = u.enb.ok_or(LteInstallError::NotWired(ue))?;
+        let uc = sim.get::<ComponentCarrierUe>(u.carrier().ok_or(LteInstallError::NotWired(ue))?)?;
+        let (Some(phy), Some(mac)) = (uc.phy, uc.mac) else { return Err(LteInstallError::NotWired(ue)) };
+        let rnti = sim.get::<LteUePhy>(phy)?.rnti();
+        let e = sim.get::<LteEnbNetDevice>(enb)?;
+        let ec = sim.get::<ComponentCarrierEnb>(e.carrier().ok_or(LteInstallError::NotWired(enb))?)?;
+        let enb_mac = ec.mac.ok_or(LteInstallError::NotWired(enb))?;
+        let lcid = sim.get::<LteUeMac>(mac)?.rlcs.keys().last().map_or(3, |l| l + 1);
+        let ue_rlc = sim.insert(LteRlcSm::new(rnti, lcid))?.id();
+        let enb_rlc = sim.insert(LteRlcSm::new(rnti, lcid))?.id();
+        sim.get_mut::<LteUeMac>(mac)?.add_lc(lcid, ue_rlc);
+        sim.get_mut::<LteEnbMac>(enb_mac)?.rlcs.insert((rnti, lcid), enb_rlc);
+        super::enb::report_buffer(sim, enb_mac, enb_rlc);
+        Ok(RadioBearer { rnti, lcid, ue_rlc, enb_rlc })
+    }
+}

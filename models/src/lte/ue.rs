@@ -1,0 +1,429 @@
+//! The UE's PHY and MAC (`ns3::LteUePhy`, `ns3::LteUeMac`).
+//!
+//! Each subframe the PHY sends what its MAC queued `UL_PUSCH_TTIS_DELAY` subframes earlier: the
+//! PUSCH on the granted blocks with the control messages (or the control messages alone, as
+//! ns-3's ideal PUCCH), and the SRS in the last symbol of its SRS subframes. It receives the
+//! cell's control region (DCIs, then a CQI report from its SINR: wideband and subband in turn,
+//! every `DownlinkCqiPeriodicity`; RSRP and SINR for `ReportCurrentCellRsrpSinr`) and the PDSCH
+//! (its blocks, with HARQ feedback). The MAC answers each grant with PDUs from its RLC
+//! entities, keeps them per HARQ process for retransmission, and sends a buffer status report
+//! whenever an RLC entity's queue changed (ns-3's ideal 1 ms BSR period).
+
+use super::amc::{cqi_feedbacks, AmcModel};
+use super::interference::RxAverages;
+use super::messages::{
+    ControlMessage, DlCqiReport, LteFrame, MacPdu, SfnSf, SlotQueue, UlDci, HARQ_PROCESSES, TTI,
+    UL_DATA_DURATION, UL_PUSCH_TTIS_DELAY, UL_SRS_DELAY, UL_SRS_DURATION,
+};
+use super::rlc::LteRlcSm;
+use super::scheduler::rbg_size;
+use super::spectrum::tx_psd;
+use super::spectrum_phy::{ExpectedTb, Handlers, LteSpectrumPhy, TbOutcome};
+use crate::spectrum::SpectrumModel;
+use iodsim_core::registry::TypeBuilder;
+use iodsim_core::{
+    register_type, AttrKind, Object, ObjectId, ObjectType, Simulation, Time, TracedCallback, Unit,
+};
+use std::collections::BTreeMap;
+use std::rc::Rc;
+
+/// The UE PHY.
+#[derive(Debug)]
+pub struct LteUePhy {
+    tx_power_dbm: f64,
+    noise_figure_db: f64,
+    rsrp_sinr_sample_period: u16,
+    cqi_period: Time,
+    pub(crate) dl_sphy: Option<ObjectId>,
+    pub(crate) ul_sphy: Option<ObjectId>,
+    pub(crate) mac: Option<ObjectId>,
+    pub(crate) ul_channel: Option<ObjectId>,
+    pub(crate) dl_model: Option<Rc<SpectrumModel>>,
+    pub(crate) ul_model: Option<Rc<SpectrumModel>>,
+    pub(crate) rnti: u16,
+    pub(crate) cell: u16,
+    pub(crate) dl_bandwidth: u16,
+    /// SRS periodicity and offset (subframes); 0: no SRS.
+    pub(crate) srs: (u32, u32),
+    sfn: SfnSf,
+    running: bool,
+    ctrl_queue: SlotQueue<ControlMessage>,
+    pdu_queue: SlotQueue<MacPdu>,
+    rb_queue: SlotQueue<Vec<usize>>,
+    last_wideband: Time,
+    last_subband: Time,
+    rsrp_sinr_samples: u16,
+    /// The last SINR a CQI was computed from, and the wideband and subband CQIs (the Vienna
+    /// model costs up to 29 error-rate evaluations per group; a static channel repeats).
+    cqi_memo: Option<(Vec<f64>, u8, Vec<u8>)>,
+    report_rsrp_sinr: TracedCallback<(u16, u16, f64, f64, u8)>,
+}
+
+impl Default for LteUePhy {
+    fn default() -> Self {
+        LteUePhy {
+            tx_power_dbm: 10.0,
+            noise_figure_db: 9.0,
+            rsrp_sinr_sample_period: 1,
+            cqi_period: Time::from_millis(1),
+            dl_sphy: None,
+            ul_sphy: None,
+            mac: None,
+            ul_channel: None,
+            dl_model: None,
+            ul_model: None,
+            rnti: 0,
+            cell: 0,
+            dl_bandwidth: 25,
+            srs: (0, 0),
+            sfn: SfnSf::FIRST,
+            running: false,
+            ctrl_queue: SlotQueue::new(UL_PUSCH_TTIS_DELAY),
+            pdu_queue: SlotQueue::new(UL_PUSCH_TTIS_DELAY),
+            rb_queue: SlotQueue::new(UL_PUSCH_TTIS_DELAY),
+            last_wideband: Time::ZERO,
+            last_subband: Time::ZERO,
+            rsrp_sinr_samples: 0,
+            cqi_memo: None,
+            report_rsrp_sinr: TracedCallback::default(),
+        }
+    }
+}
+
+impl Object for LteUePhy {}
+
+impl ObjectType for LteUePhy {
+    const NAME: &'static str = "ns3::LteUePhy";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("The UE's LTE PHY.")
+            .group("Lte")
+            .attr(
+                "TxPower",
+                "Transmission power.",
+                AttrKind::double(Unit::Dbm),
+                10.0,
+                |p| p.tx_power_dbm,
+                |p, v| p.tx_power_dbm = v,
+            )
+            .attr(
+                "NoiseFigure",
+                "The receiver's noise figure.",
+                AttrKind::double(Unit::Db),
+                9.0,
+                |p| p.noise_figure_db,
+                |p, v| p.noise_figure_db = v,
+            )
+            .attr(
+                "RsrpSinrSamplePeriod",
+                "Subframes between ReportCurrentCellRsrpSinr samples.",
+                AttrKind::uint16(Unit::Dimensionless),
+                1u16,
+                |p| p.rsrp_sinr_sample_period,
+                |p, v| p.rsrp_sinr_sample_period = v.max(1),
+            )
+            .attr(
+                "DownlinkCqiPeriodicity",
+                "Period of the wideband and subband CQI reports.",
+                AttrKind::time(),
+                Time::from_millis(1),
+                |p| p.cqi_period,
+                |p, v| p.cqi_period = v,
+            )
+            .pointer("DlSpectrumPhy", "The downlink spectrum PHY.", "ns3::LteSpectrumPhy", |p| p.dl_sphy, |p, v| {
+                p.dl_sphy = v
+            })
+            .pointer("UlSpectrumPhy", "The uplink spectrum PHY.", "ns3::LteSpectrumPhy", |p| p.ul_sphy, |p, v| {
+                p.ul_sphy = v
+            })
+            .trace(
+                "ReportCurrentCellRsrpSinr",
+                "RSRP (W per block) and average SINR (linear) of the serving cell (cell, RNTI, RSRP, SINR, carrier).",
+                |p| &mut p.report_rsrp_sinr,
+            )
+    }
+}
+register_type!(LteUePhy);
+
+impl LteUePhy {
+    /// Transmission power (dBm).
+    pub fn tx_power_dbm(&self) -> f64 {
+        self.tx_power_dbm
+    }
+
+    /// Noise figure (dB).
+    pub fn noise_figure_db(&self) -> f64 {
+        self.noise_figure_db
+    }
+
+    /// The UE's RNTI in its cell (0 before it connects).
+    pub fn rnti(&self) -> u16 {
+        self.rnti
+    }
+}
+
+/// The UE MAC.
+#[derive(Debug, Default)]
+pub struct LteUeMac {
+    pub(crate) phy: Option<ObjectId>,
+    pub(crate) rnti: u16,
+    /// RLC entities by logical channel.
+    pub(crate) rlcs: BTreeMap<u8, ObjectId>,
+    harq: [Vec<MacPdu>; HARQ_PROCESSES],
+    fresh_bsr: bool,
+}
+
+impl Object for LteUeMac {}
+
+impl ObjectType for LteUeMac {
+    const NAME: &'static str = "ns3::LteUeMac";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("The UE's LTE MAC: buffer status reports, grants, HARQ buffers.").group("Lte")
+    }
+}
+register_type!(LteUeMac);
+
+impl LteUeMac {
+    /// A logical channel's RLC entity was set up: its first buffer status is reported.
+    pub fn add_lc(&mut self, lcid: u8, rlc: ObjectId) {
+        self.rlcs.insert(lcid, rlc);
+        self.fresh_bsr = true;
+    }
+}
+
+/// Starts the UE's subframes (at a subframe boundary of its cell).
+pub(crate) fn start(sim: &mut Simulation, phy: ObjectId) {
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    if !p.running {
+        p.running = true;
+        let _ = sim.schedule_call(Time::ZERO, subframe, phy, 0);
+    }
+}
+
+fn subframe(sim: &mut Simulation, phy: ObjectId, _: u64) {
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    let sfn = p.sfn;
+    p.sfn = sfn.plus(1);
+    let rbs = p.rb_queue.pop().concat();
+    let messages = p.ctrl_queue.pop();
+    let pdus = p.pdu_queue.pop();
+    let (srs_period, srs_offset) = p.srs;
+    if srs_period > 0 && sfn.index() % u64::from(srs_period) == u64::from(srs_offset) {
+        let _ = sim.schedule_call(UL_SRS_DELAY, send_srs, phy, 0);
+    }
+    if !pdus.is_empty() || !messages.is_empty() {
+        let Ok(p) = sim.get::<LteUePhy>(phy) else { return };
+        let frame = LteFrame::UlData { cell: p.cell, rnti: p.rnti, pdus, messages };
+        let active: &[usize] = if frame_has_pdus(&frame) { &rbs } else { &[] };
+        send(sim, phy, active, UL_DATA_DURATION, frame);
+    }
+    if let Some(mac) = sim.get::<LteUePhy>(phy).ok().and_then(|p| p.mac) {
+        mac_subframe(sim, mac);
+    }
+    let _ = sim.schedule_call(TTI, subframe, phy, 0);
+}
+
+fn frame_has_pdus(f: &LteFrame) -> bool {
+    matches!(f, LteFrame::UlData { pdus, .. } if !pdus.is_empty())
+}
+
+fn send_srs(sim: &mut Simulation, phy: ObjectId, _: u64) {
+    let Ok(p) = sim.get::<LteUePhy>(phy) else { return };
+    let all: Vec<usize> = (0..p.ul_model.as_ref().map_or(0, |m| m.len())).collect();
+    let frame = LteFrame::UlSrs { cell: p.cell, rnti: p.rnti };
+    send(sim, phy, &all, UL_SRS_DURATION, frame);
+}
+
+/// Puts `frame` on the uplink over blocks `rbs` at the PHY's power.
+fn send(sim: &mut Simulation, phy: ObjectId, rbs: &[usize], duration: Time, frame: LteFrame) {
+    let Ok(p) = sim.get::<LteUePhy>(phy) else { return };
+    let (Some(model), Some(channel), Some(sphy)) = (p.ul_model.clone(), p.ul_channel, p.ul_sphy) else {
+        return;
+    };
+    let Ok(psd) = tx_psd(&model, p.tx_power_dbm, rbs) else { return };
+    super::spectrum_phy::send(sim, channel, sphy, psd, duration, frame);
+}
+
+/// Where the UE's downlink spectrum PHY hands its receptions.
+pub(crate) const HANDLERS: Handlers = Handlers {
+    dl_ctrl: ctrl_received,
+    dl_data: data_received,
+    ul_data: |_, _, _, _, _| {},
+    ul_srs: |_, _, _, _| {},
+};
+
+fn ctrl_received(
+    sim: &mut Simulation,
+    phy: ObjectId,
+    messages: Option<Vec<ControlMessage>>,
+    avg: &RxAverages,
+) {
+    let now = sim.now();
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    let rnti = p.rnti;
+    if rnti == 0 {
+        return;
+    }
+    let (rbg, dl_sphy) = (rbg_size(p.dl_bandwidth), p.dl_sphy);
+    let mut grants = Vec::new();
+    for m in messages.into_iter().flatten() {
+        match m {
+            ControlMessage::DlDci(d) if d.rnti == rnti => {
+                let tb = ExpectedTb {
+                    rnti,
+                    ndi: d.ndi,
+                    size: d.tb_size,
+                    mcs: d.mcs,
+                    rbs: d.rbs(rbg),
+                    harq: d.harq,
+                    rv: d.rv,
+                };
+                if let Some(sp) = dl_sphy.and_then(|s| sim.get_mut::<LteSpectrumPhy>(s).ok()) {
+                    sp.add_expected_tb(tb);
+                }
+            }
+            ControlMessage::UlDci(d) if d.rnti == rnti => grants.push(d),
+            _ => {}
+        }
+    }
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    for g in &grants {
+        p.rb_queue.push(g.rbs());
+    }
+    report_cqi(p, now, avg.sinr.values());
+    report_rsrp_sinr(p, now, avg);
+    let mac = p.mac;
+    for g in grants {
+        if let Some(mac) = mac {
+            ul_grant(sim, mac, g);
+        }
+    }
+}
+
+/// The CQI report due at `now`, from the control region's SINR: wideband when due, else
+/// subband when due (ns-3 alternates the two when both periods are one subframe).
+fn report_cqi(p: &mut LteUePhy, now: Time, sinr: &[f64]) {
+    let wideband_due = now > p.last_wideband + p.cqi_period;
+    let subband_due = now > p.last_subband + p.cqi_period;
+    if !wideband_due && !subband_due {
+        return;
+    }
+    if p.cqi_memo.as_ref().is_none_or(|(s, _, _)| s != sinr) {
+        let rbg = rbg_size(p.dl_bandwidth);
+        let wide = cqi_feedbacks(sinr, AmcModel::Vienna, 0.00005, sinr.len());
+        let wideband = average_cqi(&wide, wide.len());
+        let per_rb = cqi_feedbacks(sinr, AmcModel::Vienna, 0.00005, rbg);
+        let subband = per_rb.chunks(rbg).filter(|c| c.len() == rbg).map(|c| average_cqi(c, rbg)).collect();
+        p.cqi_memo = Some((sinr.to_vec(), wideband, subband));
+    }
+    let Some((_, wideband, subband)) = &p.cqi_memo else { return };
+    let report = if wideband_due {
+        p.last_wideband = now;
+        DlCqiReport::Wideband { rnti: p.rnti, cqi: *wideband }
+    } else {
+        p.last_subband = now;
+        DlCqiReport::Subband { rnti: p.rnti, cqi: subband.clone() }
+    };
+    p.ctrl_queue.push(ControlMessage::DlCqi(report));
+}
+
+/// ns-3's integer average of per-block CQIs (blocks without one count as 0 over `n`; a
+/// wideband report without any block is CQI 1).
+fn average_cqi(cqis: &[Option<u8>], n: usize) -> u8 {
+    let known: Vec<u32> = cqis.iter().flatten().map(|&c| u32::from(c)).collect();
+    if known.is_empty() {
+        return 1;
+    }
+    let divisor = if n == cqis.len() { known.len() } else { n };
+    (known.iter().sum::<u32>() / divisor as u32) as u8
+}
+
+fn report_rsrp_sinr(p: &mut LteUePhy, now: Time, avg: &RxAverages) {
+    p.rsrp_sinr_samples += 1;
+    if p.rsrp_sinr_samples < p.rsrp_sinr_sample_period {
+        return;
+    }
+    p.rsrp_sinr_samples = 0;
+    let n = avg.rx_power.values().len().max(1) as f64;
+    let rsrp_w = avg.rx_power.values().iter().map(|v| v * super::spectrum::RB_WIDTH_HZ).sum::<f64>() / n;
+    let sinr = avg.sinr.values().iter().sum::<f64>() / n;
+    p.report_rsrp_sinr.fire(now, &(p.cell, p.rnti, rsrp_w, sinr, 0));
+}
+
+fn data_received(sim: &mut Simulation, phy: ObjectId, outcomes: Vec<TbOutcome>, _: &RxAverages) {
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    let rnti = p.rnti;
+    let mut delivered = Vec::new();
+    for o in outcomes.into_iter().filter(|o| o.tb.rnti == rnti) {
+        p.ctrl_queue.push(ControlMessage::DlHarq { rnti, harq: o.tb.harq, ack: o.ok });
+        delivered.extend(o.pdus);
+    }
+    if let Some(mac) = p.mac {
+        deliver_up(sim, mac, &delivered);
+    }
+}
+
+/// PDUs arrived at the MAC: each goes to its logical channel's RLC entity.
+pub(crate) fn deliver_up(sim: &mut Simulation, mac: ObjectId, pdus: &[MacPdu]) {
+    let now = sim.now();
+    for pdu in pdus {
+        let Some(rlc) = sim.get::<LteUeMac>(mac).ok().and_then(|m| m.rlcs.get(&pdu.lcid).copied()) else {
+            continue;
+        };
+        if let Ok(r) = sim.get_mut::<LteRlcSm>(rlc) {
+            r.receive(now, pdu);
+        }
+    }
+}
+
+/// The MAC's subframe: a buffer status report if a queue changed.
+fn mac_subframe(sim: &mut Simulation, mac: ObjectId) {
+    let Ok(m) = sim.get_mut::<LteUeMac>(mac) else { return };
+    if !m.fresh_bsr || m.rnti == 0 {
+        return;
+    }
+    m.fresh_bsr = false;
+    let (rnti, phy) = (m.rnti, m.phy);
+    let rlcs: Vec<(u8, ObjectId)> = m.rlcs.iter().map(|(&l, &r)| (l, r)).collect();
+    let bytes = rlcs
+        .into_iter()
+        .filter_map(|(lcid, r)| {
+            let b = sim.get::<LteRlcSm>(r).ok()?.buffer_status();
+            Some((lcid, b.tx_queue + b.retx_queue + b.status_pdu))
+        })
+        .collect();
+    if let Some(p) = phy.and_then(|p| sim.get_mut::<LteUePhy>(p).ok()) {
+        p.ctrl_queue.push(ControlMessage::Bsr { rnti, bytes });
+    }
+}
+
+/// An uplink grant: new PDUs from the active logical channels sharing the block, or the
+/// process's PDUs again.
+fn ul_grant(sim: &mut Simulation, mac: ObjectId, dci: UlDci) {
+    let now = sim.now();
+    let Ok(m) = sim.get::<LteUeMac>(mac) else { return };
+    let harq = usize::from(dci.harq) % HARQ_PROCESSES;
+    let pdus = if dci.ndi {
+        let rlcs: Vec<ObjectId> = m.rlcs.values().copied().collect();
+        let share = u32::from(dci.tb_size) / rlcs.len().max(1) as u32;
+        let mut pdus = Vec::with_capacity(rlcs.len());
+        for r in rlcs {
+            if let Ok(rlc) = sim.get_mut::<LteRlcSm>(r) {
+                if share > 0 && rlc.buffer_status().tx_queue > 0 {
+                    pdus.push(rlc.tx_opportunity(now, share));
+                }
+            }
+        }
+        let Ok(m) = sim.get_mut::<LteUeMac>(mac) else { return };
+        m.harq[harq] = pdus.clone();
+        m.fresh_bsr = true;
+        pdus
+    } else {
+        m.harq[harq].clone()
+    };
+    let Some(phy) = sim.get::<LteUeMac>(mac).ok().and_then(|m| m.phy) else { return };
+    if let Ok(p) = sim.get_mut::<LteUePhy>(phy) {
+        for pdu in pdus {
+            p.pdu_queue.push(pdu);
+        }
+    }
+}
