@@ -57,3 +57,41 @@ fn rr_at_6000_and_20000_m() {
 fn rr_out_of_range() {
     check(RR, 1, 100_000.0, 0.0, 0.0);
 }
+
+const PF: &str = "ns3::PfFfMacScheduler";
+
+#[test]
+fn pf_equal_ues_share_equally() {
+    // ns-3's lte-pf-ff-mac-scheduler suite, test case 1.
+    check(PF, 1, 0.0, 2_196_000.0, 2_292_000.0);
+    check(PF, 3, 0.0, 732_000.0, 749_000.0);
+    check(PF, 12, 4800.0, 115_250.0, 62_000.0);
+    check(PF, 6, 10_000.0, 129_167.0, 67_000.0);
+    check(PF, 15, 20_000.0, 28_067.0, 9_600.0);
+}
+
+/// The suite's test case 2: UEs at 0, 4800, 6000, 10000 and 20000 m. The downlink shares of
+/// the total within 0.1 of ns-3's estimate (time shares: each UE's one-UE rate over the sum),
+/// the uplink throughputs within 10 %.
+#[test]
+fn pf_fairness_across_distances() {
+    let mut cell = LteCell::uniform(0, 0.0, PF);
+    cell.distances = vec![0.0, 4800.0, 6000.0, 10_000.0, 20_000.0];
+    let mut sim = Simulation::with_seed(1, 1);
+    let counts = cell.build(&mut sim).expect("the cell builds");
+    sim.run().expect("run");
+    let (dl, ul) = counts.borrow().throughput(cell.window);
+    let est_dl = [90_000.0, 37_000.0, 37_000.0, 17_400.0, 17_400.0];
+    let est_ul = [469_000.0, 157_000.0, 125_000.0, 85_000.0, 26_000.0];
+    let (total, est_total): (f64, f64) = (dl.iter().sum(), est_dl.iter().sum());
+    for k in 0..5 {
+        let (ratio, est) = (dl[k] / total, est_dl[k] / est_total);
+        assert!((ratio - est).abs() <= 0.1, "UE {k}: share {ratio:.3}, ns-3 {est:.3} ({dl:?})");
+        assert!(
+            (ul[k] - est_ul[k]).abs() <= est_ul[k] * 0.1,
+            "UE {k}: {:.0} B/s up, ns-3 {} ({ul:?})",
+            ul[k],
+            est_ul[k]
+        );
+    }
+}

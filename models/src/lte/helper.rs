@@ -144,7 +144,7 @@ pub struct LteHelper {
     pub dl_channel: ObjectId,
     /// The uplink channel.
     pub ul_channel: ObjectId,
-    /// The scheduler type of new eNBs (`Scheduler`).
+    /// The scheduler type of new eNBs (`Scheduler`; ns-3's default, proportional fair).
     pub scheduler_type: String,
     /// SRS periodicity of new cells (`ns3::LteEnbRrc::SrsPeriodicity`).
     pub srs_periodicity: u32,
@@ -170,7 +170,7 @@ impl LteHelper {
         Ok(LteHelper {
             dl_channel: channel(sim)?,
             ul_channel: channel(sim)?,
-            scheduler_type: "ns3::RrFfMacScheduler".into(),
+            scheduler_type: "ns3::PfFfMacScheduler".into(),
             srs_periodicity: 40,
             cells: 0,
             imsis: 0,

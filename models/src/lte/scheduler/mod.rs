@@ -9,8 +9,10 @@
 //! feedback never comes is freed after 11 subframes, ns-3's `HARQ_DL_TIMEOUT`), CQI ageing
 //! (`CqiTimerThreshold` subframes) and the uplink MCS from the SRS SINR. A scheduler type adds
 //! only its policy for new transmissions: [`rr::RrFfMacScheduler`] shares the groups equally
-//! among the active flows, round robin.
+//! among the active flows, round robin; [`pf::PfFfMacScheduler`] gives each group to the UE
+//! whose achievable rate there is highest relative to its average throughput.
 
+pub mod pf;
 pub mod rr;
 
 use super::amc::{cqi_from_spectral_efficiency, dl_tb_size, mcs_from_cqi, ul_tb_size};
@@ -342,12 +344,11 @@ impl SchedulerCore {
         (cqi > 0).then(|| mcs_from_cqi(cqi)).flatten()
     }
 
-    /// Books a new downlink block for `rnti` on groups `bitmap`: a free process, the DCI, the
-    /// bytes per active logical channel (the RLC's buffer less ns-3's 2-byte header estimate).
-    /// `None` when no process is free.
-    pub fn new_dl_block(&mut self, rnti: u16, bitmap: u32, groups: usize) -> Option<DlAllocation> {
+    /// Books a new downlink block for `rnti` at `mcs` on groups `bitmap`: a free process, the
+    /// DCI, the bytes per active logical channel (the RLC's buffer less ns-3's 2-byte header
+    /// estimate). `None` when no process is free.
+    pub fn new_dl_block(&mut self, rnti: u16, bitmap: u32, groups: usize, mcs: u8) -> Option<DlAllocation> {
         let rbg_size = self.rbg_size();
-        let mcs = self.dl_mcs(rnti);
         let tb_bits = dl_tb_size(mcs, (groups * rbg_size) as u16)?;
         let ue = self.ues.get_mut(&rnti)?;
         let harq = (0..HARQ_PROCESSES as u8)

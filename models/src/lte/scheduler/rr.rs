@@ -75,7 +75,8 @@ impl FfMacScheduler for RrFfMacScheduler {
                 return;
             }
             let bitmap = groups.iter().fold(0u32, |m, &g| m | 1 << g);
-            if let Some(a) = self.core.new_dl_block(rnti, bitmap, groups.len()) {
+            let mcs = self.core.dl_mcs(rnti);
+            if let Some(a) = self.core.new_dl_block(rnti, bitmap, groups.len(), mcs) {
                 groups.iter().for_each(|&g| free[g] = false);
                 out.push(a);
             }
@@ -84,39 +85,46 @@ impl FfMacScheduler for RrFfMacScheduler {
     }
 
     fn allocate_ul(&mut self, free: &mut [bool], out: &mut Vec<UlDci>) {
-        let retx: Vec<u16> = out.iter().map(|d| d.rnti).collect();
-        let candidates: Vec<u16> = self
-            .core
-            .ues
-            .iter()
-            .filter(|(r, u)| u.ul_buffer() > 0 && !retx.contains(r))
-            .map(|(&r, _)| r)
-            .collect();
-        if candidates.is_empty() {
+        round_robin_ul(&mut self.core, &mut self.next_ul, free, out);
+    }
+}
+
+/// ns-3's uplink policy of the round-robin and proportional-fair schedulers: the free blocks
+/// shared among the UEs with data waiting and no retransmission this subframe (at least
+/// three blocks each, contiguous), from `next` on; the first UE left out is first next time.
+pub(crate) fn round_robin_ul(
+    core: &mut SchedulerCore,
+    next: &mut u16,
+    free: &mut [bool],
+    out: &mut Vec<UlDci>,
+) {
+    let retx: Vec<u16> = out.iter().map(|d| d.rnti).collect();
+    let candidates: Vec<u16> =
+        core.ues.iter().filter(|(r, u)| u.ul_buffer() > 0 && !retx.contains(r)).map(|(&r, _)| r).collect();
+    if candidates.is_empty() {
+        return;
+    }
+    let bandwidth = free.len();
+    let per_flow = (bandwidth / (candidates.len() + retx.len())).max(MIN_UL_RBS);
+    let order: Vec<u16> = rotated(&candidates, *next).collect();
+    let mut at = 0;
+    for (k, &rnti) in order.iter().enumerate() {
+        // The next run of free blocks, as long as a share or what is left of the band.
+        while at < bandwidth && !free[at] {
+            at += 1;
+        }
+        let len = per_flow.min(bandwidth - at);
+        if len < MIN_UL_RBS || free[at..at + len].iter().any(|f| !f) {
+            *next = rnti;
             return;
         }
-        let bandwidth = free.len();
-        let per_flow = (bandwidth / (candidates.len() + retx.len())).max(MIN_UL_RBS);
-        let order: Vec<u16> = rotated(&candidates, self.next_ul).collect();
-        let mut at = 0;
-        for (k, &rnti) in order.iter().enumerate() {
-            // The next run of free blocks, as long as a share or what is left of the band.
-            while at < bandwidth && !free[at] {
-                at += 1;
-            }
-            let len = per_flow.min(bandwidth - at);
-            if len < MIN_UL_RBS || free[at..at + len].iter().any(|f| !f) {
-                self.next_ul = rnti;
-                return;
-            }
-            // Blocks of a UE out of range stay unused, as in ns-3.
-            if let Some(dci) = self.core.new_ul_grant(rnti, at as u16, len as u16) {
-                out.push(dci);
-            }
-            free[at..at + len].iter_mut().for_each(|f| *f = false);
-            at += len;
-            self.next_ul = order.get(k + 1).copied().unwrap_or(order[0]);
+        // Blocks of a UE out of range stay unused, as in ns-3.
+        if let Some(dci) = core.new_ul_grant(rnti, at as u16, len as u16) {
+            out.push(dci);
         }
+        free[at..at + len].iter_mut().for_each(|f| *f = false);
+        at += len;
+        *next = order.get(k + 1).copied().unwrap_or(order[0]);
     }
 }
 
