@@ -25,6 +25,8 @@ pub struct LteCell {
     pub window_start: Time,
     /// Length of the window (the suites: 0.4 s).
     pub window: Time,
+    /// `ns3::LteEnbRrc::SrsPeriodicity` (ns-3's default 40 serves up to 40 UEs).
+    pub srs_periodicity: u32,
 }
 
 impl LteCell {
@@ -35,6 +37,7 @@ impl LteCell {
             scheduler: scheduler.into(),
             window_start: Time::from_millis(300),
             window: Time::from_millis(400),
+            srs_periodicity: 40,
         }
     }
 }
@@ -77,6 +80,7 @@ impl LteCell {
         sim.set_default("ns3::LteUePhy::TxPower", 23.0)?;
         let mut lte = LteHelper::new(sim)?;
         lte.scheduler_type = self.scheduler.clone();
+        lte.srs_periodicity = self.srs_periodicity;
         let enb = lte.install_enb(sim, ids[0])?;
         let counts = Rc::new(RefCell::new(CellCounts { dl_bytes: vec![0; n], ul_bytes: vec![0; n] }));
         let (from, to) = (self.window_start, self.window_start + self.window);

@@ -260,6 +260,19 @@ impl Simulation {
         Ok(self.queue.insert(at, self.context, Action::Call { f, target, arg }))
     }
 
+    /// [`Simulation::schedule_call`] in the given context.
+    pub fn schedule_call_with_context(
+        &mut self,
+        context: u32,
+        delay: Time,
+        f: fn(&mut Simulation, ObjectId, u64),
+        target: ObjectId,
+        arg: u64,
+    ) -> Result<EventId, ScheduleError> {
+        let at = self.checked_at(delay)?;
+        Ok(self.queue.insert(at, context, Action::Call { f, target, arg }))
+    }
+
     /// Runs `f` when the simulation is destroyed ([`Simulation::destroy`]), in scheduling order.
     pub fn schedule_destroy(&mut self, f: impl FnOnce(&mut Simulation) + 'static) {
         self.destroy.push(Box::new(f));

@@ -19,10 +19,10 @@
 //! let mut i = LteInterference::new(SpectrumValue::constant(&model, 1e-20));
 //! let ms = Time::from_millis(1);
 //! let signal = SpectrumValue::constant(&model, 1e-18);
-//! i.add_signal(Time::ZERO, &signal, ms);
+//! i.add_signal(Time::ZERO, signal.clone(), ms);
 //! i.start_rx(Time::ZERO, &signal).unwrap();
 //! // An interferer as strong as the noise for the second half.
-//! i.add_signal(Time::from_micros(500), &SpectrumValue::constant(&model, 1e-20), ms);
+//! i.add_signal(Time::from_micros(500), SpectrumValue::constant(&model, 1e-20), ms);
 //! let avg = i.end_rx(ms).unwrap();
 //! assert!((avg.sinr.values()[0] - (0.5 * 100.0 + 0.5 * 50.0)).abs() < 1e-9);
 //! ```
@@ -64,12 +64,14 @@ pub struct LteInterference {
     /// Signals on the medium: PSD and end.
     signals: Vec<(SpectrumValue, Time)>,
     rx: Option<Reception>,
+    /// The buffers of the last reception, for the next.
+    spare: Option<(SpectrumValue, Accumulator)>,
 }
 
 impl LteInterference {
     /// A receiver with noise PSD `noise` (its model is the receiver's).
     pub fn new(noise: SpectrumValue) -> LteInterference {
-        LteInterference { noise, signals: Vec::new(), rx: None }
+        LteInterference { noise, signals: Vec::new(), rx: None, spare: None }
     }
 
     /// Changes the noise PSD (and so the model): signals on the medium are forgotten and a
@@ -78,6 +80,7 @@ impl LteInterference {
         self.noise = noise;
         self.signals.clear();
         self.rx = None;
+        self.spare = None;
     }
 
     /// The noise PSD.
@@ -91,14 +94,14 @@ impl LteInterference {
     }
 
     /// A signal of `psd` reaches the receiver at `now` for `duration`.
-    pub fn add_signal(&mut self, now: Time, psd: &SpectrumValue, duration: Time) {
+    pub fn add_signal(&mut self, now: Time, psd: SpectrumValue, duration: Time) {
         self.evaluate(now);
         self.signals.retain(|(_, end)| *end > now);
-        self.signals.push((psd.clone(), now + duration));
+        self.signals.push((psd, now + duration));
     }
 
-    /// A reception of `psd` starts (its signal must have been added). Receptions starting at
-    /// the same instant add up (they use different resource blocks).
+    /// A reception of `psd` starts (its signal is added at the same instant, before or after).
+    /// Receptions starting at the same instant add up (they use different resource blocks).
     pub fn start_rx(&mut self, now: Time, psd: &SpectrumValue) -> Result<(), ModelMismatch> {
         match &mut self.rx {
             Some(rx) if rx.last_change == now && rx.sums.seconds == 0.0 => rx.signal.add_assign(psd),
@@ -108,14 +111,24 @@ impl LteInterference {
                 {
                     return Err(ModelMismatch);
                 }
-                let n = psd.values().len();
-                let sums = Accumulator {
-                    sinr: vec![0.0; n],
-                    interference: vec![0.0; n],
-                    rx_power: vec![0.0; n],
-                    seconds: 0.0,
-                };
-                self.rx = Some(Reception { signal: psd.clone(), last_change: now, sums });
+                // The buffers of the last reception are reused: one reception per subframe.
+                let (mut signal, mut sums) = self.spare.take().unwrap_or_else(|| {
+                    let n = psd.values().len();
+                    let zeros = vec![0.0; n];
+                    let sums = Accumulator {
+                        sinr: zeros.clone(),
+                        interference: zeros.clone(),
+                        rx_power: zeros,
+                        seconds: 0.0,
+                    };
+                    (psd.clone(), sums)
+                });
+                signal.values_mut().copy_from_slice(psd.values());
+                for v in [&mut sums.sinr, &mut sums.interference, &mut sums.rx_power] {
+                    v.iter_mut().for_each(|x| *x = 0.0);
+                }
+                sums.seconds = 0.0;
+                self.rx = Some(Reception { signal, last_change: now, sums });
                 Ok(())
             }
         }
@@ -124,24 +137,29 @@ impl LteInterference {
     /// The reception ends at `now`: its averages (`None` if none was in progress or it lasted
     /// no time).
     pub fn end_rx(&mut self, now: Time) -> Option<RxAverages> {
+        let zeros = SpectrumValue::zeros(self.noise.model());
+        let mut out = RxAverages { sinr: zeros.clone(), interference: zeros.clone(), rx_power: zeros };
+        self.end_rx_into(now, &mut out).then_some(out)
+    }
+
+    /// [`LteInterference::end_rx`] into `out`'s buffers (of the receiver's model): false, and
+    /// `out` untouched, if no reception was in progress or it lasted no time.
+    pub fn end_rx_into(&mut self, now: Time, out: &mut RxAverages) -> bool {
         self.evaluate(now);
-        let rx = self.rx.take()?;
+        let Some(rx) = self.rx.take() else { return false };
         let s = rx.sums.seconds;
-        if s <= 0.0 {
-            return None;
+        if s > 0.0 {
+            let average = |v: &mut SpectrumValue, sums: &[f64]| {
+                for (o, sum) in v.values_mut().iter_mut().zip(sums) {
+                    *o = sum / s;
+                }
+            };
+            average(&mut out.sinr, &rx.sums.sinr);
+            average(&mut out.interference, &rx.sums.interference);
+            average(&mut out.rx_power, &rx.sums.rx_power);
         }
-        let average = |sums: &[f64]| {
-            let mut v = SpectrumValue::zeros(self.noise.model());
-            for (out, sum) in v.values_mut().iter_mut().zip(sums) {
-                *out = sum / s;
-            }
-            v
-        };
-        Some(RxAverages {
-            sinr: average(&rx.sums.sinr),
-            interference: average(&rx.sums.interference),
-            rx_power: average(&rx.sums.rx_power),
-        })
+        self.spare = Some((rx.signal, rx.sums));
+        s > 0.0
     }
 
     /// Accumulates the reception from its last change to `now`, interval by interval between
@@ -196,11 +214,11 @@ mod tests {
     fn only_overlapping_signals_interfere() {
         let m = model(2);
         let mut i = LteInterference::new(psd(&m, &[1.0, 1.0]));
-        i.add_signal(Time::ZERO, &psd(&m, &[5.0, 5.0]), MS);
+        i.add_signal(Time::ZERO, psd(&m, &[5.0, 5.0]), MS);
         let t = MS + Time::from_micros(1);
         let s = psd(&m, &[10.0, 0.0]);
-        i.add_signal(t, &s, MS);
-        i.add_signal(t, &psd(&m, &[0.0, 3.0]), MS);
+        i.add_signal(t, s.clone(), MS);
+        i.add_signal(t, psd(&m, &[0.0, 3.0]), MS);
         i.start_rx(t, &s).unwrap();
         let avg = i.end_rx(t + MS).unwrap();
         assert_eq!(avg.sinr.values(), &[10.0, 0.0]);
@@ -215,8 +233,8 @@ mod tests {
         let m = model(2);
         let mut i = LteInterference::new(psd(&m, &[1.0, 1.0]));
         let (a, b) = (psd(&m, &[4.0, 0.0]), psd(&m, &[0.0, 8.0]));
-        i.add_signal(Time::ZERO, &a, MS);
-        i.add_signal(Time::ZERO, &b, MS);
+        i.add_signal(Time::ZERO, a.clone(), MS);
+        i.add_signal(Time::ZERO, b.clone(), MS);
         i.start_rx(Time::ZERO, &a).unwrap();
         i.start_rx(Time::ZERO, &b).unwrap();
         assert_eq!(i.end_rx(MS).unwrap().sinr.values(), &[4.0, 8.0]);
@@ -234,12 +252,12 @@ mod tests {
             let m = model(1);
             let (noise, signal) = (1.0, 50.0);
             let mut i = LteInterference::new(psd(&m, &[noise]));
-            i.add_signal(Time::ZERO, &psd(&m, &[signal]), MS);
+            i.add_signal(Time::ZERO, psd(&m, &[signal]), MS);
             i.start_rx(Time::ZERO, &psd(&m, &[signal])).unwrap();
             let mut sorted = interferers.clone();
             sorted.sort_by_key(|x| x.0);
             for &(start, len, p) in &sorted {
-                i.add_signal(Time::from_micros(start), &psd(&m, &[p]), Time::from_micros(len));
+                i.add_signal(Time::from_micros(start), psd(&m, &[p]), Time::from_micros(len));
             }
             let got = i.end_rx(MS).unwrap().sinr.values()[0];
             let mut expect = 0.0;

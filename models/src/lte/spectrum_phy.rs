@@ -116,6 +116,8 @@ pub struct LteSpectrumPhy {
     owner: Option<ObjectId>,
     cell: u16,
     interference: Option<LteInterference>,
+    /// The averages of the last reception (buffers reused).
+    averages: Option<RxAverages>,
     rx: Option<Reception>,
     expected: Vec<ExpectedTb>,
     harq: BTreeMap<(u16, u8), Vec<HarqTransmission>>,
@@ -163,7 +165,7 @@ register_type!(LteSpectrumPhy);
 /// Where a receiving spectrum PHY hands its receptions.
 pub(crate) struct Handlers {
     /// The control region of the cell was received (`None`: lost).
-    pub dl_ctrl: fn(&mut Simulation, ObjectId, Option<Vec<ControlMessage>>, &RxAverages),
+    pub dl_ctrl: fn(&mut Simulation, ObjectId, Option<&[ControlMessage]>, &RxAverages),
     /// The PDSCH: the UE's blocks.
     pub dl_data: fn(&mut Simulation, ObjectId, Vec<TbOutcome>, &RxAverages),
     /// The PUSCHs of a subframe: the blocks and the control messages.
@@ -185,6 +187,9 @@ impl LteSpectrumPhy {
         self.side = side;
         self.owner = Some(owner);
         self.interference = Some(LteInterference::new(super::spectrum::noise_psd(model, noise_figure_db)));
+        let zeros = SpectrumValue::zeros(model);
+        self.averages =
+            Some(RxAverages { sinr: zeros.clone(), interference: zeros.clone(), rx_power: zeros });
     }
 
     /// The cell whose frames it receives.
@@ -296,17 +301,15 @@ pub(crate) fn arrival(sim: &mut Simulation, phy: ObjectId, a: SpectrumArrival) {
     let now = sim.now();
     let Ok(frame) = a.payload.clone().downcast::<LteFrame>() else { return };
     let Ok(p) = sim.get_mut::<LteSpectrumPhy>(phy) else { return };
+    let kind = p.listens_to(&frame);
+    let joins = |rx: &Reception, kind| rx.kind == kind && rx.start == now;
+    // A frame of the cell starts (or joins) a reception unless another is in progress; every
+    // signal interferes.
+    let receives = kind.filter(|&k| p.rx.as_ref().is_none_or(|rx| joins(rx, k)));
     let Some(interference) = &mut p.interference else { return };
-    interference.add_signal(now, &a.psd, a.duration);
-    let Some(kind) = p.listens_to(&frame) else { return };
-    let joins = p.rx.as_ref().is_some_and(|rx| rx.kind == kind && rx.start == now);
-    if p.rx.is_some() && !joins {
-        return; // Another reception is in progress: this frame only interferes.
-    }
-    let Some(interference) = &mut p.interference else { return };
-    if interference.start_rx(now, &a.psd).is_err() {
-        return;
-    }
+    let started = receives.is_some() && interference.start_rx(now, &a.psd).is_ok();
+    interference.add_signal(now, a.psd, a.duration);
+    let (true, Some(kind)) = (started, receives) else { return };
     match &mut p.rx {
         Some(rx) => rx.frames.push(frame),
         None => {
@@ -320,7 +323,20 @@ fn end_rx(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let now = sim.now();
     let Ok(p) = sim.get_mut::<LteSpectrumPhy>(phy) else { return };
     let Some(rx) = p.rx.take() else { return };
-    let Some(avg) = p.interference.as_mut().and_then(|i| i.end_rx(now)) else { return };
+    let (Some(interference), Some(mut avg)) = (p.interference.as_mut(), p.averages.take()) else { return };
+    let received = interference.end_rx_into(now, &mut avg);
+    if received {
+        handle(sim, phy, rx, &avg);
+    }
+    if let Ok(p) = sim.get_mut::<LteSpectrumPhy>(phy) {
+        p.averages = Some(avg);
+    }
+}
+
+/// Hands a finished reception to the owner.
+fn handle(sim: &mut Simulation, phy: ObjectId, rx: Reception, avg: &RxAverages) {
+    let now = sim.now();
+    let Ok(p) = sim.get_mut::<LteSpectrumPhy>(phy) else { return };
     let Some(owner) = p.owner else { return };
     let handlers = match p.side {
         PhySide::UeDownlink => super::ue::HANDLERS,
@@ -331,14 +347,14 @@ fn end_rx(sim: &mut Simulation, phy: ObjectId, _: u64) {
             let error = if p.ctrl_error_model { pcfich_pdcch_error(avg.sinr.values()) } else { 0.0 };
             let lost = error > 0.0 && p.draw() <= error;
             let messages = rx.frames.iter().find_map(|f| match &**f {
-                LteFrame::DlCtrl { messages, .. } if !lost => Some(messages.clone()),
+                LteFrame::DlCtrl { messages, .. } if !lost => Some(messages.as_slice()),
                 _ => None,
             });
-            (handlers.dl_ctrl)(sim, owner, messages, &avg);
+            (handlers.dl_ctrl)(sim, owner, messages, avg);
         }
         RxKind::DlData => {
             let outcomes = p.decode(now, &avg.sinr, &rx.frames);
-            (handlers.dl_data)(sim, owner, outcomes, &avg);
+            (handlers.dl_data)(sim, owner, outcomes, avg);
         }
         RxKind::UlData => {
             let outcomes = p.decode(now, &avg.sinr, &rx.frames);
@@ -348,12 +364,12 @@ fn end_rx(sim: &mut Simulation, phy: ObjectId, _: u64) {
                     messages.extend(m.iter().cloned());
                 }
             }
-            (handlers.ul_data)(sim, owner, outcomes, messages, &avg);
+            (handlers.ul_data)(sim, owner, outcomes, messages, avg);
         }
         RxKind::UlSrs => {
             for f in &rx.frames {
                 if let LteFrame::UlSrs { rnti, .. } = &**f {
-                    (handlers.ul_srs)(sim, owner, *rnti, &avg);
+                    (handlers.ul_srs)(sim, owner, *rnti, avg);
                 }
             }
         }

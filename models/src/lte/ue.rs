@@ -251,12 +251,7 @@ pub(crate) const HANDLERS: Handlers = Handlers {
     ul_srs: |_, _, _, _| {},
 };
 
-fn ctrl_received(
-    sim: &mut Simulation,
-    phy: ObjectId,
-    messages: Option<Vec<ControlMessage>>,
-    avg: &RxAverages,
-) {
+fn ctrl_received(sim: &mut Simulation, phy: ObjectId, messages: Option<&[ControlMessage]>, avg: &RxAverages) {
     let now = sim.now();
     let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
     let rnti = p.rnti;
@@ -281,7 +276,7 @@ fn ctrl_received(
                     sp.add_expected_tb(tb);
                 }
             }
-            ControlMessage::UlDci(d) if d.rnti == rnti => grants.push(d),
+            ControlMessage::UlDci(d) if d.rnti == rnti => grants.push(d.clone()),
             _ => {}
         }
     }

@@ -204,6 +204,9 @@ pub struct SpectrumChannelCore {
     single: bool,
     /// Reused by [`transmit`] so that sending allocates only the received PSDs.
     arrivals: Vec<(SpectrumEndpoint, Time, SpectrumValue)>,
+    /// Arrivals scheduled and not yet delivered, by slot, and the free slots.
+    pending: Vec<Option<Pending>>,
+    free_slots: Vec<usize>,
 }
 
 impl SpectrumChannelCore {
@@ -216,6 +219,8 @@ impl SpectrumChannelCore {
             max_loss_db: 1e9,
             single,
             arrivals: Vec::new(),
+            pending: Vec::new(),
+            free_slots: Vec::new(),
         }
     }
 
@@ -404,8 +409,13 @@ fn antenna_gain(
 /// `psd` over `to`'s bands (ns-3 `SpectrumConverter`): each band takes the densities of the
 /// bands it overlaps, weighted by the share of its width they cover.
 pub fn convert(psd: &SpectrumValue, to: &Rc<SpectrumModel>) -> SpectrumValue {
+    convert_scaled(psd, 1.0, to)
+}
+
+/// `psd` times `k` over `to`'s bands, in one pass (one allocation per arrival).
+fn convert_scaled(psd: &SpectrumValue, k: f64, to: &Rc<SpectrumModel>) -> SpectrumValue {
     if Rc::ptr_eq(psd.model(), to) || **psd.model() == **to {
-        return SpectrumValue { model: Rc::clone(to), values: psd.values().to_vec() };
+        return SpectrumValue { model: Rc::clone(to), values: psd.values().iter().map(|v| v * k).collect() };
     }
     let from = psd.model().bands();
     let values = to
@@ -416,7 +426,7 @@ pub fn convert(psd: &SpectrumValue, to: &Rc<SpectrumModel>) -> SpectrumValue {
                 .zip(psd.values())
                 .map(|(f, v)| {
                     let overlap = (f.fh.min(t.fh) - f.fl.max(t.fl)).max(0.0);
-                    v * (overlap / t.width()).min(1.0)
+                    v * k * (overlap / t.width()).min(1.0)
                 })
                 .sum()
         })
@@ -478,7 +488,7 @@ pub fn transmit(
                 reason,
             }));
         }
-        let psd = convert(&tx.psd.scaled(10f64.powf(gain_db / 10.0)), &r.rx_model);
+        let psd = convert_scaled(&tx.psd, 10f64.powf(gain_db / 10.0), &r.rx_model);
         arrivals.push((r, delay, psd));
     }
     let n = arrivals.len();
@@ -487,12 +497,40 @@ pub fn transmit(
         let arrival =
             SpectrumArrival { channel, sender, psd, duration: tx.duration, payload: Rc::clone(&tx.payload) };
         let context = r.node.map_or(NO_CONTEXT, ObjectId::index);
-        let (Some(deliver), phy) = (r.deliver, r.phy) else { continue };
-        sim.schedule_with_context(context, delay, move |s| deliver(s, phy, arrival))
+        let Some(deliver) = r.deliver else { continue };
+        // Parked in the channel until due, so the event is a plain call (no boxed closure).
+        let c = channel_core(sim, channel)?;
+        let pending = Pending { deliver, phy: r.phy, arrival };
+        let slot = match c.free_slots.pop() {
+            Some(k) => {
+                c.pending[k] = Some(pending);
+                k
+            }
+            None => {
+                c.pending.push(Some(pending));
+                c.pending.len() - 1
+            }
+        };
+        sim.schedule_call_with_context(context, delay, deliver_pending, channel, slot as u64)
             .expect("delays were checked to be >= 0");
     }
     channel_core(sim, channel)?.arrivals = arrivals;
     Ok(n)
+}
+
+/// An arrival waiting for its time.
+#[derive(Debug)]
+struct Pending {
+    deliver: fn(&mut Simulation, ObjectId, SpectrumArrival),
+    phy: ObjectId,
+    arrival: SpectrumArrival,
+}
+
+fn deliver_pending(sim: &mut Simulation, channel: ObjectId, slot: u64) {
+    let Ok(c) = channel_core(sim, channel) else { return };
+    let Some(p) = c.pending.get_mut(slot as usize).and_then(Option::take) else { return };
+    c.free_slots.push(slot as usize);
+    (p.deliver)(sim, p.phy, p.arrival);
 }
 
 #[cfg(test)]

@@ -67,17 +67,30 @@ impl FfMacScheduler for PfFfMacScheduler {
             .map(|(&r, _)| r)
             .collect();
         let rbg_size = self.core.rbg_size() as u16;
+        // The rate (bytes/s) of a one-group block at each CQI, and each eligible UE's subband
+        // CQIs and average, looked up once per subframe.
+        let rate: Vec<f64> = (0..16u8)
+            .map(|c| {
+                mcs_from_cqi(c)
+                    .and_then(|m| dl_tb_size(m, rbg_size))
+                    .map_or(0.0, |b| f64::from(b / 8) / 0.001)
+            })
+            .collect();
+        let ues: Vec<(u16, Vec<u8>, f64)> = eligible
+            .iter()
+            .map(|&r| {
+                let cqi = (0..free.len()).map(|g| self.subband(r, g)).collect();
+                (r, cqi, self.dl_average[&r])
+            })
+            .collect();
         let mut groups: BTreeMap<u16, Vec<usize>> = BTreeMap::new();
         let open: Vec<usize> = (0..free.len()).filter(|&g| free[g]).collect();
         for g in open {
             let mut best: Option<(u16, f64)> = None;
-            for &rnti in &eligible {
-                let rate = mcs_from_cqi(self.subband(rnti, g))
-                    .and_then(|m| dl_tb_size(m, rbg_size))
-                    .map_or(0.0, |bits| f64::from(bits / 8) / 0.001);
-                let metric = rate / self.dl_average[&rnti];
+            for (rnti, cqi, average) in &ues {
+                let metric = rate[usize::from(cqi[g]).min(15)] / average;
                 if metric > best.map_or(0.0, |b| b.1) {
-                    best = Some((rnti, metric));
+                    best = Some((*rnti, metric));
                 }
             }
             if let Some((rnti, _)) = best {
