@@ -95,3 +95,37 @@ fn pf_fairness_across_distances() {
         );
     }
 }
+
+/// HARQ: at a distance where the AMC's choice fails now and then, every block that fails its
+/// first transmission is sent again with the next redundancy version, and the combined
+/// reception succeeds: no block is lost for good. Counted through ns-3's path to the UE's
+/// downlink spectrum PHY.
+#[test]
+fn harq_recovers_lost_blocks() {
+    use iodsim_models::lte::spectrum_phy::PhyReceptionStats;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    // At 3 km the AMC picks MCS 28, whose blocks fail about 2 % of the time.
+    let mut cell = LteCell::uniform(3, 3000.0, PF);
+    cell.window = iodsim_core::Time::from_secs(2);
+    let mut sim = Simulation::with_seed(1, 1);
+    let counts = cell.build(&mut sim).expect("the cell builds");
+    let seen: Rc<RefCell<Vec<PhyReceptionStats>>> = Rc::default();
+    let s = Rc::clone(&seen);
+    sim.config()
+        .connect_without_context(
+            "/NodeList/*/DeviceList/*/$ns3::LteUeNetDevice/ComponentCarrierMapUe/0/LteUePhy/DlSpectrumPhy/DlPhyReception",
+            move |_, r: &PhyReceptionStats| s.borrow_mut().push(r.clone()),
+        )
+        .expect("the path reaches the three UEs");
+    sim.run().expect("run");
+    let seen = seen.borrow();
+    let failed_first = seen.iter().filter(|r| r.rv == 0 && !r.correct).count();
+    let recovered = seen.iter().filter(|r| r.rv > 0 && r.correct).count();
+    let lost = seen.iter().filter(|r| r.rv == 3 && !r.correct).count();
+    assert!(failed_first > 10, "the MCS choice should fail now and then: {failed_first} of {}", seen.len());
+    assert!(recovered + 2 >= failed_first, "{failed_first} first transmissions failed, {recovered} recovered");
+    assert_eq!(lost, 0);
+    assert!(counts.borrow().dl_bytes.iter().all(|&b| b > 0));
+}
+
