@@ -124,8 +124,10 @@ fn harq_recovers_lost_blocks() {
     let recovered = seen.iter().filter(|r| r.rv > 0 && r.correct).count();
     let lost = seen.iter().filter(|r| r.rv == 3 && !r.correct).count();
     assert!(failed_first > 10, "the MCS choice should fail now and then: {failed_first} of {}", seen.len());
-    assert!(recovered + 2 >= failed_first, "{failed_first} first transmissions failed, {recovered} recovered");
+    assert!(
+        recovered + 2 >= failed_first,
+        "{failed_first} first transmissions failed, {recovered} recovered"
+    );
     assert_eq!(lost, 0);
     assert!(counts.borrow().dl_bytes.iter().all(|&b| b > 0));
 }
-

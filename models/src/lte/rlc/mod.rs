@@ -1,7 +1,10 @@
-//! The RLC (3GPP TS 36.322) entities of a radio bearer. So far ns-3's saturation mode
-//! (`ns3::LteRlcSm`): a source that always has data, filling every transmission opportunity
+//! The RLC (3GPP TS 36.322) entities of a radio bearer: ns-3's saturation mode
+//! (`ns3::LteRlcSm`: a source that always has data, filling every transmission opportunity
 //! with one PDU, and a sink that counts what arrives and its delay, the workload of ns-3's
-//! scheduler test suites. TM, UM and AM come with the bearers of the EPC.
+//! scheduler test suites) and the unacknowledged mode's protocol machine ([`um`]: segmentation,
+//! concatenation, reordering, t-Reordering), sans I/O.
+
+pub mod um;
 
 use super::messages::MacPdu;
 use iodsim_core::registry::TypeBuilder;

@@ -1,0 +1,477 @@
+//! RLC unacknowledged mode (3GPP TS 36.322 §5.1.2, ns-3 `LteRlcUm`), as a protocol machine
+//! without a simulator: time is passed in, the one timer (t-Reordering) is a deadline the owner
+//! polls ([`UmRx::timeout`]) and reports ([`UmRx::on_timeout`]).
+//!
+//! The transmitter fills each transmission opportunity with one UMD PDU: SDUs in order,
+//! concatenated, the last one segmented when it does not fit, its header a 10-bit sequence
+//! number, the framing info (does the PDU start inside an SDU, end inside one) and a length
+//! indicator per SDU boundary inside it. Its buffer holds at most `MaxTxBufferSize` bytes (ns-3:
+//! 10 kB); later SDUs are dropped. The receiver places PDUs in a reordering window of 512
+//! sequence numbers, reassembles SDUs in sequence order and delivers them once every earlier
+//! PDU is in or given up for lost (t-Reordering, ns-3: 100 ms); an SDU missing a segment is
+//! discarded.
+//!
+//! ```
+//! use iodsim_core::Time;
+//! use iodsim_models::lte::rlc::um::{UmRx, UmTx};
+//! use iodsim_models::network::Packet;
+//!
+//! let mut tx = UmTx::new(10 * 1024);
+//! let mut rx = UmRx::new(Time::from_millis(100));
+//! tx.push_sdu(Packet::from_vec(1, vec![7; 300]));
+//! tx.push_sdu(Packet::from_vec(2, vec![8; 100]));
+//! let mut delivered = Vec::new();
+//! for bytes in [120, 120, 200] {
+//!     if let Some(pdu) = tx.tx_opportunity(bytes) {
+//!         delivered.extend(rx.receive(Time::ZERO, pdu).unwrap());
+//!     }
+//! }
+//! assert_eq!(delivered.iter().map(|p| p.len()).collect::<Vec<_>>(), vec![300, 100]);
+//! ```
+
+use crate::network::headers::{Header, HeaderError};
+use crate::network::Packet;
+use iodsim_core::Time;
+use std::collections::{BTreeMap, VecDeque};
+
+/// Sequence numbers are 10 bits.
+pub const SN_MODULUS: u16 = 1024;
+/// Half the sequence number space.
+pub const WINDOW: u16 = 512;
+/// The fixed part of the header.
+const FIXED_HEADER: usize = 2;
+/// Largest length indicator (11 bits).
+const MAX_LI: usize = 2047;
+
+/// The UMD PDU header with a 10-bit sequence number (TS 36.322 §6.2.1.3).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UmdHeader {
+    /// Framing info: the first byte is not the first of an SDU.
+    pub starts_inside: bool,
+    /// Framing info: the last byte is not the last of an SDU.
+    pub ends_inside: bool,
+    /// Sequence number.
+    pub sn: u16,
+    /// The length of every data field but the last.
+    pub lengths: Vec<u16>,
+}
+
+impl Header for UmdHeader {
+    fn serialized_size(&self) -> usize {
+        FIXED_HEADER + (self.lengths.len() * 3).div_ceil(2)
+    }
+
+    fn serialize(&self, buf: &mut [u8]) {
+        let fi = (u8::from(self.starts_inside) << 1) | u8::from(self.ends_inside);
+        let e = u8::from(!self.lengths.is_empty());
+        buf[0] = (fi << 3) | (e << 2) | ((self.sn >> 8) as u8 & 0x3);
+        buf[1] = self.sn as u8;
+        // E/LI pairs of 12 bits, two per three bytes, the last padded to a byte.
+        let mut bits: u64 = 0;
+        let mut n = 0;
+        let mut at = FIXED_HEADER;
+        for (k, &li) in self.lengths.iter().enumerate() {
+            let more = u64::from(k + 1 < self.lengths.len());
+            bits = (bits << 12) | (more << 11) | u64::from(li & 0x7ff);
+            n += 12;
+            while n >= 8 {
+                buf[at] = (bits >> (n - 8)) as u8;
+                at += 1;
+                n -= 8;
+            }
+        }
+        if n > 0 {
+            buf[at] = (bits << (8 - n)) as u8;
+        }
+    }
+
+    fn deserialize(buf: &[u8]) -> Result<(UmdHeader, usize), HeaderError> {
+        let truncated = |needed| HeaderError::Truncated { header: "UmdHeader", needed, available: buf.len() };
+        if buf.len() < FIXED_HEADER {
+            return Err(truncated(FIXED_HEADER));
+        }
+        let fi = buf[0] >> 3 & 0x3;
+        let mut more = buf[0] & 0x4 != 0;
+        let sn = (u16::from(buf[0] & 0x3) << 8) | u16::from(buf[1]);
+        let mut lengths = Vec::new();
+        let mut bit = FIXED_HEADER * 8;
+        while more {
+            let end = bit + 12;
+            if buf.len() * 8 < end {
+                return Err(truncated(end.div_ceil(8)));
+            }
+            let field = (0..12).fold(0u16, |v, i| {
+                let b = bit + i;
+                (v << 1) | u16::from(buf[b / 8] >> (7 - b % 8) & 1)
+            });
+            more = field & 0x800 != 0;
+            lengths.push(field & 0x7ff);
+            bit = end;
+        }
+        let header = UmdHeader { starts_inside: fi & 0x2 != 0, ends_inside: fi & 0x1 != 0, sn, lengths };
+        let size = header.serialized_size();
+        Ok((header, size))
+    }
+}
+
+/// The transmitting side.
+#[derive(Clone, Debug)]
+pub struct UmTx {
+    buffer: VecDeque<Packet>,
+    /// Bytes of the first SDU already sent in earlier PDUs.
+    sent_of_first: usize,
+    buffered: usize,
+    max_buffer: usize,
+    next_sn: u16,
+}
+
+impl UmTx {
+    /// A transmitter holding at most `max_buffer` bytes of SDUs (`MaxTxBufferSize`).
+    pub fn new(max_buffer: usize) -> UmTx {
+        UmTx { buffer: VecDeque::new(), sent_of_first: 0, buffered: 0, max_buffer, next_sn: 0 }
+    }
+
+    /// Queues an SDU; false (dropped) when the buffer would exceed its size (ns-3 `TxDrop`).
+    pub fn push_sdu(&mut self, sdu: Packet) -> bool {
+        if self.buffered + sdu.len() > self.max_buffer {
+            return false;
+        }
+        self.buffered += sdu.len();
+        self.buffer.push_back(sdu);
+        true
+    }
+
+    /// Bytes waiting, with ns-3's estimate of 2 header bytes per SDU (the buffer status).
+    pub fn queued_bytes(&self) -> u32 {
+        let data = self.buffered;
+        if data == 0 {
+            0
+        } else {
+            (data + FIXED_HEADER * self.buffer.len()) as u32
+        }
+    }
+
+    /// Builds the PDU for a transmission opportunity of `bytes` (`None` if nothing waits or
+    /// the opportunity cannot hold a header and a byte of data).
+    pub fn tx_opportunity(&mut self, bytes: usize) -> Option<Packet> {
+        if self.buffer.is_empty() || bytes <= FIXED_HEADER {
+            return None;
+        }
+        let starts_inside = self.sent_of_first > 0;
+        let mut room = bytes - FIXED_HEADER;
+        let mut fields: Vec<Packet> = Vec::new();
+        let mut ends_inside = false;
+        while let Some(sdu) = self.buffer.front() {
+            let left = sdu.len() - self.sent_of_first;
+            if left > room {
+                fields.push(sdu.fragment(self.sent_of_first, room));
+                self.sent_of_first += room;
+                self.buffered -= room;
+                ends_inside = true;
+                break;
+            }
+            fields.push(sdu.fragment(self.sent_of_first, left));
+            self.buffered -= left;
+            self.sent_of_first = 0;
+            self.buffer.pop_front();
+            room -= left;
+            // Another field needs this one's length indicator: 12 bits, so 2 bytes for an odd
+            // count and 1 more for an even one; and at least a byte of data after it.
+            let li_cost = if fields.len() % 2 == 1 { 2 } else { 1 };
+            if self.buffer.is_empty() || left > MAX_LI || room <= li_cost {
+                break;
+            }
+            room -= li_cost;
+        }
+        let lengths = fields[..fields.len() - 1].iter().map(|f| f.len() as u16).collect();
+        let header = UmdHeader { starts_inside, ends_inside, sn: self.next_sn, lengths };
+        self.next_sn = (self.next_sn + 1) % SN_MODULUS;
+        let mut pdu = fields[0].clone();
+        for f in &fields[1..] {
+            pdu.append(f);
+        }
+        pdu.push_header(&header);
+        Some(pdu)
+    }
+}
+
+/// A received PDU waiting for reassembly: its header and data.
+#[derive(Clone, Debug)]
+struct Stored {
+    header: UmdHeader,
+    data: Packet,
+}
+
+/// The receiving side.
+#[derive(Clone, Debug)]
+pub struct UmRx {
+    t_reordering: Time,
+    /// VR(UR): the earliest sequence number still waited for.
+    ur: u16,
+    /// VR(UX): the number after the one that started t-Reordering.
+    ux: u16,
+    /// VR(UH): one past the highest number received.
+    uh: u16,
+    timer: Option<Time>,
+    buffer: BTreeMap<u16, Stored>,
+    /// The partial SDU being reassembled, and the number of the PDU it expects next.
+    partial: Option<(Packet, u16)>,
+}
+
+impl UmRx {
+    /// A receiver with t-Reordering `t_reordering` (`ReorderingTimer`).
+    pub fn new(t_reordering: Time) -> UmRx {
+        UmRx { t_reordering, ur: 0, ux: 0, uh: 0, timer: None, buffer: BTreeMap::new(), partial: None }
+    }
+
+    /// When t-Reordering expires, if running.
+    pub fn timeout(&self) -> Option<Time> {
+        self.timer
+    }
+
+    /// `sn`'s place relative to the window's lower edge VR(UH) − 512 (modular arithmetic).
+    fn offset(&self, sn: u16) -> u16 {
+        (sn + SN_MODULUS - (self.uh + SN_MODULUS - WINDOW) % SN_MODULUS) % SN_MODULUS
+    }
+
+    fn in_window(&self, sn: u16) -> bool {
+        self.offset(sn) < WINDOW
+    }
+
+    /// A PDU arrived at `now`: the SDUs it completes, in order. A PDU whose header does not
+    /// parse is an error (and is dropped).
+    pub fn receive(&mut self, now: Time, mut pdu: Packet) -> Result<Vec<Packet>, HeaderError> {
+        let header: UmdHeader = pdu.pop_header()?;
+        let x = header.sn;
+        // Offsets from the window's lower edge: VR(UH) is always at the window's size.
+        let (ox, our) = (self.offset(x), self.offset(self.ur));
+        let duplicate = (our < ox && ox < WINDOW && self.buffer.contains_key(&x)) || ox < our;
+        let mut out = Vec::new();
+        if duplicate {
+            return Ok(out);
+        }
+        self.buffer.insert(x, Stored { header, data: pdu });
+        if !self.in_window(x) {
+            // Beyond the window's top: the window moves; what falls out below is reassembled.
+            self.uh = (x + 1) % SN_MODULUS;
+            let floor = (self.uh + SN_MODULUS - WINDOW) % SN_MODULUS;
+            self.reassemble_below(floor, &mut out);
+            if !self.in_window(self.ur) {
+                self.ur = floor;
+            }
+        }
+        if self.buffer.contains_key(&self.ur) {
+            self.ur = self.first_missing_from(self.ur);
+            let ur = self.ur;
+            self.reassemble_below(ur, &mut out);
+        }
+        self.update_timer(now);
+        Ok(out)
+    }
+
+    /// t-Reordering expired at `now`: PDUs still missing before VR(UX) are given up; the SDUs
+    /// that frees, in order.
+    pub fn on_timeout(&mut self, now: Time) -> Vec<Packet> {
+        let mut out = Vec::new();
+        if self.timer.is_none_or(|t| t > now) {
+            return out;
+        }
+        self.timer = None;
+        self.ur = self.first_missing_from(self.ux);
+        let ur = self.ur;
+        self.reassemble_below(ur, &mut out);
+        self.update_timer(now);
+        out
+    }
+
+    fn update_timer(&mut self, now: Time) {
+        if self.timer.is_some() {
+            let ux_done = self.offset(self.ux) <= self.offset(self.ur);
+            let ux_out = !self.in_window(self.ux) && self.ux != self.uh;
+            if ux_done || ux_out {
+                self.timer = None;
+            }
+        }
+        if self.timer.is_none() && self.offset(self.uh) > self.offset(self.ur) {
+            self.timer = Some(now + self.t_reordering);
+            self.ux = self.uh;
+        }
+    }
+
+    /// The first sequence number from `sn` on (up to VR(UH)) not received.
+    fn first_missing_from(&self, mut sn: u16) -> u16 {
+        while sn != self.uh && self.buffer.contains_key(&sn) {
+            sn = (sn + 1) % SN_MODULUS;
+        }
+        sn
+    }
+
+    /// Reassembles, in order, every stored PDU below `limit` (in window order).
+    fn reassemble_below(&mut self, limit: u16, out: &mut Vec<Packet>) {
+        let limit_offset = self.offset(limit);
+        let mut due: Vec<u16> =
+            self.buffer.keys().copied().filter(|&sn| self.offset(sn) < limit_offset).collect();
+        due.sort_by_key(|&sn| self.offset(sn));
+        for sn in due {
+            if let Some(s) = self.buffer.remove(&sn) {
+                self.reassemble(sn, s, out);
+            }
+        }
+    }
+
+    /// TS 36.322 §5.1.2.2.3: the data fields of PDU `sn` join the partial SDU (when it is the
+    /// next PDU and continues it) or start SDUs; complete SDUs go to `out`.
+    fn reassemble(&mut self, sn: u16, s: Stored, out: &mut Vec<Packet>) {
+        let mut fields = Vec::with_capacity(s.header.lengths.len() + 1);
+        let mut at = 0;
+        for &li in &s.header.lengths {
+            fields.push(s.data.fragment(at, usize::from(li)));
+            at += usize::from(li);
+        }
+        fields.push(s.data.fragment(at, s.data.len().saturating_sub(at)));
+        let last = fields.len() - 1;
+        for (k, field) in fields.into_iter().enumerate() {
+            let continues = k == 0 && s.header.starts_inside;
+            let piece = if continues {
+                // Only the next PDU can continue the partial SDU; otherwise a segment is lost.
+                match self.partial.take() {
+                    Some((mut p, expected)) if expected == sn => {
+                        p.append(&field);
+                        Some(p)
+                    }
+                    _ => None,
+                }
+            } else {
+                self.partial = None; // a partial SDU never completed is discarded
+                Some(field)
+            };
+            let Some(piece) = piece else { continue };
+            if k == last && s.header.ends_inside {
+                self.partial = Some((piece, (sn + 1) % SN_MODULUS));
+            } else {
+                out.push(piece);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn sdu(id: u64, len: usize) -> Packet {
+        Packet::from_vec(id, (0..len).map(|i| (id as usize * 31 + i) as u8).collect())
+    }
+
+    #[test]
+    fn header_round_trip() {
+        for lengths in [vec![], vec![5], vec![5, 2047], vec![1, 2, 3]] {
+            let h = UmdHeader { starts_inside: true, ends_inside: false, sn: 777, lengths };
+            let mut buf = vec![0; h.serialized_size()];
+            h.serialize(&mut buf);
+            let (back, used) = UmdHeader::deserialize(&buf).unwrap();
+            assert_eq!((back, used), (h.clone(), h.serialized_size()));
+        }
+        // TS 36.322: FI 01 (ends inside), E 0, SN 0x155.
+        let h = UmdHeader { starts_inside: false, ends_inside: true, sn: 0x155, lengths: vec![] };
+        let mut buf = vec![0; 2];
+        h.serialize(&mut buf);
+        assert_eq!(buf, [0b0000_1001, 0x55]);
+    }
+
+    #[test]
+    fn segments_and_concatenates() {
+        let mut tx = UmTx::new(10_000);
+        assert!(tx.push_sdu(sdu(1, 100)) && tx.push_sdu(sdu(2, 50)));
+        assert_eq!(tx.queued_bytes(), 154);
+        // 2 header + 60 data: a segment of SDU 1.
+        let p1 = tx.tx_opportunity(62).unwrap();
+        assert_eq!(p1.len(), 62);
+        // The rest of SDU 1 (40), an LI (2 bytes), then SDU 2 whole (50): 94 bytes.
+        let p2 = tx.tx_opportunity(200).unwrap();
+        assert_eq!(p2.len(), 2 + 2 + 40 + 50);
+        let mut rx = UmRx::new(Time::from_millis(100));
+        assert!(rx.receive(Time::ZERO, p1).unwrap().is_empty());
+        let got = rx.receive(Time::ZERO, p2).unwrap();
+        assert_eq!(
+            got.iter().map(Packet::to_bytes).collect::<Vec<_>>(),
+            vec![sdu(1, 100).to_bytes(), sdu(2, 50).to_bytes()]
+        );
+    }
+
+    #[test]
+    fn the_buffer_limit_drops() {
+        let mut tx = UmTx::new(100);
+        assert!(tx.push_sdu(sdu(1, 80)));
+        assert!(!tx.push_sdu(sdu(2, 30)));
+    }
+
+    #[test]
+    fn a_gap_waits_for_t_reordering() {
+        let mut tx = UmTx::new(10_000);
+        for id in 0..3 {
+            tx.push_sdu(sdu(id, 40));
+        }
+        let pdus: Vec<Packet> = (0..3).map(|_| tx.tx_opportunity(42).unwrap()).collect();
+        let mut rx = UmRx::new(Time::from_millis(100));
+        assert_eq!(rx.receive(Time::ZERO, pdus[0].clone()).unwrap().len(), 1);
+        // PDU 1 lost: PDU 2 waits.
+        assert!(rx.receive(Time::from_millis(1), pdus[2].clone()).unwrap().is_empty());
+        assert_eq!(rx.timeout(), Some(Time::from_millis(101)));
+        let late = rx.on_timeout(Time::from_millis(101));
+        assert_eq!(late.iter().map(Packet::to_bytes).collect::<Vec<_>>(), vec![sdu(2, 40).to_bytes()]);
+        assert_eq!(rx.timeout(), None);
+    }
+
+    proptest! {
+        /// Over a link that loses and reorders PDUs (each delayed by 0–2 opportunities), the
+        /// SDUs delivered are whole, in order, never duplicated; with no loss, all of them.
+        #[test]
+        fn delivers_in_order_whole_sdus(
+            sizes in proptest::collection::vec(1usize..1500, 1..40),
+            opportunities in proptest::collection::vec(3usize..800, 1..200),
+            fate in proptest::collection::vec(0u8..10, 200),
+            lossy in any::<bool>(),
+        ) {
+            let mut tx = UmTx::new(1 << 20);
+            for (k, &n) in sizes.iter().enumerate() {
+                prop_assert!(tx.push_sdu(sdu(k as u64, n)));
+            }
+            let mut rx = UmRx::new(Time::from_millis(100));
+            let mut in_flight: Vec<(usize, Packet)> = Vec::new();
+            let mut got = Vec::new();
+            let mut now = Time::ZERO;
+            let mut k = 0;
+            while k < 400 && (tx.queued_bytes() > 0 || !in_flight.is_empty()) {
+                now = now + Time::from_millis(1);
+                let bytes = opportunities[k % opportunities.len()];
+                // 0: lost (about one PDU in ten on a lossy link), else delayed by 0–2.
+                let f = if lossy { fate[k % fate.len()] } else { fate[k % fate.len()].max(1) };
+                if let Some(pdu) = tx.tx_opportunity(bytes) {
+                    if f != 0 {
+                        in_flight.push((k + usize::from(f % 3), pdu));
+                    }
+                }
+                let (due, later): (Vec<_>, Vec<_>) = in_flight.into_iter().partition(|(at, _)| *at <= k);
+                in_flight = later;
+                for (_, pdu) in due {
+                    got.extend(rx.receive(now, pdu).unwrap());
+                }
+                k += 1;
+            }
+            got.extend(rx.on_timeout(now + Time::from_millis(200)));
+            let expected: Vec<Vec<u8>> = sizes.iter().enumerate().map(|(k, &n)| sdu(k as u64, n).to_bytes()).collect();
+            let mut next = 0;
+            for g in &got {
+                let bytes = g.to_bytes();
+                let at = expected[next..].iter().position(|e| *e == bytes);
+                prop_assert!(at.is_some(), "an SDU out of order, duplicated or corrupt");
+                next += at.unwrap_or(0) + 1;
+            }
+            if !lossy && tx.queued_bytes() == 0 {
+                prop_assert_eq!(got.len(), sizes.len());
+            }
+        }
+    }
+}
