@@ -444,7 +444,7 @@ mod tests {
             let mut now = Time::ZERO;
             let mut k = 0;
             while k < 400 && (tx.queued_bytes() > 0 || !in_flight.is_empty()) {
-                now = now + Time::from_millis(1);
+                now += Time::from_millis(1);
                 let bytes = opportunities[k % opportunities.len()];
                 // 0: lost (about one PDU in ten on a lossy link), else delayed by 0–2.
                 let f = if lossy { fate[k % fate.len()] } else { fate[k % fate.len()].max(1) };
