@@ -8,7 +8,7 @@
 use iodsim_core::attribute::Vector;
 use iodsim_core::{ObjectId, Simulation, Time};
 use iodsim_models::lte::helper::LteHelper;
-use iodsim_models::lte::rlc::LteRlcSm;
+use iodsim_models::lte::rlc::{LteRlc, LteRlcSm};
 use iodsim_models::mobility::MobilityModel;
 use iodsim_models::node::NodeContainer;
 use std::cell::RefCell;
@@ -92,7 +92,7 @@ impl LteCell {
                 let c = Rc::clone(&counts);
                 sim.connect_trace::<LteRlcSm, _>(
                     rlc,
-                    LteRlcSm::rx_pdu_trace,
+                    |r| r.core_mut().rx_pdu_trace(),
                     move |t, &(_, _, bytes, _)| {
                         if t >= from && t < to {
                             let mut c = c.borrow_mut();

@@ -131,3 +131,130 @@ fn harq_recovers_lost_blocks() {
     assert_eq!(lost, 0);
     assert!(counts.borrow().dl_bytes.iter().all(|&b| b > 0));
 }
+
+mod um_bearers {
+    use iodsim_core::attribute::Vector;
+    use iodsim_core::{ObjectId, Simulation, Time};
+    use iodsim_models::lte::helper::{LteHelper, RadioBearer, RlcMode};
+    use iodsim_models::lte::rlc::{self, LteRlc};
+    use iodsim_models::mobility::MobilityModel;
+    use iodsim_models::network::Packet;
+    use iodsim_models::node::NodeContainer;
+    use std::collections::BTreeMap;
+
+    /// SDUs handed up, per receiving entity.
+    #[derive(Default)]
+    struct Received(BTreeMap<ObjectId, Vec<Packet>>);
+
+    fn sink(sim: &mut Simulation, entity: ObjectId, sdu: Packet) {
+        sim.extension_mut::<Received>().0.entry(entity).or_default().push(sdu);
+    }
+
+    /// The SDU numbered `seq` of a flow: its number in the first bytes, `len` long.
+    fn sdu(seq: u64, len: usize) -> Packet {
+        let mut bytes = vec![(seq % 251) as u8; len];
+        bytes[..8].copy_from_slice(&seq.to_be_bytes());
+        Packet::from_vec(seq, bytes)
+    }
+
+    /// A source giving entity `rlc` one SDU of `len` bytes every `period` until `stop`.
+    fn source(sim: &mut Simulation, rlc: ObjectId, len: usize, period: Time, stop: Time) {
+        fn next(sim: &mut Simulation, rlc: ObjectId, packed: u64) {
+            let (seq, len, period_us) = (packed >> 40, (packed >> 20 & 0xfffff) as usize, packed & 0xfffff);
+            rlc::transmit_sdu(sim, rlc, sdu(seq, len));
+            let stop = sim.extension_mut::<Stop>().0;
+            if sim.now() + Time::from_micros(period_us as i64) < stop {
+                let _ = sim.schedule_call(Time::from_micros(period_us as i64), next, rlc, packed + (1 << 40));
+            }
+        }
+        #[derive(Default)]
+        struct Stop(Time);
+        sim.extension_mut::<Stop>().0 = stop;
+        let packed = ((len as u64) << 20) | (period.as_nanos() as u64 / 1000);
+        let _ = sim.schedule_call(Time::from_millis(50), next, rlc, packed);
+    }
+
+    fn cell(sim: &mut Simulation, ues: usize, distance: f64) -> Vec<RadioBearer> {
+        let nodes = NodeContainer::create(sim, ues + 1).unwrap();
+        for (k, &n) in nodes.ids().iter().enumerate() {
+            let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+            let x = if k == 0 { 0.0 } else { distance };
+            sim.get_as_mut::<dyn MobilityModel>(m)
+                .unwrap()
+                .set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
+            sim.aggregate(n, m).unwrap();
+        }
+        let mut lte = LteHelper::new(sim).unwrap();
+        lte.rlc_mode = RlcMode::UmAlways;
+        let enb = lte.install_enb(sim, nodes.ids()[0]).unwrap();
+        let mut bearers = Vec::new();
+        for &n in &nodes.ids()[1..] {
+            let ue = lte.install_ue(sim, n).unwrap();
+            lte.attach(sim, ue, enb).unwrap();
+            let b = lte.activate_data_radio_bearer(sim, ue).unwrap();
+            for e in [b.ue_rlc, b.enb_rlc] {
+                sim.get_as_mut::<dyn LteRlc>(e).unwrap().core_mut().upper = Some((sink, e));
+            }
+            bearers.push(b);
+        }
+        bearers
+    }
+
+    fn numbers(got: &[Packet]) -> Vec<u64> {
+        got.iter().map(|p| u64::from_be_bytes(p.to_bytes()[..8].try_into().unwrap())).collect()
+    }
+
+    /// RLC UM both ways within the cell's capacity: every SDU arrives once, whole, in order.
+    #[test]
+    fn um_delivers_everything_below_capacity() {
+        let mut sim = Simulation::with_seed(1, 1);
+        let bearers = cell(&mut sim, 2, 1000.0);
+        let stop = Time::from_millis(1050);
+        for b in &bearers {
+            source(&mut sim, b.enb_rlc, 500, Time::from_millis(1), stop);
+            source(&mut sim, b.ue_rlc, 300, Time::from_millis(2), stop);
+        }
+        sim.stop_at(Time::from_millis(1300)).unwrap();
+        sim.run().unwrap();
+        let received = sim.extension_mut::<Received>();
+        for b in &bearers {
+            let down = &received.0[&b.ue_rlc];
+            let up = &received.0[&b.enb_rlc];
+            assert_eq!(numbers(down), (0..1000).collect::<Vec<_>>(), "downlink of RNTI {}", b.rnti);
+            assert_eq!(numbers(up), (0..500).collect::<Vec<_>>(), "uplink of RNTI {}", b.rnti);
+            assert!(down.iter().zip(0..).all(|(p, k)| p.to_bytes() == sdu(k, 500).to_bytes()));
+        }
+    }
+
+    /// Offered twice what the cell carries: the 10 kB buffer drops SDUs (TxDrop) and what
+    /// arrives is whole and in order.
+    #[test]
+    fn um_drops_at_its_buffer_when_overloaded() {
+        let mut sim = Simulation::with_seed(1, 1);
+        let bearers = cell(&mut sim, 3, 1000.0);
+        let drops = std::rc::Rc::new(std::cell::Cell::new(0u32));
+        for b in &bearers {
+            let d = std::rc::Rc::clone(&drops);
+            sim.connect_trace::<iodsim_models::lte::rlc::LteRlcUm, _>(
+                b.enb_rlc,
+                |r| r.core_mut().tx_drop_trace(),
+                move |_, _| d.set(d.get() + 1),
+            )
+            .unwrap();
+            source(&mut sim, b.enb_rlc, 1400, Time::from_millis(1), Time::from_millis(550));
+        }
+        sim.stop_at(Time::from_millis(800)).unwrap();
+        sim.run().unwrap();
+        assert!(drops.get() > 100, "{} drops", drops.get());
+        let received = sim.extension_mut::<Received>();
+        for b in &bearers {
+            let got = numbers(&received.0[&b.ue_rlc]);
+            assert!(
+                got.len() > 200 && got.windows(2).all(|w| w[0] < w[1]),
+                "RNTI {}: {} SDUs",
+                b.rnti,
+                got.len()
+            );
+        }
+    }
+}

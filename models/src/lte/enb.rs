@@ -14,7 +14,7 @@ use super::messages::{
     ControlMessage, LteFrame, MacPdu, SfnSf, SlotQueue, UlDci, DL_CTRL_DURATION, DL_DATA_DELAY,
     DL_DATA_DURATION, HARQ_PROCESSES, TTI, UL_PUSCH_TTIS_DELAY,
 };
-use super::rlc::LteRlcSm;
+use super::rlc;
 use super::scheduler::{dl_trigger, rbg_size, ul_trigger, FfMacScheduler, HarqInfo, UlCqiSource};
 use super::spectrum::tx_psd;
 use super::spectrum_phy::{ExpectedTb, Handlers, LteSpectrumPhy, TbOutcome};
@@ -277,7 +277,7 @@ fn ul_data_received(
         m.ul_cqi.push((o.tb.rnti, UlCqiSource::Pusch, sinr));
         delivered.extend(o.pdus);
     }
-    deliver_up(sim, mac, &delivered);
+    deliver_up(sim, mac, delivered);
 }
 
 fn srs_received(sim: &mut Simulation, phy: ObjectId, rnti: u16, avg: &RxAverages) {
@@ -349,24 +349,20 @@ fn with_scheduler<R>(
 }
 
 /// PDUs arrived at the MAC: each goes to its UE's logical channel's RLC entity.
-fn deliver_up(sim: &mut Simulation, mac: ObjectId, pdus: &[MacPdu]) {
-    let now = sim.now();
+fn deliver_up(sim: &mut Simulation, mac: ObjectId, pdus: Vec<MacPdu>) {
     for pdu in pdus {
-        let Some(rlc) =
-            sim.get::<LteEnbMac>(mac).ok().and_then(|m| m.rlcs.get(&(pdu.rnti, pdu.lcid)).copied())
+        let Some(r) = sim.get::<LteEnbMac>(mac).ok().and_then(|m| m.rlcs.get(&(pdu.rnti, pdu.lcid)).copied())
         else {
             continue;
         };
-        if let Ok(r) = sim.get_mut::<LteRlcSm>(rlc) {
-            r.receive(now, pdu);
-        }
+        rlc::receive(sim, r, pdu);
     }
 }
 
 /// Reports an RLC entity's buffer to the scheduler.
-pub(crate) fn report_buffer(sim: &mut Simulation, mac: ObjectId, rlc: ObjectId) {
-    let Ok(r) = sim.get::<LteRlcSm>(rlc) else { return };
-    let (rnti, lcid, status) = (r.rnti(), r.lcid(), r.buffer_status());
+pub(crate) fn report_buffer(sim: &mut Simulation, mac: ObjectId, entity: ObjectId) {
+    let Ok(r) = sim.get_as::<dyn rlc::LteRlc>(entity) else { return };
+    let (rnti, lcid, status) = (r.core().rnti, r.core().lcid, r.buffer_status());
     with_scheduler(sim, mac, |s| s.core_mut().dl_rlc_buffer(rnti, lcid, status));
 }
 
@@ -404,15 +400,12 @@ fn mac_subframe(sim: &mut Simulation, mac: ObjectId, sfn: SfnSf) {
         let pdus = if a.dci.ndi {
             let mut pdus = Vec::with_capacity(a.lcs.len());
             for (lcid, bytes) in &a.lcs {
-                let Some(rlc) =
+                let Some(entity) =
                     sim.get::<LteEnbMac>(mac).ok().and_then(|m| m.rlcs.get(&(rnti, *lcid)).copied())
                 else {
                     continue;
                 };
-                if let Ok(r) = sim.get_mut::<LteRlcSm>(rlc) {
-                    pdus.push(r.tx_opportunity(now, *bytes));
-                }
-                report_buffer(sim, mac, rlc);
+                pdus.extend(rlc::tx_opportunity(sim, entity, *bytes));
             }
             if let Ok(m) = sim.get_mut::<LteEnbMac>(mac) {
                 m.harq.entry(rnti).or_default()[harq] = pdus.clone();

@@ -32,7 +32,7 @@
 
 use super::device::{ComponentCarrierEnb, ComponentCarrierUe, LteEnbNetDevice, LteUeNetDevice, BANDWIDTHS};
 use super::enb::{LteEnbMac, LteEnbPhy};
-use super::rlc::LteRlcSm;
+use super::rlc::{self, RlcSide};
 use super::scheduler::FfMacScheduler;
 use super::spectrum::{carrier_frequency, rb_spectrum_model, LteSpectrumError};
 use super::spectrum_phy::{LteSpectrumPhy, PhySide};
@@ -134,6 +134,27 @@ pub struct RadioBearer {
     pub enb_rlc: ObjectId,
 }
 
+/// Which RLC a data radio bearer gets (ns-3 `LteEnbRrc::LteEpsBearerToRlcMapping_t`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RlcMode {
+    /// Saturation mode (ns-3's default without an EPC).
+    #[default]
+    SmAlways,
+    /// Unacknowledged mode.
+    UmAlways,
+}
+iodsim_core::attr_enum!(RlcMode { SmAlways => "RLC_SM_ALWAYS", UmAlways => "RLC_UM_ALWAYS" });
+
+impl RlcMode {
+    /// The entity's registered type.
+    pub fn type_name(self) -> &'static str {
+        match self {
+            RlcMode::SmAlways => "ns3::LteRlcSm",
+            RlcMode::UmAlways => "ns3::LteRlcUm",
+        }
+    }
+}
+
 /// The SRS periodicities of TS 36.213 Table 8.2-1 (ns-3's `SrsPeriodicity` values).
 pub const SRS_PERIODICITIES: [u32; 8] = [2, 5, 10, 20, 40, 80, 160, 320];
 
@@ -148,6 +169,8 @@ pub struct LteHelper {
     pub scheduler_type: String,
     /// SRS periodicity of new cells (`ns3::LteEnbRrc::SrsPeriodicity`).
     pub srs_periodicity: u32,
+    /// The RLC mode of new data radio bearers (`ns3::LteEnbRrc::EpsBearerToRlcMapping`).
+    pub rlc_mode: RlcMode,
     cells: u16,
     imsis: u64,
     carrier_set: bool,
@@ -172,6 +195,7 @@ impl LteHelper {
             ul_channel: channel(sim)?,
             scheduler_type: "ns3::PfFfMacScheduler".into(),
             srs_periodicity: 40,
+            rlc_mode: RlcMode::SmAlways,
             cells: 0,
             imsis: 0,
             carrier_set: false,
@@ -353,8 +377,8 @@ impl LteHelper {
         Ok(())
     }
 
-    /// Sets up a data radio bearer (logical channel 3, then 4, ...; RLC saturation mode at both
-    /// ends) for attached UE device `ue`.
+    /// Sets up a data radio bearer (logical channel 3, then 4, ...; the RLC of `rlc_mode` at
+    /// both ends) for attached UE device `ue`.
     pub fn activate_data_radio_bearer(
         &mut self,
         sim: &mut Simulation,
@@ -369,11 +393,12 @@ impl LteHelper {
         let ec = sim.get::<ComponentCarrierEnb>(e.carrier().ok_or(LteInstallError::NotWired(enb))?)?;
         let enb_mac = ec.mac.ok_or(LteInstallError::NotWired(enb))?;
         let lcid = sim.get::<LteUeMac>(mac)?.rlcs.keys().last().map_or(3, |l| l + 1);
-        let ue_rlc = sim.insert(LteRlcSm::new(rnti, lcid))?.id();
-        let enb_rlc = sim.insert(LteRlcSm::new(rnti, lcid))?.id();
+        let kind = self.rlc_mode.type_name();
+        let (ue_rlc, enb_rlc) = (sim.create_by_name(kind, &[])?, sim.create_by_name(kind, &[])?);
         sim.get_mut::<LteUeMac>(mac)?.add_lc(lcid, ue_rlc);
         sim.get_mut::<LteEnbMac>(enb_mac)?.rlcs.insert((rnti, lcid), enb_rlc);
-        super::enb::report_buffer(sim, enb_mac, enb_rlc);
+        rlc::bind(sim, ue_rlc, rnti, lcid, RlcSide::Ue(mac))?;
+        rlc::bind(sim, enb_rlc, rnti, lcid, RlcSide::Enb(enb_mac))?;
         Ok(RadioBearer { rnti, lcid, ue_rlc, enb_rlc })
     }
 }

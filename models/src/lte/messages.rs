@@ -162,9 +162,9 @@ pub struct MacPdu {
     pub rnti: u16,
     /// Logical channel.
     pub lcid: u8,
-    /// Size (bytes).
-    pub bytes: u32,
-    /// When the RLC sent it (its delay is measured from here).
+    /// The RLC PDU.
+    pub packet: crate::network::Packet,
+    /// When the RLC sent it (its delay is measured from here; ns-3's `RlcTag`).
     pub sent: Time,
 }
 

@@ -15,7 +15,7 @@ use super::messages::{
     ControlMessage, DlCqiReport, LteFrame, MacPdu, SfnSf, SlotQueue, UlDci, HARQ_PROCESSES, TTI,
     UL_DATA_DURATION, UL_PUSCH_TTIS_DELAY, UL_SRS_DELAY, UL_SRS_DURATION,
 };
-use super::rlc::LteRlcSm;
+use super::rlc;
 use super::scheduler::rbg_size;
 use super::spectrum::tx_psd;
 use super::spectrum_phy::{ExpectedTb, Handlers, LteSpectrumPhy, TbOutcome};
@@ -353,20 +353,24 @@ fn data_received(sim: &mut Simulation, phy: ObjectId, outcomes: Vec<TbOutcome>, 
         delivered.extend(o.pdus);
     }
     if let Some(mac) = p.mac {
-        deliver_up(sim, mac, &delivered);
+        deliver_up(sim, mac, delivered);
     }
 }
 
 /// PDUs arrived at the MAC: each goes to its logical channel's RLC entity.
-pub(crate) fn deliver_up(sim: &mut Simulation, mac: ObjectId, pdus: &[MacPdu]) {
-    let now = sim.now();
+pub(crate) fn deliver_up(sim: &mut Simulation, mac: ObjectId, pdus: Vec<MacPdu>) {
     for pdu in pdus {
-        let Some(rlc) = sim.get::<LteUeMac>(mac).ok().and_then(|m| m.rlcs.get(&pdu.lcid).copied()) else {
+        let Some(r) = sim.get::<LteUeMac>(mac).ok().and_then(|m| m.rlcs.get(&pdu.lcid).copied()) else {
             continue;
         };
-        if let Ok(r) = sim.get_mut::<LteRlcSm>(rlc) {
-            r.receive(now, pdu);
-        }
+        rlc::receive(sim, r, pdu);
+    }
+}
+
+/// An RLC entity's buffer changed: a buffer status report goes with the next subframe.
+pub(crate) fn buffer_changed(sim: &mut Simulation, mac: ObjectId) {
+    if let Ok(m) = sim.get_mut::<LteUeMac>(mac) {
+        m.fresh_bsr = true;
     }
 }
 
@@ -379,13 +383,7 @@ fn mac_subframe(sim: &mut Simulation, mac: ObjectId) {
     m.fresh_bsr = false;
     let (rnti, phy) = (m.rnti, m.phy);
     let rlcs: Vec<(u8, ObjectId)> = m.rlcs.iter().map(|(&l, &r)| (l, r)).collect();
-    let bytes = rlcs
-        .into_iter()
-        .filter_map(|(lcid, r)| {
-            let b = sim.get::<LteRlcSm>(r).ok()?.buffer_status();
-            Some((lcid, b.tx_queue + b.retx_queue + b.status_pdu))
-        })
-        .collect();
+    let bytes = rlcs.into_iter().map(|(lcid, r)| (lcid, rlc::buffer_status(sim, r).total())).collect();
     if let Some(p) = phy.and_then(|p| sim.get_mut::<LteUePhy>(p).ok()) {
         p.ctrl_queue.push(ControlMessage::Bsr { rnti, bytes });
     }
@@ -394,7 +392,6 @@ fn mac_subframe(sim: &mut Simulation, mac: ObjectId) {
 /// An uplink grant: new PDUs from the active logical channels sharing the block, or the
 /// process's PDUs again.
 fn ul_grant(sim: &mut Simulation, mac: ObjectId, dci: UlDci) {
-    let now = sim.now();
     let Ok(m) = sim.get::<LteUeMac>(mac) else { return };
     let harq = usize::from(dci.harq) % HARQ_PROCESSES;
     let pdus = if dci.ndi {
@@ -402,15 +399,12 @@ fn ul_grant(sim: &mut Simulation, mac: ObjectId, dci: UlDci) {
         let share = u32::from(dci.tb_size) / rlcs.len().max(1) as u32;
         let mut pdus = Vec::with_capacity(rlcs.len());
         for r in rlcs {
-            if let Ok(rlc) = sim.get_mut::<LteRlcSm>(r) {
-                if share > 0 && rlc.buffer_status().tx_queue > 0 {
-                    pdus.push(rlc.tx_opportunity(now, share));
-                }
+            if share > 0 && rlc::buffer_status(sim, r).total() > 0 {
+                pdus.extend(rlc::tx_opportunity(sim, r, share));
             }
         }
         let Ok(m) = sim.get_mut::<LteUeMac>(mac) else { return };
         m.harq[harq] = pdus.clone();
-        m.fresh_bsr = true;
         pdus
     } else {
         m.harq[harq].clone()

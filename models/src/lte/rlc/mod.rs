@@ -1,14 +1,26 @@
-//! The RLC (3GPP TS 36.322) entities of a radio bearer: ns-3's saturation mode
-//! (`ns3::LteRlcSm`: a source that always has data, filling every transmission opportunity
-//! with one PDU, and a sink that counts what arrives and its delay, the workload of ns-3's
-//! scheduler test suites) and the unacknowledged mode's protocol machine ([`um`]: segmentation,
-//! concatenation, reordering, t-Reordering), sans I/O.
+//! The RLC (3GPP TS 36.322) entities of a radio bearer, one object per bearer and end behind
+//! the `ns3::LteRlc` interface ([`LteRlc`]) the MACs call:
+//! - `ns3::LteRlcSm`, ns-3's saturation mode: a source that always has data, filling every
+//!   transmission opportunity with one PDU, and a sink that counts what arrives (the workload
+//!   of ns-3's scheduler test suites);
+//! - `ns3::LteRlcUm`, the unacknowledged mode, around the protocol machine of [`um`]
+//!   (segmentation, concatenation, reordering, t-Reordering).
+//!
+//! The free functions ([`transmit_sdu`], [`tx_opportunity`], [`receive`]) are what the MACs and
+//! the layer above use: they fire the interface's traces (`TxPDU`, `RxPDU` with the delay since
+//! the PDU was sent, `TxDrop`), report buffer changes to the MAC, hand SDUs up and keep one
+//! timer event per entity at the machine's deadline.
 
 pub mod um;
 
 use super::messages::MacPdu;
+use crate::network::Packet;
 use iodsim_core::registry::TypeBuilder;
-use iodsim_core::{register_type, Object, ObjectType, Time, TracedCallback};
+use iodsim_core::sim::EventId;
+use iodsim_core::{
+    register_interface, register_type, AttrKind, Object, ObjectId, ObjectType, Simulation, Time,
+    TracedCallback, Unit,
+};
 
 /// What an RLC entity has waiting, as the MAC reports it to the scheduler.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -21,47 +33,81 @@ pub struct BufferStatus {
     pub status_pdu: u32,
 }
 
-/// The saturation-mode RLC of one logical channel at one end.
+impl BufferStatus {
+    /// Everything waiting.
+    pub fn total(&self) -> u32 {
+        self.tx_queue + self.retx_queue + self.status_pdu
+    }
+}
+
+/// Which MAC an entity reports to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RlcSide {
+    /// Not bound yet.
+    #[default]
+    Unbound,
+    /// The eNB MAC (downlink sender).
+    Enb(ObjectId),
+    /// The UE MAC (uplink sender).
+    Ue(ObjectId),
+}
+
+/// Where an entity hands the SDUs it reassembles (the PDCP, a test sink).
+pub type SduSink = fn(&mut Simulation, ObjectId, Packet);
+
+/// What every RLC entity shares.
 #[derive(Debug, Default)]
-pub struct LteRlcSm {
-    rnti: u16,
-    lcid: u8,
+pub struct RlcCore {
+    /// The UE.
+    pub rnti: u16,
+    /// The logical channel.
+    pub lcid: u8,
+    /// The MAC it reports to.
+    pub side: RlcSide,
+    /// The layer above: where received SDUs go.
+    pub upper: Option<(SduSink, ObjectId)>,
+    timer: Option<(Time, EventId)>,
     tx_pdu: TracedCallback<(u16, u8, u32)>,
     rx_pdu: TracedCallback<(u16, u8, u32, u64)>,
+    tx_drop: TracedCallback<Packet>,
 }
 
-impl Object for LteRlcSm {}
-
-impl ObjectType for LteRlcSm {
-    const NAME: &'static str = "ns3::LteRlcSm";
-    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
-        t.help("RLC saturation mode: always data to send, PDUs counted on arrival.")
-            .group("Lte")
-            .trace("TxPDU", "A PDU went to the MAC (RNTI, LCID, bytes).", |r| &mut r.tx_pdu)
-            .trace("RxPDU", "A PDU arrived (RNTI, LCID, bytes, delay in ns).", |r| &mut r.rx_pdu)
+/// An RLC entity (ns-3 `ns3::LteRlc`).
+pub trait LteRlc: Object {
+    /// The shared part.
+    fn core(&self) -> &RlcCore;
+    /// The shared part, mutably.
+    fn core_mut(&mut self) -> &mut RlcCore;
+    /// Sets up the protocol machine from the attributes (after they are set).
+    fn start(&mut self) {}
+    /// An SDU from above; false when dropped.
+    fn push_sdu(&mut self, now: Time, sdu: Packet) -> bool;
+    /// What waits.
+    fn buffer_status(&self) -> BufferStatus;
+    /// The PDU filling an opportunity of `bytes`, if any.
+    fn build_pdu(&mut self, now: Time, bytes: u32) -> Option<Packet>;
+    /// A PDU arrived: the SDUs it completes.
+    fn accept_pdu(&mut self, now: Time, pdu: Packet) -> Vec<Packet>;
+    /// The machine's next deadline.
+    fn deadline(&self) -> Option<Time> {
+        None
+    }
+    /// The deadline passed: the SDUs that frees.
+    fn expire(&mut self, _now: Time) -> Vec<Packet> {
+        Vec::new()
     }
 }
-register_type!(LteRlcSm);
 
-/// The queue the saturation mode always reports (ns-3's figure).
-const SATURATED_QUEUE: u32 = 80_000;
+fn describe_rlc(t: TypeBuilder<dyn LteRlc>) -> TypeBuilder<dyn LteRlc> {
+    t.help("An RLC entity of one radio bearer at one end.")
+        .group("Lte")
+        .trace("TxPDU", "A PDU went to the MAC (RNTI, LCID, bytes).", |r| &mut r.core_mut().tx_pdu)
+        .trace("RxPDU", "A PDU arrived (RNTI, LCID, bytes, delay in ns).", |r| &mut r.core_mut().rx_pdu)
+        .trace("TxDrop", "An SDU was dropped (buffer full).", |r| &mut r.core_mut().tx_drop)
+}
+register_interface!(dyn LteRlc, "ns3::LteRlc", describe_rlc);
 
-impl LteRlcSm {
-    /// The entity of `lcid` of UE `rnti`.
-    pub fn new(rnti: u16, lcid: u8) -> LteRlcSm {
-        LteRlcSm { rnti, lcid, ..LteRlcSm::default() }
-    }
-
-    /// The UE.
-    pub fn rnti(&self) -> u16 {
-        self.rnti
-    }
-
-    /// The logical channel.
-    pub fn lcid(&self) -> u8 {
-        self.lcid
-    }
-
+impl RlcCore {
     /// The `TxPDU` trace, for typed sinks ([`iodsim_core::Simulation::connect_trace`]).
     pub fn tx_pdu_trace(&mut self) -> &mut TracedCallback<(u16, u8, u32)> {
         &mut self.tx_pdu
@@ -72,21 +118,242 @@ impl LteRlcSm {
         &mut self.rx_pdu
     }
 
-    /// What is waiting: always a full queue.
-    pub fn buffer_status(&self) -> BufferStatus {
+    /// The `TxDrop` trace.
+    pub fn tx_drop_trace(&mut self) -> &mut TracedCallback<Packet> {
+        &mut self.tx_drop
+    }
+}
+
+/// Binds entity `rlc` to UE `rnti`'s logical channel `lcid` and its MAC, and starts it.
+pub fn bind(
+    sim: &mut Simulation,
+    rlc: ObjectId,
+    rnti: u16,
+    lcid: u8,
+    side: RlcSide,
+) -> Result<(), iodsim_core::ObjectError> {
+    let r = sim.get_as_mut::<dyn LteRlc>(rlc)?;
+    let core = r.core_mut();
+    (core.rnti, core.lcid, core.side) = (rnti, lcid, side);
+    r.start();
+    report(sim, rlc);
+    Ok(())
+}
+
+/// Tells the entity's MAC that its buffer changed.
+fn report(sim: &mut Simulation, rlc: ObjectId) {
+    match sim.get_as::<dyn LteRlc>(rlc).map(|r| r.core().side) {
+        Ok(RlcSide::Enb(mac)) => super::enb::report_buffer(sim, mac, rlc),
+        Ok(RlcSide::Ue(mac)) => super::ue::buffer_changed(sim, mac),
+        _ => {}
+    }
+}
+
+/// An SDU from the layer above (ns-3 `TransmitPdcpPdu`); false when it was dropped.
+pub fn transmit_sdu(sim: &mut Simulation, rlc: ObjectId, sdu: Packet) -> bool {
+    let now = sim.now();
+    let Ok(r) = sim.get_as_mut::<dyn LteRlc>(rlc) else { return false };
+    let accepted = r.push_sdu(now, sdu.clone());
+    if !accepted {
+        r.core_mut().tx_drop.fire(now, &sdu);
+        return false;
+    }
+    report(sim, rlc);
+    true
+}
+
+/// A transmission opportunity of `bytes` from the MAC: the PDU, if the entity has one.
+pub fn tx_opportunity(sim: &mut Simulation, rlc: ObjectId, bytes: u32) -> Option<MacPdu> {
+    let now = sim.now();
+    let r = sim.get_as_mut::<dyn LteRlc>(rlc).ok()?;
+    let packet = r.build_pdu(now, bytes)?;
+    let core = r.core_mut();
+    let (rnti, lcid) = (core.rnti, core.lcid);
+    core.tx_pdu.fire(now, &(rnti, lcid, packet.len() as u32));
+    report(sim, rlc);
+    Some(MacPdu { rnti, lcid, packet, sent: now })
+}
+
+/// The buffer status of entity `rlc`.
+pub fn buffer_status(sim: &Simulation, rlc: ObjectId) -> BufferStatus {
+    sim.get_as::<dyn LteRlc>(rlc).map(|r| r.buffer_status()).unwrap_or_default()
+}
+
+/// A PDU arrived from the MAC.
+pub fn receive(sim: &mut Simulation, rlc: ObjectId, pdu: MacPdu) {
+    let now = sim.now();
+    let Ok(r) = sim.get_as_mut::<dyn LteRlc>(rlc) else { return };
+    let delay = (now - pdu.sent).as_nanos().max(0) as u64;
+    let core = r.core_mut();
+    core.rx_pdu.fire(now, &(core.rnti, core.lcid, pdu.packet.len() as u32, delay));
+    let sdus = r.accept_pdu(now, pdu.packet);
+    deliver(sim, rlc, sdus);
+    rearm(sim, rlc);
+}
+
+fn deliver(sim: &mut Simulation, rlc: ObjectId, sdus: Vec<Packet>) {
+    let Some((sink, target)) = sim.get_as::<dyn LteRlc>(rlc).ok().and_then(|r| r.core().upper) else {
+        return;
+    };
+    for sdu in sdus {
+        sink(sim, target, sdu);
+    }
+}
+
+/// Keeps one timer event at the machine's deadline.
+fn rearm(sim: &mut Simulation, rlc: ObjectId) {
+    let Ok(r) = sim.get_as::<dyn LteRlc>(rlc) else { return };
+    let (want, have) = (r.deadline(), r.core().timer);
+    if want == have.map(|(t, _)| t) {
+        return;
+    }
+    if let Some((_, event)) = have {
+        sim.cancel(event);
+    }
+    let now = sim.now();
+    let timer = want.and_then(|at| {
+        let event = sim.schedule_call((at - now).max(Time::ZERO), expired, rlc, 0).ok()?;
+        Some((at, event))
+    });
+    if let Ok(r) = sim.get_as_mut::<dyn LteRlc>(rlc) {
+        r.core_mut().timer = timer;
+    }
+}
+
+fn expired(sim: &mut Simulation, rlc: ObjectId, _: u64) {
+    let now = sim.now();
+    let Ok(r) = sim.get_as_mut::<dyn LteRlc>(rlc) else { return };
+    r.core_mut().timer = None;
+    let sdus = r.expire(now);
+    deliver(sim, rlc, sdus);
+    rearm(sim, rlc);
+}
+
+/// The saturation-mode RLC of one logical channel at one end.
+#[derive(Debug, Default)]
+pub struct LteRlcSm {
+    core: RlcCore,
+}
+
+impl Object for LteRlcSm {}
+
+impl ObjectType for LteRlcSm {
+    const NAME: &'static str = "ns3::LteRlcSm";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("RLC saturation mode: always data to send, PDUs counted on arrival.")
+            .group("Lte")
+            .parent::<dyn LteRlc>()
+            .implements::<dyn LteRlc>(|r| r, |r| r)
+    }
+}
+register_type!(LteRlcSm);
+
+/// The queue the saturation mode always reports (ns-3's figure).
+const SATURATED_QUEUE: u32 = 80_000;
+
+impl LteRlc for LteRlcSm {
+    fn core(&self) -> &RlcCore {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut RlcCore {
+        &mut self.core
+    }
+    /// Upper-layer SDUs are ignored: the mode makes its own data.
+    fn push_sdu(&mut self, _: Time, _: Packet) -> bool {
+        true
+    }
+    fn buffer_status(&self) -> BufferStatus {
         BufferStatus { tx_queue: SATURATED_QUEUE, ..BufferStatus::default() }
     }
-
-    /// The MAC offers `bytes` at `now`: one PDU filling them.
-    pub fn tx_opportunity(&mut self, now: Time, bytes: u32) -> MacPdu {
-        self.tx_pdu.fire(now, &(self.rnti, self.lcid, bytes));
-        MacPdu { rnti: self.rnti, lcid: self.lcid, bytes, sent: now }
+    fn build_pdu(&mut self, _: Time, bytes: u32) -> Option<Packet> {
+        (bytes > 0).then(|| Packet::with_uid_zeros(0, bytes as usize))
     }
+    /// Counted (`RxPDU`), not handed up.
+    fn accept_pdu(&mut self, _: Time, _: Packet) -> Vec<Packet> {
+        Vec::new()
+    }
+}
 
-    /// A PDU arrived at `now`.
-    pub fn receive(&mut self, now: Time, pdu: &MacPdu) {
-        let delay = (now - pdu.sent).as_nanos().max(0) as u64;
-        self.rx_pdu.fire(now, &(self.rnti, self.lcid, pdu.bytes, delay));
+/// The unacknowledged-mode RLC of one logical channel at one end.
+#[derive(Debug)]
+pub struct LteRlcUm {
+    core: RlcCore,
+    max_tx_buffer: u32,
+    reordering_timer: Time,
+    tx: um::UmTx,
+    rx: um::UmRx,
+}
+
+impl Default for LteRlcUm {
+    fn default() -> Self {
+        LteRlcUm {
+            core: RlcCore::default(),
+            max_tx_buffer: 10 * 1024,
+            reordering_timer: Time::from_millis(100),
+            tx: um::UmTx::new(10 * 1024),
+            rx: um::UmRx::new(Time::from_millis(100)),
+        }
+    }
+}
+
+impl Object for LteRlcUm {}
+
+impl ObjectType for LteRlcUm {
+    const NAME: &'static str = "ns3::LteRlcUm";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("RLC unacknowledged mode: segmentation, concatenation, reordering (TS 36.322).")
+            .group("Lte")
+            .parent::<dyn LteRlc>()
+            .implements::<dyn LteRlc>(|r| r, |r| r)
+            .attr(
+                "MaxTxBufferSize",
+                "Largest transmit buffer; SDUs beyond it are dropped.",
+                AttrKind::uint32(Unit::Byte),
+                10u32 * 1024,
+                |r| r.max_tx_buffer,
+                |r, v| r.max_tx_buffer = v,
+            )
+            .attr(
+                "ReorderingTimer",
+                "t-Reordering: how long a missing PDU is waited for.",
+                AttrKind::time(),
+                Time::from_millis(100),
+                |r| r.reordering_timer,
+                |r, v| r.reordering_timer = v,
+            )
+    }
+}
+register_type!(LteRlcUm);
+
+impl LteRlc for LteRlcUm {
+    fn core(&self) -> &RlcCore {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut RlcCore {
+        &mut self.core
+    }
+    fn start(&mut self) {
+        self.tx = um::UmTx::new(self.max_tx_buffer as usize);
+        self.rx = um::UmRx::new(self.reordering_timer);
+    }
+    fn push_sdu(&mut self, _: Time, sdu: Packet) -> bool {
+        self.tx.push_sdu(sdu)
+    }
+    fn buffer_status(&self) -> BufferStatus {
+        BufferStatus { tx_queue: self.tx.queued_bytes(), ..BufferStatus::default() }
+    }
+    fn build_pdu(&mut self, _: Time, bytes: u32) -> Option<Packet> {
+        self.tx.tx_opportunity(bytes as usize)
+    }
+    fn accept_pdu(&mut self, now: Time, pdu: Packet) -> Vec<Packet> {
+        // A PDU that does not parse is dropped, as a corrupted one would be.
+        self.rx.receive(now, pdu).unwrap_or_default()
+    }
+    fn deadline(&self) -> Option<Time> {
+        self.rx.timeout()
+    }
+    fn expire(&mut self, now: Time) -> Vec<Packet> {
+        self.rx.on_timeout(now)
     }
 }
 
@@ -96,9 +363,11 @@ mod tests {
 
     #[test]
     fn saturation_fills_every_opportunity() {
-        let mut rlc = LteRlcSm::new(3, 3);
-        let pdu = rlc.tx_opportunity(Time::from_millis(2), 277);
-        assert_eq!((pdu.rnti, pdu.lcid, pdu.bytes), (3, 3, 277));
-        assert_eq!(rlc.buffer_status().tx_queue, 80_000);
+        let mut sim = Simulation::new();
+        let rlc = sim.create::<LteRlcSm>().unwrap().id();
+        bind(&mut sim, rlc, 3, 3, RlcSide::Unbound).unwrap();
+        let pdu = tx_opportunity(&mut sim, rlc, 277).unwrap();
+        assert_eq!((pdu.rnti, pdu.lcid, pdu.packet.len()), (3, 3, 277));
+        assert_eq!(buffer_status(&sim, rlc).tx_queue, 80_000);
     }
 }
