@@ -175,6 +175,10 @@ mod um_bearers {
     }
 
     fn cell(sim: &mut Simulation, ues: usize, distance: f64) -> Vec<RadioBearer> {
+        cell_with(sim, ues, distance, RlcMode::UmAlways)
+    }
+
+    fn cell_with(sim: &mut Simulation, ues: usize, distance: f64, mode: RlcMode) -> Vec<RadioBearer> {
         let nodes = NodeContainer::create(sim, ues + 1).unwrap();
         for (k, &n) in nodes.ids().iter().enumerate() {
             let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
@@ -185,7 +189,7 @@ mod um_bearers {
             sim.aggregate(n, m).unwrap();
         }
         let mut lte = LteHelper::new(sim).unwrap();
-        lte.rlc_mode = RlcMode::UmAlways;
+        lte.rlc_mode = mode;
         let enb = lte.install_enb(sim, nodes.ids()[0]).unwrap();
         let mut bearers = Vec::new();
         for &n in &nodes.ids()[1..] {
@@ -255,6 +259,36 @@ mod um_bearers {
                 b.rnti,
                 got.len()
             );
+        }
+    }
+
+    /// Blocks that fail without HARQ (at 3 km MCS 28 fails about 2 % of the time) are lost to
+    /// an RLC UM bearer but recovered by an RLC AM one: every SDU, once, in order.
+    #[test]
+    fn am_recovers_what_um_loses() {
+        let run = |mode: RlcMode| {
+            let mut sim = Simulation::with_seed(1, 1);
+            sim.set_default("ns3::PfFfMacScheduler::HarqEnabled", false).unwrap();
+            let bearers = cell_with(&mut sim, 2, 3000.0, mode);
+            let stop = Time::from_millis(1050);
+            for b in &bearers {
+                source(&mut sim, b.enb_rlc, 500, Time::from_millis(2), stop);
+                source(&mut sim, b.ue_rlc, 300, Time::from_millis(4), stop);
+            }
+            sim.stop_at(Time::from_millis(1600)).unwrap();
+            sim.run().unwrap();
+            let received = std::mem::take(&mut sim.extension_mut::<Received>().0);
+            bearers
+                .iter()
+                .map(|b| (numbers(&received[&b.ue_rlc]), numbers(&received[&b.enb_rlc])))
+                .collect::<Vec<_>>()
+        };
+        let um = run(RlcMode::UmAlways);
+        let lost: usize = um.iter().map(|(d, u)| 500 - d.len() + 250 - u.len()).sum();
+        assert!(lost > 0, "without HARQ some UM SDUs should be lost");
+        for (down, up) in run(RlcMode::AmAlways) {
+            assert_eq!(down, (0..500).collect::<Vec<_>>());
+            assert_eq!(up, (0..250).collect::<Vec<_>>());
         }
     }
 }

@@ -142,8 +142,10 @@ pub enum RlcMode {
     SmAlways,
     /// Unacknowledged mode.
     UmAlways,
+    /// Acknowledged mode.
+    AmAlways,
 }
-iodsim_core::attr_enum!(RlcMode { SmAlways => "RLC_SM_ALWAYS", UmAlways => "RLC_UM_ALWAYS" });
+iodsim_core::attr_enum!(RlcMode { SmAlways => "RLC_SM_ALWAYS", UmAlways => "RLC_UM_ALWAYS", AmAlways => "RLC_AM_ALWAYS" });
 
 impl RlcMode {
     /// The entity's registered type.
@@ -151,6 +153,7 @@ impl RlcMode {
         match self {
             RlcMode::SmAlways => "ns3::LteRlcSm",
             RlcMode::UmAlways => "ns3::LteRlcUm",
+            RlcMode::AmAlways => "ns3::LteRlcAm",
         }
     }
 }

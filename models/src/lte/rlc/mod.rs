@@ -4,13 +4,16 @@
 //!   transmission opportunity with one PDU, and a sink that counts what arrives (the workload
 //!   of ns-3's scheduler test suites);
 //! - `ns3::LteRlcUm`, the unacknowledged mode, around the protocol machine of [`um`]
-//!   (segmentation, concatenation, reordering, t-Reordering).
+//!   (segmentation, concatenation, reordering, t-Reordering);
+//! - `ns3::LteRlcAm`, the acknowledged mode, around [`am`] (ARQ with status reports, polling,
+//!   retransmission, the three timers).
 //!
 //! The free functions ([`transmit_sdu`], [`tx_opportunity`], [`receive`]) are what the MACs and
 //! the layer above use: they fire the interface's traces (`TxPDU`, `RxPDU` with the delay since
 //! the PDU was sent, `TxDrop`), report buffer changes to the MAC, hand SDUs up and keep one
 //! timer event per entity at the machine's deadline.
 
+pub mod am;
 pub mod um;
 
 use super::messages::MacPdu;
@@ -170,6 +173,7 @@ pub fn tx_opportunity(sim: &mut Simulation, rlc: ObjectId, bytes: u32) -> Option
     let core = r.core_mut();
     let (rnti, lcid) = (core.rnti, core.lcid);
     core.tx_pdu.fire(now, &(rnti, lcid, packet.len() as u32));
+    rearm(sim, rlc);
     report(sim, rlc);
     Some(MacPdu { rnti, lcid, packet, sent: now })
 }
@@ -189,6 +193,7 @@ pub fn receive(sim: &mut Simulation, rlc: ObjectId, pdu: MacPdu) {
     let sdus = r.accept_pdu(now, pdu.packet);
     deliver(sim, rlc, sdus);
     rearm(sim, rlc);
+    report(sim, rlc); // a status report may wait now
 }
 
 fn deliver(sim: &mut Simulation, rlc: ObjectId, sdus: Vec<Packet>) {
@@ -227,6 +232,7 @@ fn expired(sim: &mut Simulation, rlc: ObjectId, _: u64) {
     let sdus = r.expire(now);
     deliver(sim, rlc, sdus);
     rearm(sim, rlc);
+    report(sim, rlc);
 }
 
 /// The saturation-mode RLC of one logical channel at one end.
@@ -354,6 +360,112 @@ impl LteRlc for LteRlcUm {
     }
     fn expire(&mut self, now: Time) -> Vec<Packet> {
         self.rx.on_timeout(now)
+    }
+}
+
+/// The acknowledged-mode RLC of one logical channel at one end.
+#[derive(Debug)]
+pub struct LteRlcAm {
+    core: RlcCore,
+    settings: am::AmSettings,
+    machine: am::RlcAm,
+}
+
+impl Default for LteRlcAm {
+    fn default() -> Self {
+        let settings = am::AmSettings::default();
+        LteRlcAm { core: RlcCore::default(), settings, machine: am::RlcAm::new(settings) }
+    }
+}
+
+impl Object for LteRlcAm {}
+
+impl ObjectType for LteRlcAm {
+    const NAME: &'static str = "ns3::LteRlcAm";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("RLC acknowledged mode: ARQ with status reports and polling (TS 36.322).")
+            .group("Lte")
+            .parent::<dyn LteRlc>()
+            .implements::<dyn LteRlc>(|r| r, |r| r)
+            .attr(
+                "PollRetransmitTimer",
+                "t-PollRetransmit: how long a poll waits for its status report.",
+                AttrKind::time(),
+                Time::from_millis(20),
+                |r| r.settings.poll_retransmit,
+                |r, v| r.settings.poll_retransmit = v,
+            )
+            .attr(
+                "ReorderingTimer",
+                "t-Reordering: how long a missing PDU is waited for before it is reported.",
+                AttrKind::time(),
+                Time::from_millis(10),
+                |r| r.settings.reordering,
+                |r, v| r.settings.reordering = v,
+            )
+            .attr(
+                "StatusProhibitTimer",
+                "t-StatusProhibit: the least time between two status reports.",
+                AttrKind::time(),
+                Time::from_millis(10),
+                |r| r.settings.status_prohibit,
+                |r, v| r.settings.status_prohibit = v,
+            )
+            .attr(
+                "TxOpportunityForRetxAlwaysBigEnough",
+                "Send a retransmission even in a smaller opportunity (ns-3's test shortcut).",
+                AttrKind::Bool,
+                false,
+                |r| r.settings.retx_always_fits,
+                |r, v| r.settings.retx_always_fits = v,
+            )
+            .attr(
+                "MaxTxBufferSize",
+                "Largest transmit buffer; SDUs beyond it are dropped.",
+                AttrKind::uint32(Unit::Byte),
+                10u32 * 1024,
+                |r| r.settings.max_tx_buffer as u32,
+                |r, v| r.settings.max_tx_buffer = v as usize,
+            )
+    }
+}
+register_type!(LteRlcAm);
+
+impl LteRlc for LteRlcAm {
+    fn core(&self) -> &RlcCore {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut RlcCore {
+        &mut self.core
+    }
+    fn start(&mut self) {
+        self.machine = am::RlcAm::new(self.settings);
+    }
+    fn push_sdu(&mut self, _: Time, sdu: Packet) -> bool {
+        self.machine.push_sdu(sdu)
+    }
+    fn buffer_status(&self) -> BufferStatus {
+        self.machine.buffer_status()
+    }
+    fn build_pdu(&mut self, now: Time, bytes: u32) -> Option<Packet> {
+        self.machine.tx_opportunity(now, bytes as usize)
+    }
+    fn accept_pdu(&mut self, now: Time, pdu: Packet) -> Vec<Packet> {
+        self.machine.receive(now, pdu).unwrap_or_default()
+    }
+    fn deadline(&self) -> Option<Time> {
+        self.machine.deadline()
+    }
+    fn expire(&mut self, now: Time) -> Vec<Packet> {
+        self.machine.expire(now);
+        Vec::new()
+    }
+}
+
+impl LteRlcAm {
+    /// PDUs dropped after the most retransmissions.
+    pub fn discarded(&self) -> u32 {
+        self.machine.discarded()
     }
 }
 

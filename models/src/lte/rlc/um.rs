@@ -58,7 +58,7 @@ pub struct UmdHeader {
 
 impl Header for UmdHeader {
     fn serialized_size(&self) -> usize {
-        FIXED_HEADER + (self.lengths.len() * 3).div_ceil(2)
+        FIXED_HEADER + lengths_size(self.lengths.len())
     }
 
     fn serialize(&self, buf: &mut [u8]) {
@@ -66,23 +66,7 @@ impl Header for UmdHeader {
         let e = u8::from(!self.lengths.is_empty());
         buf[0] = (fi << 3) | (e << 2) | ((self.sn >> 8) as u8 & 0x3);
         buf[1] = self.sn as u8;
-        // E/LI pairs of 12 bits, two per three bytes, the last padded to a byte.
-        let mut bits: u64 = 0;
-        let mut n = 0;
-        let mut at = FIXED_HEADER;
-        for (k, &li) in self.lengths.iter().enumerate() {
-            let more = u64::from(k + 1 < self.lengths.len());
-            bits = (bits << 12) | (more << 11) | u64::from(li & 0x7ff);
-            n += 12;
-            while n >= 8 {
-                buf[at] = (bits >> (n - 8)) as u8;
-                at += 1;
-                n -= 8;
-            }
-        }
-        if n > 0 {
-            buf[at] = (bits << (8 - n)) as u8;
-        }
+        write_lengths(&mut buf[FIXED_HEADER..], &self.lengths);
     }
 
     fn deserialize(buf: &[u8]) -> Result<(UmdHeader, usize), HeaderError> {
@@ -91,48 +75,97 @@ impl Header for UmdHeader {
             return Err(truncated(FIXED_HEADER));
         }
         let fi = buf[0] >> 3 & 0x3;
-        let mut more = buf[0] & 0x4 != 0;
+        let more = buf[0] & 0x4 != 0;
         let sn = (u16::from(buf[0] & 0x3) << 8) | u16::from(buf[1]);
-        let mut lengths = Vec::new();
-        let mut bit = FIXED_HEADER * 8;
-        while more {
-            let end = bit + 12;
-            if buf.len() * 8 < end {
-                return Err(truncated(end.div_ceil(8)));
-            }
-            let field = (0..12).fold(0u16, |v, i| {
-                let b = bit + i;
-                (v << 1) | u16::from(buf[b / 8] >> (7 - b % 8) & 1)
-            });
-            more = field & 0x800 != 0;
-            lengths.push(field & 0x7ff);
-            bit = end;
-        }
+        let lengths = if more { read_lengths(&buf[FIXED_HEADER..], "UmdHeader")? } else { Vec::new() };
         let header = UmdHeader { starts_inside: fi & 0x2 != 0, ends_inside: fi & 0x1 != 0, sn, lengths };
         let size = header.serialized_size();
         Ok((header, size))
     }
 }
 
-/// The transmitting side.
+/// Writes the E/LI fields of `lengths` (12 bits each, two per three bytes, the last padded to
+/// a byte; E set on all but the last) at the start of `buf`.
+pub(crate) fn write_lengths(buf: &mut [u8], lengths: &[u16]) {
+    let mut bits: u64 = 0;
+    let mut n = 0;
+    let mut at = 0;
+    for (k, &li) in lengths.iter().enumerate() {
+        let more = u64::from(k + 1 < lengths.len());
+        bits = (bits << 12) | (more << 11) | u64::from(li & 0x7ff);
+        n += 12;
+        while n >= 8 {
+            buf[at] = (bits >> (n - 8)) as u8;
+            at += 1;
+            n -= 8;
+        }
+    }
+    if n > 0 {
+        buf[at] = (bits << (8 - n)) as u8;
+    }
+}
+
+/// Reads E/LI fields from the start of `buf` until one has E clear.
+pub(crate) fn read_lengths(buf: &[u8], header: &'static str) -> Result<Vec<u16>, HeaderError> {
+    let mut lengths = Vec::new();
+    let mut bit = 0;
+    loop {
+        let end = bit + 12;
+        if buf.len() * 8 < end {
+            return Err(HeaderError::Truncated { header, needed: end.div_ceil(8), available: buf.len() });
+        }
+        let field = read_bits(buf, bit, 12);
+        lengths.push(field & 0x7ff);
+        bit = end;
+        if field & 0x800 == 0 {
+            return Ok(lengths);
+        }
+    }
+}
+
+/// `n` (≤ 16) bits of `buf` from bit `at` (most significant first).
+pub(crate) fn read_bits(buf: &[u8], at: usize, n: usize) -> u16 {
+    (0..n).fold(0u16, |v, i| {
+        let b = at + i;
+        (v << 1) | u16::from(buf[b / 8] >> (7 - b % 8) & 1)
+    })
+}
+
+/// The bytes the E/LI fields of `count` lengths take.
+pub(crate) fn lengths_size(count: usize) -> usize {
+    (count * 3).div_ceil(2)
+}
+
+/// SDUs waiting to be sent, the first possibly in part (both modes' transmit buffer).
 #[derive(Clone, Debug)]
-pub struct UmTx {
+pub(crate) struct SduQueue {
     buffer: VecDeque<Packet>,
     /// Bytes of the first SDU already sent in earlier PDUs.
     sent_of_first: usize,
+    /// Bytes still to send.
     buffered: usize,
     max_buffer: usize,
-    next_sn: u16,
 }
 
-impl UmTx {
-    /// A transmitter holding at most `max_buffer` bytes of SDUs (`MaxTxBufferSize`).
-    pub fn new(max_buffer: usize) -> UmTx {
-        UmTx { buffer: VecDeque::new(), sent_of_first: 0, buffered: 0, max_buffer, next_sn: 0 }
+/// The data of one PDU taken from an [`SduQueue`].
+pub(crate) struct Fields {
+    /// The data fields, concatenated.
+    pub data: Packet,
+    /// The length of every field but the last.
+    pub lengths: Vec<u16>,
+    /// The first byte is not the first of an SDU.
+    pub starts_inside: bool,
+    /// The last byte is not the last of an SDU.
+    pub ends_inside: bool,
+}
+
+impl SduQueue {
+    pub(crate) fn new(max_buffer: usize) -> SduQueue {
+        SduQueue { buffer: VecDeque::new(), sent_of_first: 0, buffered: 0, max_buffer }
     }
 
-    /// Queues an SDU; false (dropped) when the buffer would exceed its size (ns-3 `TxDrop`).
-    pub fn push_sdu(&mut self, sdu: Packet) -> bool {
+    /// Queues an SDU; false when the buffer would exceed its size.
+    pub(crate) fn push(&mut self, sdu: Packet) -> bool {
         if self.buffered + sdu.len() > self.max_buffer {
             return false;
         }
@@ -141,24 +174,27 @@ impl UmTx {
         true
     }
 
-    /// Bytes waiting, with ns-3's estimate of 2 header bytes per SDU (the buffer status).
-    pub fn queued_bytes(&self) -> u32 {
-        let data = self.buffered;
-        if data == 0 {
+    pub(crate) fn is_empty(&self) -> bool {
+        self.buffer.is_empty()
+    }
+
+    /// Bytes waiting, with ns-3's estimate of 2 header bytes per SDU.
+    pub(crate) fn queued_bytes(&self) -> u32 {
+        if self.buffered == 0 {
             0
         } else {
-            (data + FIXED_HEADER * self.buffer.len()) as u32
+            (self.buffered + FIXED_HEADER * self.buffer.len()) as u32
         }
     }
 
-    /// Builds the PDU for a transmission opportunity of `bytes` (`None` if nothing waits or
-    /// the opportunity cannot hold a header and a byte of data).
-    pub fn tx_opportunity(&mut self, bytes: usize) -> Option<Packet> {
-        if self.buffer.is_empty() || bytes <= FIXED_HEADER {
+    /// The data of a PDU of at most `room` bytes after its fixed header: SDUs in order,
+    /// concatenated (each length indicator taking its 12 bits of the room), the last segmented
+    /// when it does not fit. `None` when nothing waits or `room` is 0.
+    pub(crate) fn take(&mut self, mut room: usize) -> Option<Fields> {
+        if self.buffer.is_empty() || room == 0 {
             return None;
         }
         let starts_inside = self.sent_of_first > 0;
-        let mut room = bytes - FIXED_HEADER;
         let mut fields: Vec<Packet> = Vec::new();
         let mut ends_inside = false;
         while let Some(sdu) = self.buffer.front() {
@@ -184,12 +220,49 @@ impl UmTx {
             room -= li_cost;
         }
         let lengths = fields[..fields.len() - 1].iter().map(|f| f.len() as u16).collect();
-        let header = UmdHeader { starts_inside, ends_inside, sn: self.next_sn, lengths };
-        self.next_sn = (self.next_sn + 1) % SN_MODULUS;
-        let mut pdu = fields[0].clone();
+        let mut data = fields[0].clone();
         for f in &fields[1..] {
-            pdu.append(f);
+            data.append(f);
         }
+        Some(Fields { data, lengths, starts_inside, ends_inside })
+    }
+}
+
+/// The transmitting side.
+#[derive(Clone, Debug)]
+pub struct UmTx {
+    queue: SduQueue,
+    next_sn: u16,
+}
+
+impl UmTx {
+    /// A transmitter holding at most `max_buffer` bytes of SDUs (`MaxTxBufferSize`).
+    pub fn new(max_buffer: usize) -> UmTx {
+        UmTx { queue: SduQueue::new(max_buffer), next_sn: 0 }
+    }
+
+    /// Queues an SDU; false (dropped) when the buffer would exceed its size (ns-3 `TxDrop`).
+    pub fn push_sdu(&mut self, sdu: Packet) -> bool {
+        self.queue.push(sdu)
+    }
+
+    /// Bytes waiting, with ns-3's estimate of 2 header bytes per SDU (the buffer status).
+    pub fn queued_bytes(&self) -> u32 {
+        self.queue.queued_bytes()
+    }
+
+    /// Builds the PDU for a transmission opportunity of `bytes` (`None` if nothing waits or
+    /// the opportunity cannot hold a header and a byte of data).
+    pub fn tx_opportunity(&mut self, bytes: usize) -> Option<Packet> {
+        let f = self.queue.take(bytes.checked_sub(FIXED_HEADER)?)?;
+        let header = UmdHeader {
+            starts_inside: f.starts_inside,
+            ends_inside: f.ends_inside,
+            sn: self.next_sn,
+            lengths: f.lengths,
+        };
+        self.next_sn = (self.next_sn + 1) % SN_MODULUS;
+        let mut pdu = f.data;
         pdu.push_header(&header);
         Some(pdu)
     }
@@ -214,14 +287,21 @@ pub struct UmRx {
     uh: u16,
     timer: Option<Time>,
     buffer: BTreeMap<u16, Stored>,
-    /// The partial SDU being reassembled, and the number of the PDU it expects next.
-    partial: Option<(Packet, u16)>,
+    reassembly: Reassembly,
 }
 
 impl UmRx {
     /// A receiver with t-Reordering `t_reordering` (`ReorderingTimer`).
     pub fn new(t_reordering: Time) -> UmRx {
-        UmRx { t_reordering, ur: 0, ux: 0, uh: 0, timer: None, buffer: BTreeMap::new(), partial: None }
+        UmRx {
+            t_reordering,
+            ur: 0,
+            ux: 0,
+            uh: 0,
+            timer: None,
+            buffer: BTreeMap::new(),
+            reassembly: Reassembly::default(),
+        }
     }
 
     /// When t-Reordering expires, if running.
@@ -319,21 +399,42 @@ impl UmRx {
         }
     }
 
-    /// TS 36.322 §5.1.2.2.3: the data fields of PDU `sn` join the partial SDU (when it is the
-    /// next PDU and continues it) or start SDUs; complete SDUs go to `out`.
     fn reassemble(&mut self, sn: u16, s: Stored, out: &mut Vec<Packet>) {
-        let mut fields = Vec::with_capacity(s.header.lengths.len() + 1);
+        let h = &s.header;
+        self.reassembly.push(sn, h.starts_inside, h.ends_inside, &h.lengths, &s.data, out);
+    }
+}
+
+/// SDU reassembly from PDUs taken in sequence order (TS 36.322 §5.1.2.2.3, §5.1.3.2.3).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Reassembly {
+    /// The partial SDU, and the sequence number of the PDU that continues it.
+    partial: Option<(Packet, u16)>,
+}
+
+impl Reassembly {
+    /// The data fields of PDU `sn` (split at `lengths`) join the partial SDU (when it is the
+    /// next PDU and continues it) or start SDUs; complete SDUs go to `out`. A partial SDU not
+    /// continued by the next PDU is discarded (a segment was lost).
+    pub(crate) fn push(
+        &mut self,
+        sn: u16,
+        starts_inside: bool,
+        ends_inside: bool,
+        lengths: &[u16],
+        data: &Packet,
+        out: &mut Vec<Packet>,
+    ) {
+        let mut fields = Vec::with_capacity(lengths.len() + 1);
         let mut at = 0;
-        for &li in &s.header.lengths {
-            fields.push(s.data.fragment(at, usize::from(li)));
+        for &li in lengths {
+            fields.push(data.fragment(at, usize::from(li)));
             at += usize::from(li);
         }
-        fields.push(s.data.fragment(at, s.data.len().saturating_sub(at)));
+        fields.push(data.fragment(at, data.len().saturating_sub(at)));
         let last = fields.len() - 1;
         for (k, field) in fields.into_iter().enumerate() {
-            let continues = k == 0 && s.header.starts_inside;
-            let piece = if continues {
-                // Only the next PDU can continue the partial SDU; otherwise a segment is lost.
+            let piece = if k == 0 && starts_inside {
                 match self.partial.take() {
                     Some((mut p, expected)) if expected == sn => {
                         p.append(&field);
@@ -342,11 +443,11 @@ impl UmRx {
                     _ => None,
                 }
             } else {
-                self.partial = None; // a partial SDU never completed is discarded
+                self.partial = None;
                 Some(field)
             };
             let Some(piece) = piece else { continue };
-            if k == last && s.header.ends_inside {
+            if k == last && ends_inside {
                 self.partial = Some((piece, (sn + 1) % SN_MODULUS));
             } else {
                 out.push(piece);
