@@ -78,9 +78,10 @@ impl LteCell {
             at(sim, ids[k + 1], d)?;
         }
         sim.set_default("ns3::LteUePhy::TxPower", 23.0)?;
+        sim.set_default("ns3::LteEnbRrc::SrsPeriodicity", self.srs_periodicity)?;
         let mut lte = LteHelper::new(sim)?;
         lte.scheduler_type = self.scheduler.clone();
-        lte.srs_periodicity = self.srs_periodicity;
+
         let enb = lte.install_enb(sim, ids[0])?;
         let counts = Rc::new(RefCell::new(CellCounts { dl_bytes: vec![0; n], ul_bytes: vec![0; n] }));
         let (from, to) = (self.window_start, self.window_start + self.window);

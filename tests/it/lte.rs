@@ -188,8 +188,8 @@ mod um_bearers {
                 .set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
             sim.aggregate(n, m).unwrap();
         }
+        sim.set_default("ns3::LteEnbRrc::EpsBearerToRlcMapping", mode.name()).unwrap();
         let mut lte = LteHelper::new(sim).unwrap();
-        lte.rlc_mode = mode;
         let enb = lte.install_enb(sim, nodes.ids()[0]).unwrap();
         let mut bearers = Vec::new();
         for &n in &nodes.ids()[1..] {
@@ -224,8 +224,8 @@ mod um_bearers {
         for b in &bearers {
             let down = &received.0[&b.ue_rlc];
             let up = &received.0[&b.enb_rlc];
-            assert_eq!(numbers(down), (0..1000).collect::<Vec<_>>(), "downlink of RNTI {}", b.rnti);
-            assert_eq!(numbers(up), (0..500).collect::<Vec<_>>(), "uplink of RNTI {}", b.rnti);
+            assert_eq!(numbers(down), (0..1000).collect::<Vec<_>>(), "downlink of IMSI {}", b.imsi);
+            assert_eq!(numbers(up), (0..500).collect::<Vec<_>>(), "uplink of IMSI {}", b.imsi);
             assert!(down.iter().zip(0..).all(|(p, k)| p.to_bytes() == sdu(k, 500).to_bytes()));
         }
     }
@@ -255,8 +255,8 @@ mod um_bearers {
             let got = numbers(&received.0[&b.ue_rlc]);
             assert!(
                 got.len() > 200 && got.windows(2).all(|w| w[0] < w[1]),
-                "RNTI {}: {} SDUs",
-                b.rnti,
+                "IMSI {}: {} SDUs",
+                b.imsi,
                 got.len()
             );
         }
@@ -290,5 +290,73 @@ mod um_bearers {
             assert_eq!(down, (0..500).collect::<Vec<_>>());
             assert_eq!(up, (0..250).collect::<Vec<_>>());
         }
+    }
+}
+
+/// Attachment against ns-3.37 (`docs/ns3-comparison/lte_attach.cc`, `--ues=1`): the UE
+/// waits for the MIB, camps at the first control region (0.214 ms), waits for SIB2 (16 ms),
+/// and its random access and connection complete at 20.214 ms, the RRC states in ns-3's order.
+#[test]
+fn attach_follows_ns3_timeline() {
+    use iodsim_core::Time;
+    use iodsim_models::lte::rrc::UeRrcState;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    let cell = LteCell::uniform(1, 500.0, PF);
+    let mut sim = Simulation::with_seed(1, 1);
+    let seen: Rc<RefCell<Vec<(Time, UeRrcState)>>> = Rc::default();
+    let s = Rc::clone(&seen);
+    let _counts = cell.build(&mut sim).expect("the cell builds");
+    sim.config()
+        .connect_without_context(
+            "/NodeList/*/DeviceList/*/$ns3::LteUeNetDevice/LteUeRrc/StateTransition",
+            move |t, &(_, _, _, _, to): &(u64, u16, u16, UeRrcState, UeRrcState)| {
+                s.borrow_mut().push((t, to))
+            },
+        )
+        .expect("the UE RRC's trace");
+    sim.stop_at(Time::from_millis(100)).unwrap();
+    sim.run().unwrap();
+    let ns = |n: i64| Time::from_nanos(n);
+    let expected = vec![
+        (ns(214_285), UeRrcState::IdleCampedNormally),
+        (ns(214_285), UeRrcState::IdleWaitSib2),
+        (ns(16_000_000), UeRrcState::IdleRandomAccess),
+        (ns(20_214_285), UeRrcState::IdleConnecting),
+        (ns(20_214_285), UeRrcState::ConnectedNormally),
+    ];
+    assert_eq!(*seen.borrow(), expected);
+}
+
+/// Random access with 30 UEs at once (the issue's case): with each UE's own preamble stream,
+/// collisions are resolved by retries and every UE connects, with its own RNTI, within a
+/// second (ns-3.37, ten runs: the last at 25–61 ms; one run in three of ns-3 aborts in its PF
+/// scheduler's HARQ bookkeeping).
+#[test]
+fn thirty_ues_all_connect() {
+    use iodsim_core::Time;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    for run in 1..=5 {
+        let cell = LteCell::uniform(30, 500.0, PF);
+        let mut sim = Simulation::with_seed(1, run);
+        let _counts = cell.build(&mut sim).expect("the cell builds");
+        let connected: Rc<RefCell<Vec<(Time, u16)>>> = Rc::default();
+        let c = Rc::clone(&connected);
+        sim.config()
+            .connect_without_context(
+                "/NodeList/*/DeviceList/*/$ns3::LteUeNetDevice/LteUeRrc/ConnectionEstablished",
+                move |t, &(_, _, rnti): &(u64, u16, u16)| c.borrow_mut().push((t, rnti)),
+            )
+            .unwrap();
+        sim.stop_at(Time::from_secs(1)).unwrap();
+        sim.run().unwrap();
+        let connected = connected.borrow();
+        let mut rntis: Vec<u16> = connected.iter().map(|c| c.1).collect();
+        rntis.sort_unstable();
+        rntis.dedup();
+        assert_eq!((connected.len(), rntis.len()), (30, 30), "run {run}");
+        let last = connected.iter().map(|c| c.0).max().unwrap();
+        assert!(last < Time::from_millis(200), "run {run}: the last UE connected at {last}");
     }
 }

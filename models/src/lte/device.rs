@@ -68,6 +68,7 @@ pub struct LteEnbNetDevice {
     pub(crate) ul_bandwidth: u16,
     pub(crate) dl_earfcn: u32,
     pub(crate) ul_earfcn: u32,
+    pub(crate) rrc: Option<ObjectId>,
 }
 
 impl Default for LteEnbNetDevice {
@@ -80,6 +81,7 @@ impl Default for LteEnbNetDevice {
             ul_bandwidth: 25,
             dl_earfcn: 100,
             ul_earfcn: 18100,
+            rrc: None,
         }
     }
 }
@@ -136,6 +138,7 @@ impl ObjectType for LteEnbNetDevice {
             .attr_read_only("CellId", "The cell's identity.", AttrKind::uint16(Unit::Dimensionless), |d| {
                 d.cell_id
             })
+            .pointer("LteEnbRrc", "The RRC.", "ns3::LteEnbRrc", |d| d.rrc, |d, v| d.rrc = v)
             .object_vec("ComponentCarrierMap", "The component carriers.", "ns3::ComponentCarrierEnb", |d| {
                 &d.carriers
             })
@@ -178,6 +181,7 @@ pub struct LteUeNetDevice {
     pub(crate) imsi: u64,
     pub(crate) dl_earfcn: u32,
     pub(crate) enb: Option<ObjectId>,
+    pub(crate) rrc: Option<ObjectId>,
 }
 
 impl Default for LteUeNetDevice {
@@ -188,6 +192,7 @@ impl Default for LteUeNetDevice {
             imsi: 0,
             dl_earfcn: 100,
             enb: None,
+            rrc: None,
         }
     }
 }
@@ -216,6 +221,7 @@ impl ObjectType for LteUeNetDevice {
                 |d| d.dl_earfcn,
                 |d, v| d.dl_earfcn = v,
             )
+            .pointer("LteUeRrc", "The RRC.", "ns3::LteUeRrc", |d| d.rrc, |d, v| d.rrc = v)
             .pointer(
                 "TargetEnb",
                 "The eNB the UE is attached to.",

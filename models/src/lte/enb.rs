@@ -183,7 +183,11 @@ fn subframe(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let sfn = p.sfn;
     p.sfn = sfn.plus(1);
     let expected = p.ul_dci_queue.pop();
-    let messages = p.ctrl_queue.pop();
+    let mut messages = p.ctrl_queue.pop();
+    if sfn.subframe == 1 {
+        // The MIB leads every frame's first control region (ns-3 queues it at frame start).
+        messages.insert(0, ControlMessage::Mib);
+    }
     let pdus = p.pdu_queue.pop();
     let rbg = rbg_size(p.dl_bandwidth);
     let mut data_rbs = Vec::new();
@@ -305,6 +309,7 @@ pub struct LteEnbMac {
     /// RLC entities by (RNTI, logical channel).
     pub(crate) rlcs: BTreeMap<(u16, u8), ObjectId>,
     harq: BTreeMap<u16, [Vec<MacPdu>; HARQ_PROCESSES]>,
+    pub(crate) rrc: Option<ObjectId>,
     /// Control messages received since the last subframe.
     inbox: Vec<ControlMessage>,
     ul_harq: Vec<HarqInfo>,
@@ -373,6 +378,10 @@ fn mac_subframe(sim: &mut Simulation, mac: ObjectId, sfn: SfnSf) {
     let ul_cqi = std::mem::take(&mut m.ul_cqi);
     let ul_harq = std::mem::take(&mut m.ul_harq);
     let Some(phy) = m.phy else { return };
+    let rar = random_access_responses(sim, mac, &inbox, sfn);
+    if let (Some(rar), Ok(p)) = (rar, sim.get_mut::<LteEnbPhy>(phy)) {
+        p.ctrl_queue.push(rar);
+    }
     let mut dl_harq = Vec::new();
     let scheduled = with_scheduler(sim, mac, |s| {
         let core = s.core_mut();
@@ -434,4 +443,37 @@ fn mac_subframe(sim: &mut Simulation, mac: ObjectId, sfn: SfnSf) {
     if let Ok(p) = sim.get_mut::<LteEnbPhy>(phy) {
         ul.into_iter().for_each(|d| p.ctrl_queue.push(ControlMessage::UlDci(d)));
     }
+}
+
+/// The preambles received since the last subframe: each received alone gets a UE context and
+/// temporary C-RNTI from the RRC and an entry in one random access response; preambles that
+/// collided go unanswered (ns-3). The response's RA-RNTI is the subframe the preambles were
+/// chosen in, less one: three subframes before this one (TS 36.321 §5.1.4, ns-3's reckoning).
+fn random_access_responses(
+    sim: &mut Simulation,
+    mac: ObjectId,
+    inbox: &[ControlMessage],
+    sfn: SfnSf,
+) -> Option<ControlMessage> {
+    let mut count: BTreeMap<u8, u32> = BTreeMap::new();
+    for m in inbox {
+        if let ControlMessage::RachPreamble { rap_id } = m {
+            *count.entry(*rap_id).or_default() += 1;
+        }
+    }
+    if count.is_empty() {
+        return None;
+    }
+    let rrc = sim.get::<LteEnbMac>(mac).ok()?.rrc?;
+    let mut entries = Vec::new();
+    for (rap, n) in count {
+        if n == 1 {
+            if let Some(rnti) = super::rrc::allocate_ue(sim, rrc) {
+                entries.push((rap, rnti));
+            }
+        }
+    }
+    let sf = sfn.subframe as u8;
+    let ra_rnti = if sf < 3 { sf + 7 } else { sf - 3 };
+    (!entries.is_empty()).then_some(ControlMessage::Rar { ra_rnti, entries })
 }

@@ -3,9 +3,9 @@
 //! model whose `Frequency` is the eNB's carrier), eNB devices (PHY, MAC, scheduler, one cell
 //! each, cell ids from 1), UE devices (IMSIs from 1), attachment and radio bearers.
 //!
-//! Attachment is ideal (ns-3's `UseIdealRrc` with the UE placed in its cell at once): the eNB
-//! gives the UE the next RNTI and SRS configuration, both start their subframes. Bearers use
-//! RLC saturation mode, the RLC ns-3 picks without an EPC.
+//! Attachment follows the RRC procedure with ns-3's ideal protocol ([`super::rrc`]): MIB, SIB2,
+//! random access, connection, about 20 ms after start. Bearers use the eNB RRC's
+//! `EpsBearerToRlcMapping` (saturation mode by default, the RLC ns-3 picks without an EPC).
 //!
 //! ```
 //! use iodsim_core::{attribute::Vector, Simulation, Time};
@@ -25,18 +25,19 @@
 //! let ue = lte.install_ue(&mut sim, nodes.ids()[1]).unwrap();
 //! lte.attach(&mut sim, ue, enb).unwrap();
 //! let bearer = lte.activate_data_radio_bearer(&mut sim, ue).unwrap();
-//! assert_eq!((bearer.rnti, bearer.lcid), (1, 3));
+//! assert_eq!((bearer.imsi, bearer.lcid), (1, 3));
 //! sim.stop_at(Time::from_millis(50)).unwrap();
 //! sim.run().unwrap();
 //! ```
 
 use super::device::{ComponentCarrierEnb, ComponentCarrierUe, LteEnbNetDevice, LteUeNetDevice, BANDWIDTHS};
 use super::enb::{LteEnbMac, LteEnbPhy};
-use super::rlc::{self, RlcSide};
+use super::rrc::{LteEnbRrc, LteUeRrc};
 use super::scheduler::FfMacScheduler;
 use super::spectrum::{carrier_frequency, rb_spectrum_model, LteSpectrumError};
 use super::spectrum_phy::{LteSpectrumPhy, PhySide};
 use super::ue::{LteUeMac, LteUePhy};
+
 use crate::link::{add_device_with_address, NetDevice};
 use crate::mobility::MobilityModel;
 use crate::network::Mac48Address;
@@ -66,6 +67,8 @@ pub enum LteInstallError {
     /// A device is missing a part (not installed by this helper) or, for a bearer, not
     /// attached to an eNB.
     NotWired(ObjectId),
+    /// An `SrsPeriodicity` that TS 36.213 does not define.
+    SrsPeriodicity(u32),
     /// More UEs than SRS configurations (ns-3 aborts): the periodicity must grow.
     SrsExhausted {
         /// The cell.
@@ -89,6 +92,10 @@ impl fmt::Display for LteInstallError {
                 write!(f, "{b} resource blocks is not an E-UTRA bandwidth (expected one of {BANDWIDTHS:?})")
             }
             LteInstallError::NotWired(d) => write!(f, "device {d} is not an installed and attached LTE device"),
+            LteInstallError::SrsPeriodicity(p) => write!(
+                f,
+                "SrsPeriodicity {p} is not one of TS 36.213's ({SRS_PERIODICITIES:?})"
+            ),
             LteInstallError::NoMobility(n) => write!(f, "node {n} has no mobility model"),
             LteInstallError::SrsExhausted { cell, periodicity } => write!(
                 f,
@@ -124,8 +131,8 @@ impl From<SpectrumChannelError> for LteInstallError {
 /// A data radio bearer and its RLC entities.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RadioBearer {
-    /// The UE's RNTI.
-    pub rnti: u16,
+    /// The UE's IMSI.
+    pub imsi: u64,
     /// The logical channel.
     pub lcid: u8,
     /// The UE's entity (uplink sender, downlink receiver).
@@ -134,29 +141,7 @@ pub struct RadioBearer {
     pub enb_rlc: ObjectId,
 }
 
-/// Which RLC a data radio bearer gets (ns-3 `LteEnbRrc::LteEpsBearerToRlcMapping_t`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum RlcMode {
-    /// Saturation mode (ns-3's default without an EPC).
-    #[default]
-    SmAlways,
-    /// Unacknowledged mode.
-    UmAlways,
-    /// Acknowledged mode.
-    AmAlways,
-}
-iodsim_core::attr_enum!(RlcMode { SmAlways => "RLC_SM_ALWAYS", UmAlways => "RLC_UM_ALWAYS", AmAlways => "RLC_AM_ALWAYS" });
-
-impl RlcMode {
-    /// The entity's registered type.
-    pub fn type_name(self) -> &'static str {
-        match self {
-            RlcMode::SmAlways => "ns3::LteRlcSm",
-            RlcMode::UmAlways => "ns3::LteRlcUm",
-            RlcMode::AmAlways => "ns3::LteRlcAm",
-        }
-    }
-}
+pub use super::rrc::RlcMode;
 
 /// The SRS periodicities of TS 36.213 Table 8.2-1 (ns-3's `SrsPeriodicity` values).
 pub const SRS_PERIODICITIES: [u32; 8] = [2, 5, 10, 20, 40, 80, 160, 320];
@@ -170,10 +155,6 @@ pub struct LteHelper {
     pub ul_channel: ObjectId,
     /// The scheduler type of new eNBs (`Scheduler`; ns-3's default, proportional fair).
     pub scheduler_type: String,
-    /// SRS periodicity of new cells (`ns3::LteEnbRrc::SrsPeriodicity`).
-    pub srs_periodicity: u32,
-    /// The RLC mode of new data radio bearers (`ns3::LteEnbRrc::EpsBearerToRlcMapping`).
-    pub rlc_mode: RlcMode,
     cells: u16,
     imsis: u64,
     carrier_set: bool,
@@ -197,8 +178,6 @@ impl LteHelper {
             dl_channel: channel(sim)?,
             ul_channel: channel(sim)?,
             scheduler_type: "ns3::PfFfMacScheduler".into(),
-            srs_periodicity: 40,
-            rlc_mode: RlcMode::SmAlways,
             cells: 0,
             imsis: 0,
             carrier_set: false,
@@ -232,7 +211,8 @@ impl LteHelper {
     }
 
     /// Installs an eNB device on `node` (its carrier settings from the
-    /// `ns3::LteEnbNetDevice` defaults).
+    /// `ns3::LteEnbNetDevice` defaults): PHY, MAC, scheduler, RRC; the cell starts its
+    /// subframes and system information.
     pub fn install_enb(&mut self, sim: &mut Simulation, node: ObjectId) -> Result<ObjectId, LteInstallError> {
         let mobility =
             sim.find_aggregate::<dyn MobilityModel>(node).ok_or(LteInstallError::NoMobility(node))?;
@@ -257,6 +237,11 @@ impl LteHelper {
         (core.dl_bandwidth, core.ul_bandwidth) = (dl_bw, ul_bw);
         let phy = sim.create::<LteEnbPhy>()?.id();
         let mac = sim.create::<LteEnbMac>()?.id();
+        let rrc = sim.create::<LteEnbRrc>()?.id();
+        let periodicity = sim.get::<LteEnbRrc>(rrc)?.srs_periodicity();
+        if !SRS_PERIODICITIES.contains(&periodicity) {
+            return Err(LteInstallError::SrsPeriodicity(periodicity));
+        }
         let dl_sphy = sim.create::<LteSpectrumPhy>()?.id();
         let ul_sphy = sim.create::<LteSpectrumPhy>()?.id();
         let nf = sim.get::<LteEnbPhy>(phy)?.noise_figure_db();
@@ -269,12 +254,14 @@ impl LteHelper {
             (Some(dl_sphy), Some(ul_sphy), Some(mac), Some(self.dl_channel));
         (p.dl_model, p.cell, p.dl_bandwidth) = (Some(dl_model.clone()), cell, dl_bw);
         let m = sim.get_mut::<LteEnbMac>(mac)?;
-        (m.phy, m.scheduler) = (Some(phy), Some(scheduler));
+        (m.phy, m.scheduler, m.rrc) = (Some(phy), Some(scheduler), Some(rrc));
+        let r = sim.get_mut::<LteEnbRrc>(rrc)?;
+        (r.cell, r.phy, r.mac, r.scheduler) = (cell, Some(phy), Some(mac), Some(scheduler));
         let carrier = sim.create::<ComponentCarrierEnb>()?.id();
         let c = sim.get_mut::<ComponentCarrierEnb>(carrier)?;
         (c.phy, c.mac, c.scheduler) = (Some(phy), Some(mac), Some(scheduler));
         let d = sim.get_mut::<LteEnbNetDevice>(device)?;
-        (d.carriers, d.cell_id) = (vec![carrier], cell);
+        (d.carriers, d.cell_id, d.rrc) = (vec![carrier], cell, Some(rrc));
         // ns-3 gives LTE devices 64-bit addresses from their own counter: the 48-bit one that
         // Wi-Fi and CSMA devices draw from is left alone.
         add_device_with_address(sim, node, device, Mac48Address::from_u64(0))?;
@@ -290,34 +277,40 @@ impl LteHelper {
         attach(sim, self.dl_channel, endpoint(dl_sphy, dl_model, None))?;
         attach(sim, self.ul_channel, endpoint(ul_sphy, ul_model, Some(super::spectrum_phy::arrival)))?;
         super::enb::start(sim, phy);
+        super::rrc::start_enb(sim, rrc);
         Ok(device)
     }
 
-    /// Installs a UE device on `node`.
+    /// Installs a UE device on `node` (PHY, MAC, RRC; IMSIs from 1).
     pub fn install_ue(&mut self, sim: &mut Simulation, node: ObjectId) -> Result<ObjectId, LteInstallError> {
-        let mobility =
-            sim.find_aggregate::<dyn MobilityModel>(node).ok_or(LteInstallError::NoMobility(node))?;
+        sim.find_aggregate::<dyn MobilityModel>(node).ok_or(LteInstallError::NoMobility(node))?;
         let device = sim.create::<LteUeNetDevice>()?.id();
         self.imsis += 1;
+        let imsi = self.imsis;
         let phy = sim.create::<LteUePhy>()?.id();
         let mac = sim.create::<LteUeMac>()?.id();
+        let rrc = sim.create::<LteUeRrc>()?.id();
         let dl_sphy = sim.create::<LteSpectrumPhy>()?.id();
         let ul_sphy = sim.create::<LteSpectrumPhy>()?.id();
         let p = sim.get_mut::<LteUePhy>(phy)?;
-        (p.dl_sphy, p.ul_sphy, p.mac, p.ul_channel) =
-            (Some(dl_sphy), Some(ul_sphy), Some(mac), Some(self.ul_channel));
-        sim.get_mut::<LteUeMac>(mac)?.phy = Some(phy);
+        (p.dl_sphy, p.ul_sphy, p.mac, p.ul_channel, p.rrc) =
+            (Some(dl_sphy), Some(ul_sphy), Some(mac), Some(self.ul_channel), Some(rrc));
+        let m = sim.get_mut::<LteUeMac>(mac)?;
+        (m.phy, m.rrc) = (Some(phy), Some(rrc));
+        let r = sim.get_mut::<LteUeRrc>(rrc)?;
+        (r.imsi, r.phy, r.mac) = (imsi, Some(phy), Some(mac));
         let carrier = sim.create::<ComponentCarrierUe>()?.id();
         let c = sim.get_mut::<ComponentCarrierUe>(carrier)?;
         (c.phy, c.mac) = (Some(phy), Some(mac));
         let d = sim.get_mut::<LteUeNetDevice>(device)?;
-        (d.carriers, d.imsi) = (vec![carrier], self.imsis);
+        (d.carriers, d.imsi, d.rrc) = (vec![carrier], imsi, Some(rrc));
         add_device_with_address(sim, node, device, Mac48Address::from_u64(0))?;
-        let _ = (mobility, node);
         Ok(device)
     }
 
-    /// Attaches UE device `ue` to eNB device `enb` (ideal RRC: connected at once).
+    /// Attaches UE device `ue` to eNB device `enb` (ns-3 `Attach(ue, enb)`): the UE takes the
+    /// cell's carrier and connects by the RRC procedure (MIB, SIB2, random access, RRC
+    /// connection), about 20 ms from start.
     pub fn attach(
         &mut self,
         sim: &mut Simulation,
@@ -325,43 +318,31 @@ impl LteHelper {
         enb: ObjectId,
     ) -> Result<(), LteInstallError> {
         let e = sim.get::<LteEnbNetDevice>(enb)?;
-        let (cell, dl_bw, ul_bw, dl_earfcn, ul_earfcn) =
-            (e.cell_id, e.dl_bandwidth, e.ul_bandwidth, e.dl_earfcn, e.ul_earfcn);
-        let ec = sim.get::<ComponentCarrierEnb>(e.carrier().ok_or(LteInstallError::NotWired(enb))?)?;
-        let (enb_phy, enb_mac, scheduler) = (ec.phy, ec.mac, ec.scheduler);
-        let (Some(enb_mac), Some(scheduler)) = (enb_mac, scheduler) else {
-            return Err(LteInstallError::NotWired(enb));
-        };
+        let (cell, dl_bw, ul_bw, dl_earfcn, ul_earfcn, enb_rrc) =
+            (e.cell_id, e.dl_bandwidth, e.ul_bandwidth, e.dl_earfcn, e.ul_earfcn, e.rrc);
+        let enb_rrc = enb_rrc.ok_or(LteInstallError::NotWired(enb))?;
+        let r = sim.get::<LteEnbRrc>(enb_rrc)?;
+        let periodicity = r.srs_periodicity();
+        if r.attached_ues() >= periodicity as usize {
+            return Err(LteInstallError::SrsExhausted { cell, periodicity });
+        }
         let u = sim.get::<LteUeNetDevice>(ue)?;
         let node = u.core().node.ok_or(LteInstallError::NotWired(ue))?;
+        let ue_rrc = u.rrc.ok_or(LteInstallError::NotWired(ue))?;
         let uc = sim.get::<ComponentCarrierUe>(u.carrier().ok_or(LteInstallError::NotWired(ue))?)?;
-        let (Some(phy), Some(mac)) = (uc.phy, uc.mac) else { return Err(LteInstallError::NotWired(ue)) };
+        let phy = uc.phy.ok_or(LteInstallError::NotWired(ue))?;
         let mobility =
             sim.find_aggregate::<dyn MobilityModel>(node).ok_or(LteInstallError::NoMobility(node))?;
-        let rnti = {
-            let core = sim.get_as_mut::<dyn FfMacScheduler>(scheduler)?.core_mut();
-            let rnti = core.ues.keys().last().map_or(1, |r| r + 1);
-            core.add_ue(rnti);
-            rnti
-        };
-        let srs_offset = u32::from(rnti - 1);
-        if srs_offset >= self.srs_periodicity {
-            return Err(LteInstallError::SrsExhausted { cell, periodicity: self.srs_periodicity });
-        }
-        sim.get_mut::<LteEnbMac>(enb_mac)?.add_ue(rnti);
         let (dl_model, ul_model) =
             (rb_spectrum_model(dl_earfcn, dl_bw)?, rb_spectrum_model(ul_earfcn, ul_bw)?);
         let p = sim.get_mut::<LteUePhy>(phy)?;
         let (dl_sphy, ul_sphy, nf) = (p.dl_sphy, p.ul_sphy, p.noise_figure_db());
-        (p.rnti, p.cell, p.dl_bandwidth, p.srs) = (rnti, cell, dl_bw, (self.srs_periodicity, srs_offset));
+        p.dl_bandwidth = dl_bw;
         (p.dl_model, p.ul_model) = (Some(dl_model.clone()), Some(ul_model.clone()));
-        sim.get_mut::<LteUeMac>(mac)?.rnti = rnti;
         let (Some(dl_sphy), Some(ul_sphy)) = (dl_sphy, ul_sphy) else {
             return Err(LteInstallError::NotWired(ue));
         };
-        let s = sim.get_mut::<LteSpectrumPhy>(dl_sphy)?;
-        s.configure(PhySide::UeDownlink, phy, &dl_model, nf);
-        s.set_cell(cell);
+        sim.get_mut::<LteSpectrumPhy>(dl_sphy)?.configure(PhySide::UeDownlink, phy, &dl_model, nf);
         sim.get_mut::<LteSpectrumPhy>(ul_sphy)?.configure(PhySide::UeUplink, phy, &ul_model, nf);
         let endpoint = |phy, model, deliver| SpectrumEndpoint {
             phy,
@@ -375,33 +356,29 @@ impl LteHelper {
         attach(sim, self.dl_channel, endpoint(dl_sphy, dl_model, Some(super::spectrum_phy::arrival)))?;
         attach(sim, self.ul_channel, endpoint(ul_sphy, ul_model, None))?;
         sim.get_mut::<LteUeNetDevice>(ue)?.enb = Some(enb);
-        let _ = enb_phy;
-        super::ue::start(sim, phy);
+        super::rrc::attach(sim, ue_rrc, enb_rrc);
         Ok(())
     }
 
-    /// Sets up a data radio bearer (logical channel 3, then 4, ...; the RLC of `rlc_mode` at
-    /// both ends) for attached UE device `ue`.
+    /// Asks for a data radio bearer (logical channel 3, then 4, ...; the RLC of the eNB's
+    /// `EpsBearerToRlcMapping` at both ends) for UE device `ue`, attached: set up when the UE
+    /// connects (at once if it is connected), as ns-3's `ActivateDataRadioBearer`.
     pub fn activate_data_radio_bearer(
         &mut self,
         sim: &mut Simulation,
         ue: ObjectId,
     ) -> Result<RadioBearer, LteInstallError> {
         let u = sim.get::<LteUeNetDevice>(ue)?;
-        let enb = u.enb.ok_or(LteInstallError::NotWired(ue))?;
-        let uc = sim.get::<ComponentCarrierUe>(u.carrier().ok_or(LteInstallError::NotWired(ue))?)?;
-        let (Some(phy), Some(mac)) = (uc.phy, uc.mac) else { return Err(LteInstallError::NotWired(ue)) };
-        let rnti = sim.get::<LteUePhy>(phy)?.rnti();
-        let e = sim.get::<LteEnbNetDevice>(enb)?;
-        let ec = sim.get::<ComponentCarrierEnb>(e.carrier().ok_or(LteInstallError::NotWired(enb))?)?;
-        let enb_mac = ec.mac.ok_or(LteInstallError::NotWired(enb))?;
-        let lcid = sim.get::<LteUeMac>(mac)?.rlcs.keys().last().map_or(3, |l| l + 1);
-        let kind = self.rlc_mode.type_name();
+        let (enb, ue_rrc, imsi) = (
+            u.enb.ok_or(LteInstallError::NotWired(ue))?,
+            u.rrc.ok_or(LteInstallError::NotWired(ue))?,
+            u.imsi,
+        );
+        let enb_rrc = sim.get::<LteEnbNetDevice>(enb)?.rrc.ok_or(LteInstallError::NotWired(enb))?;
+        let kind = sim.get::<LteEnbRrc>(enb_rrc)?.rlc_mode().type_name();
+        let lcid = 3 + sim.get::<LteUeRrc>(ue_rrc)?.bearers_asked() as u8;
         let (ue_rlc, enb_rlc) = (sim.create_by_name(kind, &[])?, sim.create_by_name(kind, &[])?);
-        sim.get_mut::<LteUeMac>(mac)?.add_lc(lcid, ue_rlc);
-        sim.get_mut::<LteEnbMac>(enb_mac)?.rlcs.insert((rnti, lcid), enb_rlc);
-        rlc::bind(sim, ue_rlc, rnti, lcid, RlcSide::Ue(mac))?;
-        rlc::bind(sim, enb_rlc, rnti, lcid, RlcSide::Enb(enb_mac))?;
-        Ok(RadioBearer { rnti, lcid, ue_rlc, enb_rlc })
+        super::rrc::request_bearer(sim, ue_rrc, ue_rlc, enb_rlc);
+        Ok(RadioBearer { imsi, lcid, ue_rlc, enb_rlc })
     }
 }

@@ -37,6 +37,12 @@ pub struct SfnSf {
     pub subframe: u32,
 }
 
+impl Default for SfnSf {
+    fn default() -> Self {
+        SfnSf::FIRST
+    }
+}
+
 impl SfnSf {
     /// The first subframe.
     pub const FIRST: SfnSf = SfnSf { frame: 1, subframe: 1 };
@@ -144,6 +150,20 @@ pub enum ControlMessage {
         /// Bytes waiting, per logical channel id.
         bytes: Vec<(u8, u32)>,
     },
+    /// The master information block (every frame, in subframe 1).
+    Mib,
+    /// A random access preamble (on the PRACH; carried with the UE's uplink messages).
+    RachPreamble {
+        /// The preamble (0 to `NumberOfRaPreambles` − 1).
+        rap_id: u8,
+    },
+    /// A random access response: the preambles it answers and the temporary C-RNTIs given.
+    Rar {
+        /// The RA-RNTI: the subframe the preambles were chosen in, less one.
+        ra_rnti: u8,
+        /// (preamble, RNTI) per answered preamble.
+        entries: Vec<(u8, u16)>,
+    },
     /// Downlink HARQ feedback.
     DlHarq {
         /// The UE.
@@ -234,6 +254,14 @@ impl<T> SlotQueue<T> {
     pub fn push(&mut self, item: T) {
         if let Some(last) = self.slots.back_mut() {
             last.push(item);
+        }
+    }
+
+    /// Puts `item` in the first slot: it comes out at the next [`SlotQueue::pop`] (ns-3's RACH
+    /// preamble, sent as soon as possible).
+    pub fn push_first(&mut self, item: T) {
+        if let Some(first) = self.slots.front_mut() {
+            first.push(item);
         }
     }
 

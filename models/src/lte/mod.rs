@@ -17,6 +17,7 @@ pub mod messages;
 pub mod mi_error_model;
 mod mi_tables;
 pub mod rlc;
+pub mod rrc;
 pub mod scheduler;
 pub mod spectrum;
 pub mod spectrum_phy;

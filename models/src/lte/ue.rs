@@ -20,7 +20,9 @@ use super::scheduler::rbg_size;
 use super::spectrum::tx_psd;
 use super::spectrum_phy::{ExpectedTb, Handlers, LteSpectrumPhy, TbOutcome};
 use crate::spectrum::SpectrumModel;
+use iodsim_core::random::RandomVariable;
 use iodsim_core::registry::TypeBuilder;
+use iodsim_core::sim::EventId;
 use iodsim_core::{
     register_type, AttrKind, Object, ObjectId, ObjectType, Simulation, Time, TracedCallback, Unit,
 };
@@ -45,6 +47,11 @@ pub struct LteUePhy {
     pub(crate) dl_bandwidth: u16,
     /// SRS periodicity and offset (subframes); 0: no SRS.
     pub(crate) srs: (u32, u32),
+    /// SRS are sent from here on (ns-3: a subframe after the configuration).
+    srs_start: Time,
+    pub(crate) rrc: Option<ObjectId>,
+    /// Uplink configured (from SIB2): the PHY sends.
+    ul_configured: bool,
     sfn: SfnSf,
     running: bool,
     ctrl_queue: SlotQueue<ControlMessage>,
@@ -76,6 +83,9 @@ impl Default for LteUePhy {
             cell: 0,
             dl_bandwidth: 25,
             srs: (0, 0),
+            srs_start: Time::ZERO,
+            rrc: None,
+            ul_configured: false,
             sfn: SfnSf::FIRST,
             running: false,
             ctrl_queue: SlotQueue::new(UL_PUSCH_TTIS_DELAY),
@@ -170,14 +180,45 @@ pub struct LteUeMac {
     pub(crate) rlcs: BTreeMap<u8, ObjectId>,
     harq: [Vec<MacPdu>; HARQ_PROCESSES],
     fresh_bsr: bool,
+    pub(crate) rrc: Option<ObjectId>,
+    /// The current subframe.
+    subframe: SfnSf,
+    preamble_draw: Option<RandomVariable>,
+    ra: RandomAccess,
 }
+
+/// The state of a contention-based random access (TS 36.321 §5.1).
+#[derive(Debug, Default)]
+struct RandomAccess {
+    preamble: Option<u8>,
+    ra_rnti: u8,
+    waiting: bool,
+    transmissions: u32,
+    timeout: Option<EventId>,
+}
+
+/// Preambles for contention-based access (ns-3 `NumberOfRaPreambles`).
+const NUMBER_OF_RA_PREAMBLES: u32 = 52;
+/// Preamble transmissions before the access fails (ns-3 `PreambleTransMax`).
+const PREAMBLE_TRANS_MAX: u32 = 50;
+/// The response window after its 3-subframe offset (ns-3 `RaResponseWindowSize`).
+const RA_RESPONSE_WINDOW: i64 = 3;
 
 impl Object for LteUeMac {}
 
 impl ObjectType for LteUeMac {
     const NAME: &'static str = "ns3::LteUeMac";
     fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
-        t.help("The UE's LTE MAC: buffer status reports, grants, HARQ buffers.").group("Lte")
+        t.help("The UE's LTE MAC: random access, buffer status reports, grants, HARQ buffers.")
+            .group("Lte")
+            .attr_text(
+                "RaPreambleDraw",
+                "Uniform draws choosing random access preambles (0 to 51).",
+                AttrKind::Random,
+                "ns3::UniformRandomVariable[Min=0.0|Max=51.0]",
+                |m| m.preamble_draw.clone().expect("set at construction"),
+                |m, v| m.preamble_draw = Some(v),
+            )
     }
 }
 register_type!(LteUeMac);
@@ -200,6 +241,7 @@ pub(crate) fn start(sim: &mut Simulation, phy: ObjectId) {
 }
 
 fn subframe(sim: &mut Simulation, phy: ObjectId, _: u64) {
+    let now = sim.now();
     let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
     let sfn = p.sfn;
     p.sfn = sfn.plus(1);
@@ -207,16 +249,22 @@ fn subframe(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let messages = p.ctrl_queue.pop();
     let pdus = p.pdu_queue.pop();
     let (srs_period, srs_offset) = p.srs;
-    if srs_period > 0 && sfn.index() % u64::from(srs_period) == u64::from(srs_offset) {
+    let srs_due =
+        srs_period > 0 && now >= p.srs_start && sfn.index() % u64::from(srs_period) == u64::from(srs_offset);
+    let ul_configured = p.ul_configured;
+    if srs_due && ul_configured {
         let _ = sim.schedule_call(UL_SRS_DELAY, send_srs, phy, 0);
     }
-    if !pdus.is_empty() || !messages.is_empty() {
+    if ul_configured && (!pdus.is_empty() || !messages.is_empty()) {
         let Ok(p) = sim.get::<LteUePhy>(phy) else { return };
         let frame = LteFrame::UlData { cell: p.cell, rnti: p.rnti, pdus, messages };
         let active: &[usize] = if frame_has_pdus(&frame) { &rbs } else { &[] };
         send(sim, phy, active, UL_DATA_DURATION, frame);
     }
     if let Some(mac) = sim.get::<LteUePhy>(phy).ok().and_then(|p| p.mac) {
+        if let Ok(m) = sim.get_mut::<LteUeMac>(mac) {
+            m.subframe = sfn;
+        }
         mac_subframe(sim, mac);
     }
     let _ = sim.schedule_call(TTI, subframe, phy, 0);
@@ -254,7 +302,24 @@ pub(crate) const HANDLERS: Handlers = Handlers {
 fn ctrl_received(sim: &mut Simulation, phy: ObjectId, messages: Option<&[ControlMessage]>, avg: &RxAverages) {
     let now = sim.now();
     let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
-    let rnti = p.rnti;
+    let (rnti, rrc, mac) = (p.rnti, p.rrc, p.mac);
+    for m in messages.into_iter().flatten() {
+        match m {
+            ControlMessage::Mib => {
+                if let Some(rrc) = rrc {
+                    super::rrc::mib_received(sim, rrc);
+                }
+            }
+            ControlMessage::Rar { ra_rnti, entries } => {
+                if let Some(mac) = mac {
+                    rar_received(sim, mac, *ra_rnti, entries);
+                }
+            }
+            _ => {}
+        }
+    }
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    let rnti = if rnti == 0 { p.rnti } else { rnti };
     if rnti == 0 {
         return;
     }
@@ -414,5 +479,106 @@ fn ul_grant(sim: &mut Simulation, mac: ObjectId, dci: UlDci) {
         for pdu in pdus {
             p.pdu_queue.push(pdu);
         }
+    }
+}
+
+/// The UE synchronises with cell `cell` (its subframes start; it listens to the cell).
+pub(crate) fn synchronise(sim: &mut Simulation, phy: ObjectId, cell: u16) {
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    p.cell = cell;
+    let dl = p.dl_sphy;
+    if let Some(s) = dl.and_then(|s| sim.get_mut::<LteSpectrumPhy>(s).ok()) {
+        s.set_cell(cell);
+    }
+    start(sim, phy);
+}
+
+/// SIB2 configured the uplink: the PHY may send.
+pub(crate) fn configure_uplink(sim: &mut Simulation, phy: ObjectId) {
+    if let Ok(p) = sim.get_mut::<LteUePhy>(phy) {
+        p.ul_configured = true;
+    }
+}
+
+/// The RRC connection set-up's SRS configuration.
+pub(crate) fn configure_srs(sim: &mut Simulation, phy: ObjectId, periodicity: u32, offset: u32) {
+    let now = sim.now();
+    if let Ok(p) = sim.get_mut::<LteUePhy>(phy) {
+        p.srs = (periodicity, offset);
+        p.srs_start = now + TTI;
+    }
+}
+
+/// Starts a contention-based random access (TS 36.321 §5.1.1).
+pub(crate) fn start_random_access(sim: &mut Simulation, mac: ObjectId) {
+    if let Ok(m) = sim.get_mut::<LteUeMac>(mac) {
+        m.ra.transmissions = 0;
+    }
+    send_preamble(sim, mac);
+}
+
+/// A random preamble, sent in the next subframe; the response is awaited from 3 subframes on
+/// for `RA_RESPONSE_WINDOW` subframes (TS 36.321 §5.1.2–5.1.4).
+fn send_preamble(sim: &mut Simulation, mac: ObjectId) {
+    let Ok(m) = sim.get_mut::<LteUeMac>(mac) else { return };
+    let rap =
+        m.preamble_draw.as_mut().map_or(0, RandomVariable::integer).min(NUMBER_OF_RA_PREAMBLES - 1) as u8;
+    m.ra.preamble = Some(rap);
+    m.ra.ra_rnti = (m.subframe.subframe - 1) as u8;
+    m.ra.waiting = false;
+    let phy = m.phy;
+    if let Some(p) = phy.and_then(|p| sim.get_mut::<LteUePhy>(p).ok()) {
+        p.ctrl_queue.push_first(ControlMessage::RachPreamble { rap_id: rap });
+    }
+    let _ = sim.schedule_call(
+        Time::from_millis(3),
+        |sim, mac, _| {
+            if let Ok(m) = sim.get_mut::<LteUeMac>(mac) {
+                m.ra.waiting = true;
+            }
+        },
+        mac,
+        0,
+    );
+    let timeout = sim.schedule_call(Time::from_millis(3 + RA_RESPONSE_WINDOW), ra_timeout, mac, 0).ok();
+    if let Ok(m) = sim.get_mut::<LteUeMac>(mac) {
+        m.ra.timeout = timeout;
+    }
+}
+
+fn ra_timeout(sim: &mut Simulation, mac: ObjectId, _: u64) {
+    let Ok(m) = sim.get_mut::<LteUeMac>(mac) else { return };
+    m.ra.waiting = false;
+    m.ra.timeout = None;
+    m.ra.transmissions += 1;
+    if m.ra.transmissions > PREAMBLE_TRANS_MAX {
+        m.ra.preamble = None;
+        tracing::warn!(target: "iodsim::lte", "random access failed after {PREAMBLE_TRANS_MAX} preambles");
+        return;
+    }
+    send_preamble(sim, mac);
+}
+
+/// A random access response: if it answers this UE's preamble, the temporary C-RNTI it gives
+/// is the UE's and the access succeeded (two UEs with one preamble are never answered, so no
+/// contention resolution is needed, as in ns-3).
+fn rar_received(sim: &mut Simulation, mac: ObjectId, ra_rnti: u8, entries: &[(u8, u16)]) {
+    let Ok(m) = sim.get_mut::<LteUeMac>(mac) else { return };
+    if !m.ra.waiting || ra_rnti != m.ra.ra_rnti {
+        return;
+    }
+    let Some(&(_, rnti)) = entries.iter().find(|(rap, _)| Some(*rap) == m.ra.preamble) else { return };
+    m.ra.waiting = false;
+    m.ra.preamble = None;
+    m.rnti = rnti;
+    let (timeout, phy, rrc) = (m.ra.timeout.take(), m.phy, m.rrc);
+    if let Some(t) = timeout {
+        sim.cancel(t);
+    }
+    if let Some(p) = phy.and_then(|p| sim.get_mut::<LteUePhy>(p).ok()) {
+        p.rnti = rnti;
+    }
+    if let Some(rrc) = rrc {
+        super::rrc::random_access_successful(sim, rrc, rnti);
     }
 }

@@ -1,0 +1,90 @@
+// ns-3 side of iodsim's LTE attachment check: N UEs, one or two eNBs, manual
+// (Attach(ue, enb)) or automatic (Attach(ue)) attachment, ideal or real RRC. Prints every UE
+// RRC state transition, random access success and connection establishment with its time.
+//   g++ -O2 -std=c++17 lte_attach.cc -o lte_attach -I/usr/include -lns3-lte -lns3-spectrum \
+//       -lns3-mobility -lns3-network -lns3-core -lns3-propagation -lns3-antenna -lns3-internet \
+//       -lns3-buildings -lns3-point-to-point -lns3-applications -lns3-virtual-net-device \
+//       -lns3-fd-net-device -lns3-stats -lns3-config-store
+//   ./lte_attach --ues=3 --enbs=2 --auto=1 --ideal=1 --stop=1
+#include "ns3/core-module.h"
+#include "ns3/lte-module.h"
+#include "ns3/mobility-module.h"
+#include "ns3/network-module.h"
+
+#include <cstdio>
+
+using namespace ns3;
+
+static void
+State(std::string, uint64_t imsi, uint16_t cell, uint16_t rnti, LteUeRrc::State from, LteUeRrc::State to)
+{
+    std::printf("%.6f state imsi %lu cell %u rnti %u %s -> %s\n",
+                Simulator::Now().GetSeconds(), (unsigned long)imsi, cell, rnti,
+                LteUeRrc::ToString(from).c_str(), LteUeRrc::ToString(to).c_str());
+}
+
+static void
+Ra(std::string, uint64_t imsi, uint16_t cell, uint16_t rnti)
+{
+    std::printf("%.6f ra_ok imsi %lu cell %u rnti %u\n", Simulator::Now().GetSeconds(), (unsigned long)imsi, cell, rnti);
+}
+
+static void
+Conn(std::string, uint64_t imsi, uint16_t cell, uint16_t rnti)
+{
+    std::printf("%.6f connected imsi %lu cell %u rnti %u\n", Simulator::Now().GetSeconds(), (unsigned long)imsi, cell, rnti);
+}
+
+int
+main(int argc, char** argv)
+{
+    uint32_t ues = 1;
+    uint32_t enbs = 1;
+    bool automatic = false;
+    bool ideal = true;
+    double distance = 500;
+    double stop = 1;
+    CommandLine cmd;
+    cmd.AddValue("ues", "number of UEs", ues);
+    cmd.AddValue("enbs", "number of eNBs (1000 m apart)", enbs);
+    cmd.AddValue("auto", "automatic attachment (cell search)", automatic);
+    cmd.AddValue("ideal", "ideal RRC", ideal);
+    cmd.AddValue("distance", "UE distance from eNB 0 (m)", distance);
+    cmd.AddValue("stop", "end (s)", stop);
+    cmd.Parse(argc, argv);
+    Config::SetDefault("ns3::LteHelper::UseIdealRrc", BooleanValue(ideal));
+    Ptr<LteHelper> lte = CreateObject<LteHelper>();
+    NodeContainer enbNodes;
+    NodeContainer ueNodes;
+    enbNodes.Create(enbs);
+    ueNodes.Create(ues);
+    MobilityHelper mobility;
+    mobility.SetMobilityModel("ns3::ConstantPositionMobilityModel");
+    mobility.Install(enbNodes);
+    mobility.Install(ueNodes);
+    for (uint32_t i = 0; i < enbs; i++)
+    {
+        enbNodes.Get(i)->GetObject<MobilityModel>()->SetPosition(Vector(1000.0 * i, 0, 0));
+    }
+    for (uint32_t i = 0; i < ues; i++)
+    {
+        ueNodes.Get(i)->GetObject<MobilityModel>()->SetPosition(Vector(distance, 0, 0));
+    }
+    NetDeviceContainer enbDevs = lte->InstallEnbDevice(enbNodes);
+    NetDeviceContainer ueDevs = lte->InstallUeDevice(ueNodes);
+    if (automatic)
+    {
+        lte->Attach(ueDevs);
+    }
+    else
+    {
+        lte->Attach(ueDevs, enbDevs.Get(0));
+    }
+    Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/StateTransition", MakeCallback(&State));
+    Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/RandomAccessSuccessful", MakeCallback(&Ra));
+    Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/ConnectionEstablished", MakeCallback(&Conn));
+    Simulator::Stop(Seconds(stop));
+    Simulator::Run();
+    Simulator::Destroy();
+    return 0;
+}

@@ -1,0 +1,494 @@
+//! RRC (3GPP TS 36.331) with ns-3's ideal protocol (`UseIdealRrc`, IoD-Sim's setting): the
+//! procedures and their timing are ns-3's, the RRC messages themselves go between the two RRC
+//! objects without the radio (ns-3's `LteUeRrcProtocolIdeal` / `LteEnbRrcProtocolIdeal`, zero
+//! delay), while what ns-3 sends over the air (MIB, random access preamble and response, SRS,
+//! the data) goes over the air here too.
+//!
+//! Attachment to a given cell (ns-3 `LteHelper::Attach(ue, enb)`): the UE synchronises with the
+//! cell and waits for its MIB (`IDLE_WAIT_MIB`, sent in subframe 1 of every frame), camps
+//! (`IDLE_CAMPED_NORMALLY`) and waits for SIB2 (`IDLE_WAIT_SIB2`: the eNB sends system
+//! information 16 ms after start, then every `SystemInformationPeriodicity`), then runs the
+//! contention-based random access of its MAC (`IDLE_RANDOM_ACCESS`); the eNB gives each preamble
+//! received alone a temporary C-RNTI and a UE context (`UeMap`, with its SRS configuration), the
+//! response arrives, and the connection request, set-up and completion follow at once
+//! (`IDLE_CONNECTING`, `CONNECTED_NORMALLY`, `ConnectionEstablished`); the data radio bearers
+//! asked for are then set up at both ends (an RRC connection reconfiguration).
+
+use super::enb::LteEnbMac;
+use super::rlc::{self, RlcSide};
+use super::scheduler::FfMacScheduler;
+use super::ue::LteUeMac;
+use iodsim_core::registry::TypeBuilder;
+use iodsim_core::{
+    attr_enum, register_type, AttrKind, Object, ObjectId, ObjectType, Simulation, Time, TracedCallback, Unit,
+};
+
+/// The UE RRC's states (ns-3 `LteUeRrc::State`, by its names).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum UeRrcState {
+    /// Before anything.
+    #[default]
+    IdleStart,
+    /// Searching for cells.
+    IdleCellSearch,
+    /// Synchronised, waiting for the MIB and SIB1.
+    IdleWaitMibSib1,
+    /// Synchronised to a chosen cell, waiting for its MIB.
+    IdleWaitMib,
+    /// Waiting for SIB1.
+    IdleWaitSib1,
+    /// Camped on a cell.
+    IdleCampedNormally,
+    /// Waiting for SIB2 before connecting.
+    IdleWaitSib2,
+    /// Random access.
+    IdleRandomAccess,
+    /// Connection requested.
+    IdleConnecting,
+    /// Connected.
+    ConnectedNormally,
+}
+attr_enum!(UeRrcState {
+    IdleStart => "IDLE_START",
+    IdleCellSearch => "IDLE_CELL_SEARCH",
+    IdleWaitMibSib1 => "IDLE_WAIT_MIB_SIB1",
+    IdleWaitMib => "IDLE_WAIT_MIB",
+    IdleWaitSib1 => "IDLE_WAIT_SIB1",
+    IdleCampedNormally => "IDLE_CAMPED_NORMALLY",
+    IdleWaitSib2 => "IDLE_WAIT_SIB2",
+    IdleRandomAccess => "IDLE_RANDOM_ACCESS",
+    IdleConnecting => "IDLE_CONNECTING",
+    ConnectedNormally => "CONNECTED_NORMALLY",
+});
+
+/// Which RLC a data radio bearer gets (ns-3 `LteEnbRrc::LteEpsBearerToRlcMapping_t`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RlcMode {
+    /// Saturation mode (ns-3's default without an EPC).
+    #[default]
+    SmAlways,
+    /// Unacknowledged mode.
+    UmAlways,
+    /// Acknowledged mode.
+    AmAlways,
+}
+attr_enum!(RlcMode { SmAlways => "RLC_SM_ALWAYS", UmAlways => "RLC_UM_ALWAYS", AmAlways => "RLC_AM_ALWAYS" });
+
+impl RlcMode {
+    /// The entity's registered type.
+    pub fn type_name(self) -> &'static str {
+        match self {
+            RlcMode::SmAlways => "ns3::LteRlcSm",
+            RlcMode::UmAlways => "ns3::LteRlcUm",
+            RlcMode::AmAlways => "ns3::LteRlcAm",
+        }
+    }
+}
+
+/// A data radio bearer at one end (ns-3 `LteDataRadioBearerInfo`).
+#[derive(Debug, Default)]
+pub struct LteDataRadioBearerInfo {
+    pub(crate) lcid: u8,
+    pub(crate) drb_id: u8,
+    pub(crate) eps_bearer_id: u8,
+    pub(crate) rlc: Option<ObjectId>,
+}
+
+impl Object for LteDataRadioBearerInfo {}
+
+impl ObjectType for LteDataRadioBearerInfo {
+    const NAME: &'static str = "ns3::LteDataRadioBearerInfo";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("A data radio bearer: its identities and RLC entity.")
+            .group("Lte")
+            .attr_read_only(
+                "LogicalChannelIdentity",
+                "The logical channel.",
+                AttrKind::uint8(Unit::Dimensionless),
+                |b| b.lcid,
+            )
+            .attr_read_only(
+                "DrbIdentity",
+                "The data radio bearer's id.",
+                AttrKind::uint8(Unit::Dimensionless),
+                |b| b.drb_id,
+            )
+            .attr_read_only(
+                "EpsBearerIdentity",
+                "The EPS bearer's id.",
+                AttrKind::uint8(Unit::Dimensionless),
+                |b| b.eps_bearer_id,
+            )
+            .pointer("LteRlc", "The RLC entity.", "ns3::LteRlc", |b| b.rlc, |b, v| b.rlc = v)
+    }
+}
+register_type!(LteDataRadioBearerInfo);
+
+/// The UE RRC.
+#[derive(Debug, Default)]
+pub struct LteUeRrc {
+    pub(crate) imsi: u64,
+    pub(crate) cell: u16,
+    pub(crate) rnti: u16,
+    state: UeRrcState,
+    pub(crate) phy: Option<ObjectId>,
+    pub(crate) mac: Option<ObjectId>,
+    enb_rrc: Option<ObjectId>,
+    /// Bearers asked for before the connection: (UE entity, eNB entity) per bearer.
+    pub(crate) pending_bearers: Vec<(ObjectId, ObjectId)>,
+    drbs: Vec<ObjectId>,
+    state_transition: TracedCallback<(u64, u16, u16, UeRrcState, UeRrcState)>,
+    random_access_successful: TracedCallback<(u64, u16, u16)>,
+    connection_established: TracedCallback<(u64, u16, u16)>,
+}
+
+impl Object for LteUeRrc {}
+
+impl ObjectType for LteUeRrc {
+    const NAME: &'static str = "ns3::LteUeRrc";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("The UE's RRC: cell selection, connection, radio bearers.")
+            .group("Lte")
+            .attr_read_only("CellId", "The serving cell.", AttrKind::uint16(Unit::Dimensionless), |r| r.cell)
+            .attr_read_only(
+                "C-RNTI",
+                "The UE's RNTI in its cell.",
+                AttrKind::uint16(Unit::Dimensionless),
+                |r| r.rnti,
+            )
+            .attr_read_only("State", "The RRC state.", UeRrcState::kind(), |r| r.state)
+            .object_vec("DataRadioBearerMap", "The data radio bearers.", "ns3::LteDataRadioBearerInfo", |r| {
+                &r.drbs
+            })
+            .trace("StateTransition", "The RRC changed state (IMSI, cell, RNTI, old, new).", |r| {
+                &mut r.state_transition
+            })
+            .trace("RandomAccessSuccessful", "Random access succeeded (IMSI, cell, RNTI).", |r| {
+                &mut r.random_access_successful
+            })
+            .trace("ConnectionEstablished", "The RRC connection is set up (IMSI, cell, RNTI).", |r| {
+                &mut r.connection_established
+            })
+    }
+}
+register_type!(LteUeRrc);
+
+impl LteUeRrc {
+    /// The state.
+    pub fn state(&self) -> UeRrcState {
+        self.state
+    }
+
+    /// Data radio bearers set up or waiting for the connection.
+    pub fn bearers_asked(&self) -> usize {
+        self.drbs.len() + self.pending_bearers.len()
+    }
+
+    /// The RNTI (0 before the random access).
+    pub fn rnti(&self) -> u16 {
+        self.rnti
+    }
+
+    fn switch(&mut self, now: Time, to: UeRrcState) {
+        let from = self.state;
+        self.state = to;
+        self.state_transition.fire(now, &(self.imsi, self.cell, self.rnti, from, to));
+    }
+}
+
+/// A UE's context at the eNB (ns-3 `UeManager`).
+#[derive(Debug, Default)]
+pub struct UeManager {
+    pub(crate) rnti: u16,
+    pub(crate) imsi: u64,
+    pub(crate) srs_offset: u32,
+    drbs: Vec<ObjectId>,
+}
+
+impl Object for UeManager {}
+
+impl ObjectType for UeManager {
+    const NAME: &'static str = "ns3::UeManager";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("A UE's context at its eNB.")
+            .group("Lte")
+            .attr_read_only("C-RNTI", "The UE's RNTI.", AttrKind::uint16(Unit::Dimensionless), |u| u.rnti)
+            .object_vec(
+                "DataRadioBearerMap",
+                "The UE's data radio bearers.",
+                "ns3::LteDataRadioBearerInfo",
+                |u| &u.drbs,
+            )
+    }
+}
+register_type!(UeManager);
+
+/// The eNB RRC.
+#[derive(Debug)]
+pub struct LteEnbRrc {
+    srs_periodicity: u32,
+    si_periodicity: Time,
+    rlc_mode: RlcMode,
+    pub(crate) cell: u16,
+    pub(crate) phy: Option<ObjectId>,
+    pub(crate) mac: Option<ObjectId>,
+    pub(crate) scheduler: Option<ObjectId>,
+    /// UE RRCs synchronised with the cell (the ideal protocol's reach).
+    listeners: Vec<ObjectId>,
+    ue_map: Vec<ObjectId>,
+    last_rnti: u16,
+    connection_established: TracedCallback<(u64, u16, u16)>,
+    new_ue_context: TracedCallback<(u16, u16)>,
+}
+
+impl Default for LteEnbRrc {
+    fn default() -> Self {
+        LteEnbRrc {
+            srs_periodicity: 40,
+            si_periodicity: Time::from_millis(80),
+            rlc_mode: RlcMode::SmAlways,
+            cell: 0,
+            phy: None,
+            mac: None,
+            scheduler: None,
+            listeners: Vec::new(),
+            ue_map: Vec::new(),
+            last_rnti: 0,
+            connection_established: TracedCallback::default(),
+            new_ue_context: TracedCallback::default(),
+        }
+    }
+}
+
+impl Object for LteEnbRrc {}
+
+impl ObjectType for LteEnbRrc {
+    const NAME: &'static str = "ns3::LteEnbRrc";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("The eNB's RRC: system information, UE contexts, radio bearers.")
+            .group("Lte")
+            .attr(
+                "SrsPeriodicity",
+                "SRS periodicity (subframes: 2, 5, 10, 20, 40, 80, 160 or 320); at most this many UEs.",
+                AttrKind::uint32(Unit::Dimensionless),
+                40u32,
+                |r| r.srs_periodicity,
+                |r, v| r.srs_periodicity = v,
+            )
+            .attr(
+                "SystemInformationPeriodicity",
+                "Period of the system information (SIB2).",
+                AttrKind::time(),
+                Time::from_millis(80),
+                |r| r.si_periodicity,
+                |r, v| r.si_periodicity = v,
+            )
+            .attr(
+                "EpsBearerToRlcMapping",
+                "The RLC mode of data radio bearers.",
+                RlcMode::kind(),
+                RlcMode::SmAlways,
+                |r| r.rlc_mode,
+                |r, v| r.rlc_mode = v,
+            )
+            .object_vec("UeMap", "The UE contexts, in creation order.", "ns3::UeManager", |r| &r.ue_map)
+            .trace("ConnectionEstablished", "A UE's RRC connection is set up (IMSI, cell, RNTI).", |r| {
+                &mut r.connection_established
+            })
+            .trace("NewUeContext", "A UE context was created (cell, RNTI).", |r| &mut r.new_ue_context)
+    }
+}
+register_type!(LteEnbRrc);
+
+impl LteEnbRrc {
+    /// The SRS periodicity.
+    pub fn srs_periodicity(&self) -> u32 {
+        self.srs_periodicity
+    }
+
+    /// The RLC mode of new bearers.
+    pub fn rlc_mode(&self) -> RlcMode {
+        self.rlc_mode
+    }
+
+    /// UEs attached (synchronised) to the cell.
+    pub fn attached_ues(&self) -> usize {
+        self.listeners.len()
+    }
+}
+
+/// Starts the cell's system information (16 ms after now, then periodically).
+pub(crate) fn start_enb(sim: &mut Simulation, rrc: ObjectId) {
+    let _ = sim.schedule_call(Time::from_millis(16), system_information, rrc, 0);
+}
+
+fn system_information(sim: &mut Simulation, rrc: ObjectId, _: u64) {
+    let Ok(r) = sim.get::<LteEnbRrc>(rrc) else { return };
+    let (cell, period, listeners) = (r.cell, r.si_periodicity, r.listeners.clone());
+    for ue in listeners {
+        let waiting =
+            sim.get::<LteUeRrc>(ue).is_ok_and(|u| u.cell == cell && u.state == UeRrcState::IdleWaitSib2);
+        if waiting {
+            // The ideal protocol delivers after every event already due now (ns-3 schedules
+            // it with zero delay): the UE's subframe at this instant comes first.
+            let _ = sim.schedule_call(Time::ZERO, |sim, ue, _| sib2_received(sim, ue), ue, 0);
+        }
+    }
+    if period > Time::ZERO {
+        let _ = sim.schedule_call(period, system_information, rrc, 0);
+    }
+}
+
+/// Manual attachment: the UE synchronises with `enb_rrc`'s cell and waits for its MIB.
+pub(crate) fn attach(sim: &mut Simulation, ue: ObjectId, enb_rrc: ObjectId) {
+    let now = sim.now();
+    let Ok(e) = sim.get_mut::<LteEnbRrc>(enb_rrc) else { return };
+    e.listeners.push(ue);
+    let cell = e.cell;
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    (u.cell, u.enb_rrc) = (cell, Some(enb_rrc));
+    u.switch(now, UeRrcState::IdleWaitMib);
+    let phy = u.phy;
+    if let Some(phy) = phy {
+        super::ue::synchronise(sim, phy, cell);
+    }
+}
+
+/// The MIB of the serving cell arrived.
+pub(crate) fn mib_received(sim: &mut Simulation, ue: ObjectId) {
+    let now = sim.now();
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    if u.state == UeRrcState::IdleWaitMib {
+        u.switch(now, UeRrcState::IdleCampedNormally);
+        // The NAS wants a connection at once (ns-3's Attach): SIB2 first.
+        u.switch(now, UeRrcState::IdleWaitSib2);
+    }
+}
+
+fn sib2_received(sim: &mut Simulation, ue: ObjectId) {
+    let now = sim.now();
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    u.switch(now, UeRrcState::IdleRandomAccess);
+    let (phy, mac) = (u.phy, u.mac);
+    if let Some(phy) = phy {
+        super::ue::configure_uplink(sim, phy);
+    }
+    if let Some(mac) = mac {
+        super::ue::start_random_access(sim, mac);
+    }
+}
+
+/// The eNB MAC received a preamble alone: a new UE context with the next RNTI and a free SRS
+/// offset. `None` when every SRS offset is taken (ns-3 aborts; the preamble goes unanswered).
+pub(crate) fn allocate_ue(sim: &mut Simulation, rrc: ObjectId) -> Option<u16> {
+    let now = sim.now();
+    let r = sim.get::<LteEnbRrc>(rrc).ok()?;
+    let used: Vec<u32> =
+        r.ue_map.iter().filter_map(|&m| sim.get::<UeManager>(m).ok().map(|u| u.srs_offset)).collect();
+    let Some(offset) = (0..r.srs_periodicity).find(|o| !used.contains(o)) else {
+        tracing::warn!(target: "iodsim::lte", "cell {}: no SRS configuration left for a new UE (SrsPeriodicity {})", r.cell, r.srs_periodicity);
+        return None;
+    };
+    let (scheduler, mac) = (r.scheduler, r.mac);
+    let rnti = r.last_rnti + 1;
+    let manager = sim.insert(UeManager { rnti, imsi: 0, srs_offset: offset, drbs: Vec::new() }).ok()?.id();
+    let r = sim.get_mut::<LteEnbRrc>(rrc).ok()?;
+    r.last_rnti = rnti;
+    r.ue_map.push(manager);
+    let cell = r.cell;
+    r.new_ue_context.fire(now, &(cell, rnti));
+    if let Some(s) = scheduler.and_then(|s| sim.get_as_mut::<dyn FfMacScheduler>(s).ok()) {
+        s.core_mut().add_ue(rnti);
+    }
+    if let Some(m) = mac.and_then(|m| sim.get_mut::<LteEnbMac>(m).ok()) {
+        m.add_ue(rnti);
+    }
+    Some(rnti)
+}
+
+/// The UE MAC's random access succeeded with temporary C-RNTI `rnti`: with the ideal
+/// protocol the connection request, set-up and completion follow at once.
+pub(crate) fn random_access_successful(sim: &mut Simulation, ue: ObjectId, rnti: u16) {
+    let now = sim.now();
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    u.rnti = rnti;
+    let (imsi, cell) = (u.imsi, u.cell);
+    u.random_access_successful.fire(now, &(imsi, cell, rnti));
+    u.switch(now, UeRrcState::IdleConnecting);
+    let Some(enb) = u.enb_rrc else { return };
+    // RRC Connection Request → Setup (its radio resource configuration: the SRS) → Complete.
+    let Some(manager) = ue_manager(sim, enb, rnti) else { return };
+    let (srs_period, offset) = {
+        let period = sim.get::<LteEnbRrc>(enb).map_or(40, |r| r.srs_periodicity);
+        (period, sim.get::<UeManager>(manager).map_or(0, |m| m.srs_offset))
+    };
+    if let Ok(m) = sim.get_mut::<UeManager>(manager) {
+        m.imsi = imsi;
+    }
+    let phy = sim.get::<LteUeRrc>(ue).ok().and_then(|u| u.phy);
+    if let Some(phy) = phy {
+        super::ue::configure_srs(sim, phy, srs_period, offset);
+    }
+    if let Ok(u) = sim.get_mut::<LteUeRrc>(ue) {
+        u.switch(now, UeRrcState::ConnectedNormally);
+        u.connection_established.fire(now, &(imsi, cell, rnti));
+    }
+    if let Ok(e) = sim.get_mut::<LteEnbRrc>(enb) {
+        e.connection_established.fire(now, &(imsi, cell, rnti));
+    }
+    setup_pending_bearers(sim, ue, enb, manager);
+}
+
+fn ue_manager(sim: &Simulation, enb: ObjectId, rnti: u16) -> Option<ObjectId> {
+    let r = sim.get::<LteEnbRrc>(enb).ok()?;
+    r.ue_map.iter().copied().find(|&m| sim.get::<UeManager>(m).is_ok_and(|u| u.rnti == rnti))
+}
+
+/// Sets up every bearer asked for: the eNB's and the UE's entities bound to the connection,
+/// logical channels 3, 4, ... (an RRC connection reconfiguration).
+fn setup_pending_bearers(sim: &mut Simulation, ue: ObjectId, enb: ObjectId, manager: ObjectId) {
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    let pending = std::mem::take(&mut u.pending_bearers);
+    for (ue_rlc, enb_rlc) in pending {
+        let _ = setup_bearer(sim, ue, enb, manager, ue_rlc, enb_rlc);
+    }
+}
+
+fn setup_bearer(
+    sim: &mut Simulation,
+    ue: ObjectId,
+    enb: ObjectId,
+    manager: ObjectId,
+    ue_rlc: ObjectId,
+    enb_rlc: ObjectId,
+) -> Option<()> {
+    let u = sim.get::<LteUeRrc>(ue).ok()?;
+    let (rnti, ue_mac) = (u.rnti, u.mac?);
+    let drb_id = (u.drbs.len() + 1) as u8;
+    let lcid = drb_id + 2;
+    let enb_mac = sim.get::<LteEnbRrc>(enb).ok()?.mac?;
+    let info = |rlc| LteDataRadioBearerInfo { lcid, drb_id, eps_bearer_id: drb_id, rlc: Some(rlc) };
+    let (ue_info, enb_info) = (sim.insert(info(ue_rlc)).ok()?.id(), sim.insert(info(enb_rlc)).ok()?.id());
+    sim.get_mut::<LteUeRrc>(ue).ok()?.drbs.push(ue_info);
+    sim.get_mut::<UeManager>(manager).ok()?.drbs.push(enb_info);
+    sim.get_mut::<LteUeMac>(ue_mac).ok()?.add_lc(lcid, ue_rlc);
+    sim.get_mut::<LteEnbMac>(enb_mac).ok()?.rlcs.insert((rnti, lcid), enb_rlc);
+    rlc::bind(sim, ue_rlc, rnti, lcid, RlcSide::Ue(ue_mac)).ok()?;
+    rlc::bind(sim, enb_rlc, rnti, lcid, RlcSide::Enb(enb_mac)).ok()?;
+    Some(())
+}
+
+/// Asks for a data radio bearer with entities `ue_rlc` and `enb_rlc`: set up at once when the
+/// UE is connected, else at its connection.
+pub(crate) fn request_bearer(sim: &mut Simulation, ue: ObjectId, ue_rlc: ObjectId, enb_rlc: ObjectId) {
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    if u.state != UeRrcState::ConnectedNormally {
+        u.pending_bearers.push((ue_rlc, enb_rlc));
+        return;
+    }
+    let (enb, rnti) = (u.enb_rrc, u.rnti);
+    let Some(enb) = enb else { return };
+    if let Some(manager) = ue_manager(sim, enb, rnti) {
+        let _ = setup_bearer(sim, ue, enb, manager, ue_rlc, enb_rlc);
+    }
+}
