@@ -360,3 +360,113 @@ fn thirty_ues_all_connect() {
         assert!(last < Time::from_millis(200), "run {run}: the last UE connected at {last}");
     }
 }
+
+/// Two cells interfering, ns-3.37's `lte-interference` suite: eNB 1 at the origin serving UE
+/// 1 at distance d1, eNB 2 at (d2, d1) serving UE 2 at (d2, 0); each UE d2 from the other cell;
+/// round robin, PiroEW2010 CQIs, uplink MCS from the PUSCH SINR, error models off, UEs at
+/// 10 dBm. The downlink and uplink SINR of cell 1 (linear) within 0.01 dB of the suite's, and
+/// the MCS it schedules equal to the suite's.
+#[test]
+fn two_cells_interfere_as_in_the_ns3_suite() {
+    use iodsim_core::attribute::Vector;
+    use iodsim_core::Time;
+    use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::mobility::MobilityModel;
+    use iodsim_models::node::NodeContainer;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    let cases = [
+        (3000.0, 6000.0, 3.844681, 1.714583, 6, 4),
+        (50.0, 50.0, 0.999997, 0.999907, 2, 2),
+        (50.0, 100.0, 3.999955, 3.998520, 6, 6),
+        (50.0, 200.0, 15.999282, 15.976339, 14, 14),
+        (50.0, 500.0, 99.971953, 99.082845, 22, 22),
+        (50.0, 1000.0, 399.551632, 385.718468, 28, 28),
+        (50.0, 10000.0, 35964.181431, 8505.970614, 28, 28),
+        (4500.0, 12600.0, 6.654462, 1.139831, 8, 2),
+        (5400.0, 12600.0, 4.621154, 0.791549, 6, 0),
+    ];
+    for (d1, d2, dl_sinr, ul_sinr, dl_mcs, ul_mcs) in cases {
+        let mut sim = Simulation::with_seed(1, 1);
+        for (k, v) in [
+            ("ns3::LteSpectrumPhy::CtrlErrorModelEnabled", "false"),
+            ("ns3::LteSpectrumPhy::DataErrorModelEnabled", "false"),
+            ("ns3::LteAmc::AmcModel", "PiroEW2010"),
+            ("ns3::RrFfMacScheduler::UlCqiFilter", "PUSCH_UL_CQI"),
+        ] {
+            sim.set_default(k, v).unwrap();
+        }
+        let nodes = NodeContainer::create(&mut sim, 4).unwrap();
+        for (&n, (x, y)) in nodes.ids().iter().zip([(0.0, 0.0), (d2, d1), (0.0, d1), (d2, 0.0)]) {
+            let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+            sim.get_as_mut::<dyn MobilityModel>(m).unwrap().set_position(Time::ZERO, Vector::new(x, y, 0.0));
+            sim.aggregate(n, m).unwrap();
+        }
+        let mut lte = LteHelper::new(&mut sim).unwrap();
+        lte.scheduler_type = RR.into();
+        let enbs = [
+            lte.install_enb(&mut sim, nodes.ids()[0]).unwrap(),
+            lte.install_enb(&mut sim, nodes.ids()[1]).unwrap(),
+        ];
+        for (k, &enb) in enbs.iter().enumerate() {
+            let ue = lte.install_ue(&mut sim, nodes.ids()[2 + k]).unwrap();
+            lte.attach(&mut sim, ue, enb).unwrap();
+            lte.activate_data_radio_bearer(&mut sim, ue).unwrap();
+        }
+        let seen: Rc<RefCell<(f64, f64, Vec<u8>, Vec<u8>)>> = Rc::default();
+        let mut config = sim.config();
+        let s = Rc::clone(&seen);
+        config
+            .connect_without_context(
+                "/NodeList/2/DeviceList/0/$ns3::LteUeNetDevice/ComponentCarrierMapUe/0/LteUePhy/ReportCurrentCellRsrpSinr",
+                move |_, &(_, _, _, sinr, _): &(u16, u16, f64, f64, u8)| s.borrow_mut().0 = sinr,
+            )
+            .unwrap();
+        let s = Rc::clone(&seen);
+        config
+            .connect_without_context(
+                "/NodeList/0/DeviceList/0/$ns3::LteEnbNetDevice/ComponentCarrierMap/0/LteEnbPhy/ReportUeSinr",
+                move |_, &(_, _, sinr, _): &(u16, u16, f64, u8)| s.borrow_mut().1 = sinr,
+            )
+            .unwrap();
+        let s = Rc::clone(&seen);
+        config
+            .connect_without_context(
+                "/NodeList/0/DeviceList/0/$ns3::LteEnbNetDevice/ComponentCarrierMap/0/LteEnbMac/DlScheduling",
+                move |t, r: &(u32, u32, u16, u8, u16, u8, u16, u8)| {
+                    if t > Time::from_millis(65) {
+                        s.borrow_mut().2.push(r.3)
+                    }
+                },
+            )
+            .unwrap();
+        let s = Rc::clone(&seen);
+        config
+            .connect_without_context(
+                "/NodeList/0/DeviceList/0/$ns3::LteEnbNetDevice/ComponentCarrierMap/0/LteEnbMac/UlScheduling",
+                move |t, r: &(u32, u32, u16, u8, u16, u8)| {
+                    if t > Time::from_millis(50) {
+                        s.borrow_mut().3.push(r.3)
+                    }
+                },
+            )
+            .unwrap();
+        sim.stop_at(Time::from_millis(100)).unwrap();
+        sim.run().unwrap();
+        let (dl, ul, dl_mcss, ul_mcss) = seen.borrow().clone();
+        let db = |x: f64| 10.0 * x.log10();
+        let case = format!("d1 {d1}, d2 {d2}");
+        if dl_mcs > 0 {
+            assert!((db(dl) - db(dl_sinr)).abs() <= 0.01, "{case}: downlink SINR {dl}, ns-3 {dl_sinr}");
+        }
+        if ul_mcs > 0 {
+            assert!((db(ul) - db(ul_sinr)).abs() <= 0.01, "{case}: uplink SINR {ul}, ns-3 {ul_sinr}");
+        }
+        assert!(
+            !dl_mcss.is_empty() && dl_mcss.iter().all(|&m| m == dl_mcs),
+            "{case}: downlink MCS {dl_mcss:?}, ns-3 {dl_mcs}"
+        );
+        assert!(ul_mcss.iter().all(|&m| m == ul_mcs), "{case}: uplink MCS {ul_mcss:?}, ns-3 {ul_mcs}");
+        assert!(ul_mcs == 0 || !ul_mcss.is_empty(), "{case}: no uplink grant");
+    }
+}

@@ -22,6 +22,8 @@
 
 use super::mi_error_model::tb_error;
 use super::tbs_table::TBS;
+use iodsim_core::registry::TypeBuilder;
+use iodsim_core::{attr_enum, register_type, AttrKind, Object, ObjectType, Unit};
 
 /// How CQIs are derived from the SINR (ns-3 `LteAmc::AmcModel`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -31,6 +33,57 @@ pub enum AmcModel {
     Vienna,
     /// The Shannon-gap efficiency of each block for a target bit error rate.
     PiroEW2010,
+}
+
+attr_enum!(AmcModel { Vienna => "MiErrorModel", PiroEW2010 => "PiroEW2010" });
+
+/// `ns3::LteAmc`: the CQI model and its target bit error rate, one per UE PHY.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LteAmc {
+    /// The CQI model (`AmcModel`).
+    pub model: AmcModel,
+    /// The target bit error rate of `PiroEW2010` (`Ber`).
+    pub ber: f64,
+}
+
+impl Default for LteAmc {
+    fn default() -> Self {
+        LteAmc { model: AmcModel::Vienna, ber: 0.00005 }
+    }
+}
+
+impl Object for LteAmc {}
+
+impl ObjectType for LteAmc {
+    const NAME: &'static str = "ns3::LteAmc";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("Adaptive modulation and coding: how CQIs are derived from the SINR.")
+            .group("Lte")
+            .attr(
+                "AmcModel",
+                "The CQI model: the MI error model's (Vienna) or PiroEW2010's Shannon gap.",
+                AmcModel::kind(),
+                AmcModel::Vienna,
+                |a| a.model,
+                |a, v| a.model = v,
+            )
+            .attr(
+                "Ber",
+                "The target bit error rate of PiroEW2010.",
+                AttrKind::double(Unit::Dimensionless).min(0.0).max(1.0),
+                0.00005,
+                |a| a.ber,
+                |a, v| a.ber = v,
+            )
+    }
+}
+register_type!(LteAmc);
+
+impl LteAmc {
+    /// The CQI of each block of `sinr` (linear), by groups of `rbg_size` for Vienna.
+    pub fn cqi_feedbacks(&self, sinr: &[f64], rbg_size: usize) -> Vec<Option<u8>> {
+        cqi_feedbacks(sinr, self.model, self.ber, rbg_size)
+    }
 }
 
 /// Spectral efficiency (bit/s/Hz) of each CQI, 0 (out of range) to 15.

@@ -30,6 +30,7 @@
 //! sim.run().unwrap();
 //! ```
 
+use super::amc::LteAmc;
 use super::device::{ComponentCarrierEnb, ComponentCarrierUe, LteEnbNetDevice, LteUeNetDevice, BANDWIDTHS};
 use super::enb::{LteEnbMac, LteEnbPhy};
 use super::rrc::{LteEnbRrc, LteUeRrc};
@@ -290,11 +291,16 @@ impl LteHelper {
         let phy = sim.create::<LteUePhy>()?.id();
         let mac = sim.create::<LteUeMac>()?.id();
         let rrc = sim.create::<LteUeRrc>()?.id();
+        // The UE's AMC takes the `ns3::LteAmc` defaults (ns-3 creates one per UE PHY).
+        let amc = sim.create::<LteAmc>()?.id();
+        let amc_settings = *sim.get::<LteAmc>(amc)?;
+        sim.remove(amc)?;
         let dl_sphy = sim.create::<LteSpectrumPhy>()?.id();
         let ul_sphy = sim.create::<LteSpectrumPhy>()?.id();
         let p = sim.get_mut::<LteUePhy>(phy)?;
         (p.dl_sphy, p.ul_sphy, p.mac, p.ul_channel, p.rrc) =
             (Some(dl_sphy), Some(ul_sphy), Some(mac), Some(self.ul_channel), Some(rrc));
+        p.amc = amc_settings;
         let m = sim.get_mut::<LteUeMac>(mac)?;
         (m.phy, m.rrc) = (Some(phy), Some(rrc));
         let r = sim.get_mut::<LteUeRrc>(rrc)?;

@@ -9,7 +9,7 @@
 //! entities, keeps them per HARQ process for retransmission, and sends a buffer status report
 //! whenever an RLC entity's queue changed (ns-3's ideal 1 ms BSR period).
 
-use super::amc::{cqi_feedbacks, AmcModel};
+use super::amc::LteAmc;
 use super::interference::RxAverages;
 use super::messages::{
     ControlMessage, DlCqiReport, LteFrame, MacPdu, SfnSf, SlotQueue, UlDci, HARQ_PROCESSES, TTI,
@@ -50,6 +50,8 @@ pub struct LteUePhy {
     /// SRS are sent from here on (ns-3: a subframe after the configuration).
     srs_start: Time,
     pub(crate) rrc: Option<ObjectId>,
+    /// The CQI model (ns-3 creates one `LteAmc` per UE PHY).
+    pub(crate) amc: LteAmc,
     /// Uplink configured (from SIB2): the PHY sends.
     ul_configured: bool,
     sfn: SfnSf,
@@ -85,6 +87,7 @@ impl Default for LteUePhy {
             srs: (0, 0),
             srs_start: Time::ZERO,
             rrc: None,
+            amc: LteAmc::default(),
             ul_configured: false,
             sfn: SfnSf::FIRST,
             running: false,
@@ -369,9 +372,9 @@ fn report_cqi(p: &mut LteUePhy, now: Time, sinr: &[f64]) {
     }
     if p.cqi_memo.as_ref().is_none_or(|(s, _, _)| s != sinr) {
         let rbg = rbg_size(p.dl_bandwidth);
-        let wide = cqi_feedbacks(sinr, AmcModel::Vienna, 0.00005, sinr.len());
+        let wide = p.amc.cqi_feedbacks(sinr, sinr.len());
         let wideband = average_cqi(&wide, wide.len());
-        let per_rb = cqi_feedbacks(sinr, AmcModel::Vienna, 0.00005, rbg);
+        let per_rb = p.amc.cqi_feedbacks(sinr, rbg);
         let subband = per_rb.chunks(rbg).filter(|c| c.len() == rbg).map(|c| average_cqi(c, rbg)).collect();
         p.cqi_memo = Some((sinr.to_vec(), wideband, subband));
     }
