@@ -78,6 +78,7 @@ impl LteCell {
             at(sim, ids[k + 1], d)?;
         }
         sim.set_default("ns3::LteUePhy::TxPower", 23.0)?;
+        sim.set_default("ns3::LteUePhy::EnableUplinkPowerControl", false)?;
         sim.set_default("ns3::LteEnbRrc::SrsPeriodicity", self.srs_periodicity)?;
         let mut lte = LteHelper::new(sim)?;
         lte.scheduler_type = self.scheduler.clone();

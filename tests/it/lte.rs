@@ -393,6 +393,7 @@ fn two_cells_interfere_as_in_the_ns3_suite() {
             ("ns3::LteSpectrumPhy::DataErrorModelEnabled", "false"),
             ("ns3::LteAmc::AmcModel", "PiroEW2010"),
             ("ns3::RrFfMacScheduler::UlCqiFilter", "PUSCH_UL_CQI"),
+            ("ns3::LteUePhy::EnableUplinkPowerControl", "false"),
         ] {
             sim.set_default(k, v).unwrap();
         }
@@ -468,5 +469,73 @@ fn two_cells_interfere_as_in_the_ns3_suite() {
         );
         assert!(ul_mcss.iter().all(|&m| m == ul_mcs), "{case}: uplink MCS {ul_mcss:?}, ns-3 {ul_mcs}");
         assert!(ul_mcs == 0 || !ul_mcss.is_empty(), "{case}: no uplink grant");
+    }
+}
+
+/// Uplink power control against the closed form (TS 36.213 5.1, ns-3's defaults): one UE
+/// under Friis, path loss from the RSRP of the 2120 MHz downlink; PUSCH on 25 blocks
+/// `10·log10(25) − 80 + PL` capped at 23 dBm, the SRS the same with PsrsOffset 7 (0 dB); the
+/// eNB's SINR of the SRS then follows from the 1930 MHz uplink loss and a 5 dB noise figure.
+#[test]
+fn uplink_power_control_follows_the_closed_form() {
+    use iodsim_core::attribute::Vector;
+    use iodsim_core::Time;
+    use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::mobility::MobilityModel;
+    use iodsim_models::node::NodeContainer;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    let friis = |d: f64, f: f64| 20.0 * (4.0 * std::f64::consts::PI * d * f / 299_792_458.0).log10();
+    for d in [100.0, 300.0, 1000.0] {
+        let mut sim = Simulation::with_seed(1, 1);
+        let nodes = NodeContainer::create(&mut sim, 2).unwrap();
+        for (&n, x) in nodes.ids().iter().zip([0.0, d]) {
+            let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+            sim.get_as_mut::<dyn MobilityModel>(m)
+                .unwrap()
+                .set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
+            sim.aggregate(n, m).unwrap();
+        }
+        let mut lte = LteHelper::new(&mut sim).unwrap();
+        let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
+        let ue = lte.install_ue(&mut sim, nodes.ids()[1]).unwrap();
+        lte.attach(&mut sim, ue, enb).unwrap();
+        lte.activate_data_radio_bearer(&mut sim, ue).unwrap();
+        let seen: Rc<RefCell<(f64, f64, f64)>> = Rc::default();
+        let mut config = sim.config();
+        let pc = "/NodeList/1/DeviceList/0/$ns3::LteUeNetDevice/ComponentCarrierMapUe/0/LteUePhy/LteUePowerControl";
+        let s = Rc::clone(&seen);
+        config
+            .connect_without_context(&format!("{pc}/ReportPuschTxPower"), move |_, r: &(u16, u16, f64)| {
+                s.borrow_mut().0 = r.2
+            })
+            .unwrap();
+        let s = Rc::clone(&seen);
+        config
+            .connect_without_context(&format!("{pc}/ReportSrsTxPower"), move |_, r: &(u16, u16, f64)| {
+                s.borrow_mut().1 = r.2
+            })
+            .unwrap();
+        let s = Rc::clone(&seen);
+        config
+            .connect_without_context(
+                "/NodeList/0/DeviceList/0/$ns3::LteEnbNetDevice/ComponentCarrierMap/0/LteEnbPhy/ReportUeSinr",
+                move |_, r: &(u16, u16, f64, u8)| s.borrow_mut().2 = r.2,
+            )
+            .unwrap();
+        sim.stop_at(Time::from_millis(300)).unwrap();
+        sim.run().unwrap();
+        let (pusch, srs, sinr) = *seen.borrow();
+        let open_loop = 10.0 * 25f64.log10() - 80.0 + friis(d, 2120e6);
+        let expected = open_loop.min(23.0);
+        assert!((pusch - expected).abs() < 0.01, "{d} m: PUSCH {pusch:.3} dBm, expected {expected:.3}");
+        assert!((srs - expected).abs() < 0.01, "{d} m: SRS {srs:.3} dBm, expected {expected:.3}");
+        let noise_per_rb = -174.0 + 5.0 + 10.0 * 180e3f64.log10();
+        let expected_sinr = expected - 10.0 * 25f64.log10() - friis(d, 1930e6) - noise_per_rb;
+        let got = 10.0 * sinr.log10();
+        assert!(
+            (got - expected_sinr).abs() < 0.01,
+            "{d} m: SRS SINR {got:.3} dB, expected {expected_sinr:.3}"
+        );
     }
 }

@@ -37,7 +37,7 @@ use super::rrc::{LteEnbRrc, LteUeRrc};
 use super::scheduler::FfMacScheduler;
 use super::spectrum::{carrier_frequency, rb_spectrum_model, LteSpectrumError};
 use super::spectrum_phy::{LteSpectrumPhy, PhySide};
-use super::ue::{LteUeMac, LteUePhy};
+use super::ue::{LteUeMac, LteUePhy, LteUePowerControl};
 
 use crate::link::{add_device_with_address, NetDevice};
 use crate::mobility::MobilityModel;
@@ -301,6 +301,8 @@ impl LteHelper {
         (p.dl_sphy, p.ul_sphy, p.mac, p.ul_channel, p.rrc) =
             (Some(dl_sphy), Some(ul_sphy), Some(mac), Some(self.ul_channel), Some(rrc));
         p.amc = amc_settings;
+        let power_control = sim.create::<LteUePowerControl>()?.id();
+        sim.get_mut::<LteUePhy>(phy)?.power_control = Some(power_control);
         let m = sim.get_mut::<LteUeMac>(mac)?;
         (m.phy, m.rrc) = (Some(phy), Some(rrc));
         let r = sim.get_mut::<LteUeRrc>(rrc)?;

@@ -369,9 +369,13 @@ fn sib2_received(sim: &mut Simulation, ue: ObjectId) {
     let now = sim.now();
     let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
     u.switch(now, UeRrcState::IdleRandomAccess);
-    let (phy, mac) = (u.phy, u.mac);
+    let (phy, mac, enb) = (u.phy, u.mac, u.enb_rrc);
+    // SIB2's reference signal power: the eNB's transmission power (ns-3).
+    let enb_phy = enb.and_then(|e| sim.get::<LteEnbRrc>(e).ok()).and_then(|e| e.phy);
+    let reference =
+        enb_phy.and_then(|p| sim.get::<super::enb::LteEnbPhy>(p).ok()).map_or(30.0, |p| p.tx_power_dbm());
     if let Some(phy) = phy {
-        super::ue::configure_uplink(sim, phy);
+        super::ue::configure_uplink(sim, phy, reference);
     }
     if let Some(mac) = mac {
         super::ue::start_random_access(sim, mac);

@@ -52,6 +52,8 @@ pub struct LteUePhy {
     pub(crate) rrc: Option<ObjectId>,
     /// The CQI model (ns-3 creates one `LteAmc` per UE PHY).
     pub(crate) amc: LteAmc,
+    enable_power_control: bool,
+    pub(crate) power_control: Option<ObjectId>,
     /// Uplink configured (from SIB2): the PHY sends.
     ul_configured: bool,
     sfn: SfnSf,
@@ -88,6 +90,8 @@ impl Default for LteUePhy {
             srs_start: Time::ZERO,
             rrc: None,
             amc: LteAmc::default(),
+            enable_power_control: true,
+            power_control: None,
             ul_configured: false,
             sfn: SfnSf::FIRST,
             running: false,
@@ -141,6 +145,21 @@ impl ObjectType for LteUePhy {
                 Time::from_millis(1),
                 |p| p.cqi_period,
                 |p, v| p.cqi_period = v,
+            )
+            .attr(
+                "EnableUplinkPowerControl",
+                "Whether the uplink power follows LteUePowerControl (else TxPower).",
+                AttrKind::Bool,
+                true,
+                |p| p.enable_power_control,
+                |p, v| p.enable_power_control = v,
+            )
+            .pointer(
+                "LteUePowerControl",
+                "The uplink power control.",
+                "ns3::LteUePowerControl",
+                |p| p.power_control,
+                |p, v| p.power_control = v,
             )
             .pointer("DlSpectrumPhy", "The downlink spectrum PHY.", "ns3::LteSpectrumPhy", |p| p.dl_sphy, |p, v| {
                 p.dl_sphy = v
@@ -261,8 +280,10 @@ fn subframe(sim: &mut Simulation, phy: ObjectId, _: u64) {
     if ul_configured && (!pdus.is_empty() || !messages.is_empty()) {
         let Ok(p) = sim.get::<LteUePhy>(phy) else { return };
         let frame = LteFrame::UlData { cell: p.cell, rnti: p.rnti, pdus, messages };
-        let active: &[usize] = if frame_has_pdus(&frame) { &rbs } else { &[] };
-        send(sim, phy, active, UL_DATA_DURATION, frame);
+        let data = frame_has_pdus(&frame);
+        let active: &[usize] = if data { &rbs } else { &[] };
+        let power = uplink_power(sim, phy, if data { Uplink::Pusch(rbs.len()) } else { Uplink::Pucch });
+        send(sim, phy, active, power, UL_DATA_DURATION, frame);
     }
     if let Some(mac) = sim.get::<LteUePhy>(phy).ok().and_then(|p| p.mac) {
         if let Ok(m) = sim.get_mut::<LteUeMac>(mac) {
@@ -281,16 +302,41 @@ fn send_srs(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let Ok(p) = sim.get::<LteUePhy>(phy) else { return };
     let all: Vec<usize> = (0..p.ul_model.as_ref().map_or(0, |m| m.len())).collect();
     let frame = LteFrame::UlSrs { cell: p.cell, rnti: p.rnti };
-    send(sim, phy, &all, UL_SRS_DURATION, frame);
+    let power = uplink_power(sim, phy, Uplink::Srs(all.len()));
+    send(sim, phy, &all, power, UL_SRS_DURATION, frame);
 }
 
-/// Puts `frame` on the uplink over blocks `rbs` at the PHY's power.
-fn send(sim: &mut Simulation, phy: ObjectId, rbs: &[usize], duration: Time, frame: LteFrame) {
+/// What the UE sends in the uplink, for its power.
+enum Uplink {
+    /// Data on this many blocks.
+    Pusch(usize),
+    /// Control messages alone.
+    Pucch,
+    /// A sounding reference signal on this many blocks.
+    Srs(usize),
+}
+
+/// The power (dBm) of a transmission: the power control's when enabled, else `TxPower`.
+fn uplink_power(sim: &mut Simulation, phy: ObjectId, what: Uplink) -> f64 {
+    let now = sim.now();
+    let Ok(p) = sim.get::<LteUePhy>(phy) else { return 0.0 };
+    let fixed = p.tx_power_dbm;
+    let Some(pc) = p.power_control.filter(|_| p.enable_power_control) else { return fixed };
+    let Ok(c) = sim.get_mut::<LteUePowerControl>(pc) else { return fixed };
+    match what {
+        Uplink::Pusch(m) => c.pusch(now, m),
+        Uplink::Pucch => c.pucch(now),
+        Uplink::Srs(m) => c.srs(now, m),
+    }
+}
+
+/// Puts `frame` on the uplink over blocks `rbs` at `power_dbm`.
+fn send(sim: &mut Simulation, phy: ObjectId, rbs: &[usize], power_dbm: f64, duration: Time, frame: LteFrame) {
     let Ok(p) = sim.get::<LteUePhy>(phy) else { return };
     let (Some(model), Some(channel), Some(sphy)) = (p.ul_model.clone(), p.ul_channel, p.ul_sphy) else {
         return;
     };
-    let Ok(psd) = tx_psd(&model, p.tx_power_dbm, rbs) else { return };
+    let Ok(psd) = tx_psd(&model, power_dbm, rbs) else { return };
     super::spectrum_phy::send(sim, channel, sphy, psd, duration, frame);
 }
 
@@ -354,6 +400,15 @@ fn ctrl_received(sim: &mut Simulation, phy: ObjectId, messages: Option<&[Control
     }
     report_cqi(p, now, avg.sinr.values());
     report_rsrp_sinr(p, now, avg);
+    if let Some(pc) = p.power_control.filter(|_| p.enable_power_control) {
+        // The received power of the control region over the band (ns-3's RSRP for the path
+        // loss: a sum over the blocks, not a mean).
+        let total_w: f64 = avg.rx_power.values().iter().map(|v| v * super::spectrum::RB_WIDTH_HZ).sum();
+        if let Ok(c) = sim.get_mut::<LteUePowerControl>(pc) {
+            c.set_rsrp(10.0 * total_w.log10() + 30.0);
+        }
+    }
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
     let mac = p.mac;
     for g in grants {
         if let Some(mac) = mac {
@@ -496,10 +551,15 @@ pub(crate) fn synchronise(sim: &mut Simulation, phy: ObjectId, cell: u16) {
     start(sim, phy);
 }
 
-/// SIB2 configured the uplink: the PHY may send.
-pub(crate) fn configure_uplink(sim: &mut Simulation, phy: ObjectId) {
-    if let Ok(p) = sim.get_mut::<LteUePhy>(phy) {
-        p.ul_configured = true;
+/// SIB2 configured the uplink: the PHY may send; the cell's reference signal power
+/// (`reference_dbm`) is the power control's.
+pub(crate) fn configure_uplink(sim: &mut Simulation, phy: ObjectId, reference_dbm: f64) {
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    p.ul_configured = true;
+    let (pc, cell) = (p.power_control, p.cell);
+    if let Some(c) = pc.and_then(|pc| sim.get_mut::<LteUePowerControl>(pc).ok()) {
+        c.set_reference_signal_power(reference_dbm);
+        c.cell = cell;
     }
 }
 
@@ -578,10 +638,215 @@ fn rar_received(sim: &mut Simulation, mac: ObjectId, ra_rnti: u8, entries: &[(u8
     if let Some(t) = timeout {
         sim.cancel(t);
     }
-    if let Some(p) = phy.and_then(|p| sim.get_mut::<LteUePhy>(p).ok()) {
+    let pc = phy.and_then(|p| sim.get_mut::<LteUePhy>(p).ok()).and_then(|p| {
         p.rnti = rnti;
+        p.power_control
+    });
+    if let Some(c) = pc.and_then(|pc| sim.get_mut::<LteUePowerControl>(pc).ok()) {
+        c.rnti = rnti;
     }
     if let Some(rrc) = rrc {
         super::rrc::random_access_successful(sim, rrc, rnti);
+    }
+}
+
+/// `ns3::LteUePowerControl`: the UE's uplink power (3GPP TS 36.213 §5.1). The path loss is the
+/// serving cell's reference signal power (its eNB's `TxPower`, from SIB2) less the RSRP of its
+/// control regions (their received power over the band), filtered as layer 3 with coefficient
+/// 4 (each new sample weighs ½); the PUSCH takes
+/// `min(Pcmax, max(Pcmin, 10·log10(M) + PoNominalPusch + PoUePusch + Alpha·PL + f))` on its
+/// M blocks, the PUCCH the last PUSCH power, the SRS
+/// `−10.5 + 1.5·PsrsOffset + 10·log10(M_srs) + PoNominalPusch + PoUePusch + Alpha·PL + f`.
+/// The closed-loop correction f accumulates the grants' TPC commands, which ns-3's schedulers
+/// (and ours) always send as "0 dB".
+#[derive(Debug)]
+pub struct LteUePowerControl {
+    closed_loop: bool,
+    accumulation: bool,
+    alpha: f64,
+    pcmax: f64,
+    pcmin: f64,
+    po_nominal_pusch: i32,
+    po_ue_pusch: i32,
+    psrs_offset: i32,
+    reference_signal_power: f64,
+    rsrp: Option<f64>,
+    fc: f64,
+    last_pusch: f64,
+    pub(crate) cell: u16,
+    pub(crate) rnti: u16,
+    report_pusch: TracedCallback<(u16, u16, f64)>,
+    report_pucch: TracedCallback<(u16, u16, f64)>,
+    report_srs: TracedCallback<(u16, u16, f64)>,
+}
+
+impl Default for LteUePowerControl {
+    fn default() -> Self {
+        LteUePowerControl {
+            closed_loop: true,
+            accumulation: true,
+            alpha: 1.0,
+            pcmax: 23.0,
+            pcmin: -40.0,
+            po_nominal_pusch: -80,
+            po_ue_pusch: 0,
+            psrs_offset: 7,
+            reference_signal_power: 30.0,
+            rsrp: None,
+            fc: 0.0,
+            last_pusch: 23.0,
+            cell: 0,
+            rnti: 0,
+            report_pusch: TracedCallback::default(),
+            report_pucch: TracedCallback::default(),
+            report_srs: TracedCallback::default(),
+        }
+    }
+}
+
+impl Object for LteUePowerControl {}
+
+impl ObjectType for LteUePowerControl {
+    const NAME: &'static str = "ns3::LteUePowerControl";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("Uplink power control of the PUSCH, PUCCH and SRS (TS 36.213 5.1).")
+            .group("Lte")
+            .attr(
+                "ClosedLoop",
+                "Whether TPC commands correct the power.",
+                AttrKind::Bool,
+                true,
+                |c| c.closed_loop,
+                |c, v| c.closed_loop = v,
+            )
+            .attr(
+                "AccumulationEnabled",
+                "Whether TPC commands accumulate (else they are absolute).",
+                AttrKind::Bool,
+                true,
+                |c| c.accumulation,
+                |c, v| c.accumulation = v,
+            )
+            .attr(
+                "Alpha",
+                "Path loss compensation factor.",
+                AttrKind::double(Unit::Dimensionless).min(0.0).max(1.0),
+                1.0,
+                |c| c.alpha,
+                |c, v| c.alpha = v,
+            )
+            .attr(
+                "Pcmax",
+                "Largest UE power.",
+                AttrKind::double(Unit::Dbm),
+                23.0,
+                |c| c.pcmax,
+                |c, v| c.pcmax = v,
+            )
+            .attr(
+                "Pcmin",
+                "Smallest UE power.",
+                AttrKind::double(Unit::Dbm),
+                -40.0,
+                |c| c.pcmin,
+                |c, v| c.pcmin = v,
+            )
+            .attr(
+                "PoNominalPusch",
+                "Cell-specific nominal PUSCH power per block (dBm, −126 to 24).",
+                AttrKind::int(Unit::Dimensionless).min(-126.0).max(24.0),
+                -80i32,
+                |c| c.po_nominal_pusch,
+                |c, v| c.po_nominal_pusch = v,
+            )
+            .attr(
+                "PoUePusch",
+                "UE-specific PUSCH power offset (dB, −8 to 7).",
+                AttrKind::int(Unit::Dimensionless).min(-8.0).max(7.0),
+                0i32,
+                |c| c.po_ue_pusch,
+                |c, v| c.po_ue_pusch = v,
+            )
+            .attr(
+                "PsrsOffset",
+                "SRS power offset index (0 to 15).",
+                AttrKind::int(Unit::Dimensionless).min(0.0).max(15.0),
+                7i32,
+                |c| c.psrs_offset,
+                |c, v| c.psrs_offset = v,
+            )
+            .trace("ReportPuschTxPower", "PUSCH power (cell, RNTI, dBm).", |c| &mut c.report_pusch)
+            .trace("ReportPucchTxPower", "PUCCH power (cell, RNTI, dBm).", |c| &mut c.report_pucch)
+            .trace("ReportSrsTxPower", "SRS power (cell, RNTI, dBm).", |c| &mut c.report_srs)
+    }
+}
+register_type!(LteUePowerControl);
+
+impl LteUePowerControl {
+    /// The serving cell's reference signal power (dBm, SIB2).
+    pub fn set_reference_signal_power(&mut self, dbm: f64) {
+        self.reference_signal_power = dbm;
+    }
+
+    /// A new RSRP sample (dBm, total over the band): layer-3 filtered.
+    pub fn set_rsrp(&mut self, dbm: f64) {
+        let a = 0.5f64.powf(4.0 / 4.0);
+        self.rsrp = Some(self.rsrp.map_or(dbm, |r| (1.0 - a) * r + a * dbm));
+    }
+
+    /// The filtered path loss (dB).
+    pub fn path_loss(&self) -> f64 {
+        self.rsrp.map_or(0.0, |r| self.reference_signal_power - r)
+    }
+
+    fn clamp(&self, p: f64) -> f64 {
+        p.max(self.pcmin).min(self.pcmax)
+    }
+
+    fn open_loop(&self) -> f64 {
+        f64::from(self.po_nominal_pusch + self.po_ue_pusch) + self.alpha * self.path_loss() + self.fc
+    }
+
+    /// A TPC command (0 to 3) from a grant.
+    pub fn report_tpc(&mut self, tpc: u8) {
+        if !self.closed_loop {
+            return;
+        }
+        let delta = match (self.accumulation, tpc) {
+            (true, 0) => -1.0,
+            (true, 1) => 0.0,
+            (true, 2) => 1.0,
+            (true, _) => 3.0,
+            (false, 0) => -4.0,
+            (false, 1) => -1.0,
+            (false, 2) => 1.0,
+            (false, _) => 4.0,
+        };
+        self.fc = if self.accumulation { self.fc + delta } else { delta };
+    }
+
+    /// The PUSCH power on `blocks` blocks at `now` (fires `ReportPuschTxPower`).
+    pub fn pusch(&mut self, now: Time, blocks: usize) -> f64 {
+        let p = self.clamp(
+            10.0 * (blocks.max(1) as f64).log10() * f64::from(u8::from(blocks > 0)) + self.open_loop(),
+        );
+        self.last_pusch = p;
+        self.report_pusch.fire(now, &(self.cell, self.rnti, p));
+        p
+    }
+
+    /// The PUCCH power: the last PUSCH power (ns-3).
+    pub fn pucch(&mut self, now: Time) -> f64 {
+        let p = self.last_pusch;
+        self.report_pucch.fire(now, &(self.cell, self.rnti, p));
+        p
+    }
+
+    /// The SRS power over `blocks` blocks.
+    pub fn srs(&mut self, now: Time, blocks: usize) -> f64 {
+        let offset = -10.5 + 1.5 * f64::from(self.psrs_offset);
+        let p = self.clamp(offset + 10.0 * (blocks.max(1) as f64).log10() + self.open_loop());
+        self.report_srs.fire(now, &(self.cell, self.rnti, p));
+        p
     }
 }
