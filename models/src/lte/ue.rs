@@ -650,6 +650,9 @@ fn rar_received(sim: &mut Simulation, mac: ObjectId, ra_rnti: u8, entries: &[(u8
     }
 }
 
+/// The layer-3 filter coefficient k of the RSRP (ns-3's default, as the eNB's): a = ½^(k/4).
+const RSRP_FILTER_COEFFICIENT: u8 = 4;
+
 /// `ns3::LteUePowerControl`: the UE's uplink power (3GPP TS 36.213 §5.1). The path loss is the
 /// serving cell's reference signal power (its eNB's `TxPower`, from SIB2) less the RSRP of its
 /// control regions (their received power over the band), filtered as layer 3 with coefficient
@@ -790,7 +793,7 @@ impl LteUePowerControl {
 
     /// A new RSRP sample (dBm, total over the band): layer-3 filtered.
     pub fn set_rsrp(&mut self, dbm: f64) {
-        let a = 0.5f64.powf(4.0 / 4.0);
+        let a = 0.5f64.powf(f64::from(RSRP_FILTER_COEFFICIENT) / 4.0);
         self.rsrp = Some(self.rsrp.map_or(dbm, |r| (1.0 - a) * r + a * dbm));
     }
 
