@@ -136,7 +136,8 @@ mod um_bearers {
     use iodsim_core::attribute::Vector;
     use iodsim_core::{ObjectId, Simulation, Time};
     use iodsim_models::lte::helper::{LteHelper, RadioBearer, RlcMode};
-    use iodsim_models::lte::rlc::{self, LteRlc};
+    use iodsim_models::lte::pdcp::{self, LtePdcp};
+    use iodsim_models::lte::rlc::LteRlc;
     use iodsim_models::mobility::MobilityModel;
     use iodsim_models::network::Packet;
     use iodsim_models::node::NodeContainer;
@@ -157,11 +158,11 @@ mod um_bearers {
         Packet::from_vec(seq, bytes)
     }
 
-    /// A source giving entity `rlc` one SDU of `len` bytes every `period` until `stop`.
+    /// A source giving PDCP entity `rlc` one SDU of `len` bytes every `period` until `stop`.
     fn source(sim: &mut Simulation, rlc: ObjectId, len: usize, period: Time, stop: Time) {
         fn next(sim: &mut Simulation, rlc: ObjectId, packed: u64) {
             let (seq, len, period_us) = (packed >> 40, (packed >> 20 & 0xfffff) as usize, packed & 0xfffff);
-            rlc::transmit_sdu(sim, rlc, sdu(seq, len));
+            pdcp::transmit(sim, rlc, sdu(seq, len));
             let stop = sim.extension_mut::<Stop>().0;
             if sim.now() + Time::from_micros(period_us as i64) < stop {
                 let _ = sim.schedule_call(Time::from_micros(period_us as i64), next, rlc, packed + (1 << 40));
@@ -196,8 +197,8 @@ mod um_bearers {
             let ue = lte.install_ue(sim, n).unwrap();
             lte.attach(sim, ue, enb).unwrap();
             let b = lte.activate_data_radio_bearer(sim, ue).unwrap();
-            for e in [b.ue_rlc, b.enb_rlc] {
-                sim.get_as_mut::<dyn LteRlc>(e).unwrap().core_mut().upper = Some((sink, e));
+            for e in [b.ue_pdcp, b.enb_pdcp] {
+                sim.get_mut::<LtePdcp>(e).unwrap().upper = Some((sink, e));
             }
             bearers.push(b);
         }
@@ -215,15 +216,15 @@ mod um_bearers {
         let bearers = cell(&mut sim, 2, 1000.0);
         let stop = Time::from_millis(1050);
         for b in &bearers {
-            source(&mut sim, b.enb_rlc, 500, Time::from_millis(1), stop);
-            source(&mut sim, b.ue_rlc, 300, Time::from_millis(2), stop);
+            source(&mut sim, b.enb_pdcp, 500, Time::from_millis(1), stop);
+            source(&mut sim, b.ue_pdcp, 300, Time::from_millis(2), stop);
         }
         sim.stop_at(Time::from_millis(1300)).unwrap();
         sim.run().unwrap();
         let received = sim.extension_mut::<Received>();
         for b in &bearers {
-            let down = &received.0[&b.ue_rlc];
-            let up = &received.0[&b.enb_rlc];
+            let down = &received.0[&b.ue_pdcp];
+            let up = &received.0[&b.enb_pdcp];
             assert_eq!(numbers(down), (0..1000).collect::<Vec<_>>(), "downlink of IMSI {}", b.imsi);
             assert_eq!(numbers(up), (0..500).collect::<Vec<_>>(), "uplink of IMSI {}", b.imsi);
             assert!(down.iter().zip(0..).all(|(p, k)| p.to_bytes() == sdu(k, 500).to_bytes()));
@@ -245,14 +246,14 @@ mod um_bearers {
                 move |_, _| d.set(d.get() + 1),
             )
             .unwrap();
-            source(&mut sim, b.enb_rlc, 1400, Time::from_millis(1), Time::from_millis(550));
+            source(&mut sim, b.enb_pdcp, 1400, Time::from_millis(1), Time::from_millis(550));
         }
         sim.stop_at(Time::from_millis(800)).unwrap();
         sim.run().unwrap();
         assert!(drops.get() > 100, "{} drops", drops.get());
         let received = sim.extension_mut::<Received>();
         for b in &bearers {
-            let got = numbers(&received.0[&b.ue_rlc]);
+            let got = numbers(&received.0[&b.ue_pdcp]);
             assert!(
                 got.len() > 200 && got.windows(2).all(|w| w[0] < w[1]),
                 "IMSI {}: {} SDUs",
@@ -272,15 +273,15 @@ mod um_bearers {
             let bearers = cell_with(&mut sim, 2, 3000.0, mode);
             let stop = Time::from_millis(1050);
             for b in &bearers {
-                source(&mut sim, b.enb_rlc, 500, Time::from_millis(2), stop);
-                source(&mut sim, b.ue_rlc, 300, Time::from_millis(4), stop);
+                source(&mut sim, b.enb_pdcp, 500, Time::from_millis(2), stop);
+                source(&mut sim, b.ue_pdcp, 300, Time::from_millis(4), stop);
             }
             sim.stop_at(Time::from_millis(1600)).unwrap();
             sim.run().unwrap();
             let received = std::mem::take(&mut sim.extension_mut::<Received>().0);
             bearers
                 .iter()
-                .map(|b| (numbers(&received[&b.ue_rlc]), numbers(&received[&b.enb_rlc])))
+                .map(|b| (numbers(&received[&b.ue_pdcp]), numbers(&received[&b.enb_pdcp])))
                 .collect::<Vec<_>>()
         };
         let um = run(RlcMode::UmAlways);

@@ -33,7 +33,8 @@
 use super::amc::LteAmc;
 use super::device::{ComponentCarrierEnb, ComponentCarrierUe, LteEnbNetDevice, LteUeNetDevice, BANDWIDTHS};
 use super::enb::{LteEnbMac, LteEnbPhy};
-use super::rrc::{LteEnbRrc, LteUeRrc};
+use super::pdcp::LtePdcp;
+use super::rrc::{BearerEntities, LteEnbRrc, LteUeRrc};
 use super::scheduler::FfMacScheduler;
 use super::spectrum::{carrier_frequency, rb_spectrum_model, LteSpectrumError};
 use super::spectrum_phy::{LteSpectrumPhy, PhySide};
@@ -140,6 +141,10 @@ pub struct RadioBearer {
     pub ue_rlc: ObjectId,
     /// The eNB's entity (downlink sender, uplink receiver).
     pub enb_rlc: ObjectId,
+    /// The UE's PDCP (where uplink SDUs go in, downlink SDUs come out).
+    pub ue_pdcp: ObjectId,
+    /// The eNB's PDCP.
+    pub enb_pdcp: ObjectId,
 }
 
 pub use super::rrc::RlcMode;
@@ -386,7 +391,8 @@ impl LteHelper {
         let kind = sim.get::<LteEnbRrc>(enb_rrc)?.rlc_mode().type_name();
         let lcid = 3 + sim.get::<LteUeRrc>(ue_rrc)?.bearers_asked() as u8;
         let (ue_rlc, enb_rlc) = (sim.create_by_name(kind, &[])?, sim.create_by_name(kind, &[])?);
-        super::rrc::request_bearer(sim, ue_rrc, ue_rlc, enb_rlc);
-        Ok(RadioBearer { imsi, lcid, ue_rlc, enb_rlc })
+        let (ue_pdcp, enb_pdcp) = (sim.create::<LtePdcp>()?.id(), sim.create::<LtePdcp>()?.id());
+        super::rrc::request_bearer(sim, ue_rrc, BearerEntities { ue_rlc, enb_rlc, ue_pdcp, enb_pdcp });
+        Ok(RadioBearer { imsi, lcid, ue_rlc, enb_rlc, ue_pdcp, enb_pdcp })
     }
 }

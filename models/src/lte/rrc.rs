@@ -15,6 +15,7 @@
 //! asked for are then set up at both ends (an RRC connection reconfiguration).
 
 use super::enb::LteEnbMac;
+use super::pdcp::LtePdcp;
 use super::rlc::{self, RlcSide};
 use super::scheduler::FfMacScheduler;
 use super::ue::LteUeMac;
@@ -92,6 +93,7 @@ pub struct LteDataRadioBearerInfo {
     pub(crate) drb_id: u8,
     pub(crate) eps_bearer_id: u8,
     pub(crate) rlc: Option<ObjectId>,
+    pub(crate) pdcp: Option<ObjectId>,
 }
 
 impl Object for LteDataRadioBearerInfo {}
@@ -120,9 +122,23 @@ impl ObjectType for LteDataRadioBearerInfo {
                 |b| b.eps_bearer_id,
             )
             .pointer("LteRlc", "The RLC entity.", "ns3::LteRlc", |b| b.rlc, |b, v| b.rlc = v)
+            .pointer("LtePdcp", "The PDCP entity.", "ns3::LtePdcp", |b| b.pdcp, |b, v| b.pdcp = v)
     }
 }
 register_type!(LteDataRadioBearerInfo);
+
+/// The RLC and PDCP entities of a data radio bearer at both ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BearerEntities {
+    /// The UE's RLC.
+    pub ue_rlc: ObjectId,
+    /// The eNB's RLC.
+    pub enb_rlc: ObjectId,
+    /// The UE's PDCP.
+    pub ue_pdcp: ObjectId,
+    /// The eNB's PDCP.
+    pub enb_pdcp: ObjectId,
+}
 
 /// The UE RRC.
 #[derive(Debug, Default)]
@@ -134,8 +150,8 @@ pub struct LteUeRrc {
     pub(crate) phy: Option<ObjectId>,
     pub(crate) mac: Option<ObjectId>,
     enb_rrc: Option<ObjectId>,
-    /// Bearers asked for before the connection: (UE entity, eNB entity) per bearer.
-    pub(crate) pending_bearers: Vec<(ObjectId, ObjectId)>,
+    /// Bearers asked for before the connection.
+    pub(crate) pending_bearers: Vec<BearerEntities>,
     drbs: Vec<ObjectId>,
     state_transition: TracedCallback<(u64, u16, u16, UeRrcState, UeRrcState)>,
     random_access_successful: TracedCallback<(u64, u16, u16)>,
@@ -453,8 +469,8 @@ fn ue_manager(sim: &Simulation, enb: ObjectId, rnti: u16) -> Option<ObjectId> {
 fn setup_pending_bearers(sim: &mut Simulation, ue: ObjectId, enb: ObjectId, manager: ObjectId) {
     let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
     let pending = std::mem::take(&mut u.pending_bearers);
-    for (ue_rlc, enb_rlc) in pending {
-        let _ = setup_bearer(sim, ue, enb, manager, ue_rlc, enb_rlc);
+    for b in pending {
+        let _ = setup_bearer(sim, ue, enb, manager, b);
     }
 }
 
@@ -463,36 +479,47 @@ fn setup_bearer(
     ue: ObjectId,
     enb: ObjectId,
     manager: ObjectId,
-    ue_rlc: ObjectId,
-    enb_rlc: ObjectId,
+    b: BearerEntities,
 ) -> Option<()> {
     let u = sim.get::<LteUeRrc>(ue).ok()?;
     let (rnti, ue_mac) = (u.rnti, u.mac?);
     let drb_id = (u.drbs.len() + 1) as u8;
     let lcid = drb_id + 2;
     let enb_mac = sim.get::<LteEnbRrc>(enb).ok()?.mac?;
-    let info = |rlc| LteDataRadioBearerInfo { lcid, drb_id, eps_bearer_id: drb_id, rlc: Some(rlc) };
-    let (ue_info, enb_info) = (sim.insert(info(ue_rlc)).ok()?.id(), sim.insert(info(enb_rlc)).ok()?.id());
+    let info = |rlc, pdcp| LteDataRadioBearerInfo {
+        lcid,
+        drb_id,
+        eps_bearer_id: drb_id,
+        rlc: Some(rlc),
+        pdcp: Some(pdcp),
+    };
+    let ue_info = sim.insert(info(b.ue_rlc, b.ue_pdcp)).ok()?.id();
+    let enb_info = sim.insert(info(b.enb_rlc, b.enb_pdcp)).ok()?.id();
     sim.get_mut::<LteUeRrc>(ue).ok()?.drbs.push(ue_info);
     sim.get_mut::<UeManager>(manager).ok()?.drbs.push(enb_info);
-    sim.get_mut::<LteUeMac>(ue_mac).ok()?.add_lc(lcid, ue_rlc);
-    sim.get_mut::<LteEnbMac>(enb_mac).ok()?.rlcs.insert((rnti, lcid), enb_rlc);
-    rlc::bind(sim, ue_rlc, rnti, lcid, RlcSide::Ue(ue_mac)).ok()?;
-    rlc::bind(sim, enb_rlc, rnti, lcid, RlcSide::Enb(enb_mac)).ok()?;
+    sim.get_mut::<LteUeMac>(ue_mac).ok()?.add_lc(lcid, b.ue_rlc);
+    sim.get_mut::<LteEnbMac>(enb_mac).ok()?.rlcs.insert((rnti, lcid), b.enb_rlc);
+    for (rlc, pdcp) in [(b.ue_rlc, b.ue_pdcp), (b.enb_rlc, b.enb_pdcp)] {
+        let p = sim.get_mut::<LtePdcp>(pdcp).ok()?;
+        (p.rnti, p.lcid, p.rlc) = (rnti, lcid, Some(rlc));
+        sim.get_as_mut::<dyn rlc::LteRlc>(rlc).ok()?.core_mut().upper = Some((super::pdcp::receive, pdcp));
+    }
+    rlc::bind(sim, b.ue_rlc, rnti, lcid, RlcSide::Ue(ue_mac)).ok()?;
+    rlc::bind(sim, b.enb_rlc, rnti, lcid, RlcSide::Enb(enb_mac)).ok()?;
     Some(())
 }
 
-/// Asks for a data radio bearer with entities `ue_rlc` and `enb_rlc`: set up at once when the
-/// UE is connected, else at its connection.
-pub(crate) fn request_bearer(sim: &mut Simulation, ue: ObjectId, ue_rlc: ObjectId, enb_rlc: ObjectId) {
+/// Asks for a data radio bearer with entities `b`: set up at once when the UE is connected,
+/// else at its connection.
+pub(crate) fn request_bearer(sim: &mut Simulation, ue: ObjectId, b: BearerEntities) {
     let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
     if u.state != UeRrcState::ConnectedNormally {
-        u.pending_bearers.push((ue_rlc, enb_rlc));
+        u.pending_bearers.push(b);
         return;
     }
     let (enb, rnti) = (u.enb_rrc, u.rnti);
     let Some(enb) = enb else { return };
     if let Some(manager) = ue_manager(sim, enb, rnti) {
-        let _ = setup_bearer(sim, ue, enb, manager, ue_rlc, enb_rlc);
+        let _ = setup_bearer(sim, ue, enb, manager, b);
     }
 }
