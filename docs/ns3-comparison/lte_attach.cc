@@ -1,6 +1,7 @@
 // ns-3 side of iodsim's LTE attachment check: N UEs, one or two eNBs, manual
 // (Attach(ue, enb)) or automatic (Attach(ue)) attachment, ideal or real RRC. Prints every UE
-// RRC state transition, random access success and connection establishment with its time.
+// RRC state transition, random access success and connection establishment with its time, and
+// the UE PHY's RSRP/RSRQ reports.
 //   g++ -O2 -std=c++17 lte_attach.cc -o lte_attach -I/usr/include -lns3-lte -lns3-spectrum \
 //       -lns3-mobility -lns3-network -lns3-core -lns3-propagation -lns3-antenna -lns3-internet \
 //       -lns3-buildings -lns3-point-to-point -lns3-applications -lns3-virtual-net-device \
@@ -33,6 +34,13 @@ static void
 Conn(std::string, uint64_t imsi, uint16_t cell, uint16_t rnti)
 {
     std::printf("%.6f connected imsi %lu cell %u rnti %u\n", Simulator::Now().GetSeconds(), (unsigned long)imsi, cell, rnti);
+}
+
+static void
+Meas(std::string, uint16_t rnti, uint16_t cell, double rsrp, double rsrq, bool serving, uint8_t)
+{
+    std::printf("%.6f meas rnti %u cell %u rsrp %.6f rsrq %.6f serving %d\n",
+                Simulator::Now().GetSeconds(), rnti, cell, rsrp, rsrq, serving);
 }
 
 int
@@ -83,6 +91,8 @@ main(int argc, char** argv)
     Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/StateTransition", MakeCallback(&State));
     Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/RandomAccessSuccessful", MakeCallback(&Ra));
     Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/ConnectionEstablished", MakeCallback(&Conn));
+    Config::Connect("/NodeList/*/DeviceList/*/ComponentCarrierMapUe/*/LteUePhy/ReportUeMeasurements",
+                    MakeCallback(&Meas));
     Simulator::Stop(Seconds(stop));
     Simulator::Run();
     Simulator::Destroy();

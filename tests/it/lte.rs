@@ -540,3 +540,53 @@ fn uplink_power_control_follows_the_closed_form() {
         );
     }
 }
+
+/// UE measurements against ns-3.37 (`docs/ns3-comparison/lte_attach.cc --enbs=2
+/// --distance=300 --stop=0.7`): eNBs at x = 0 and 1000 m, the UE at 300 m attached to the
+/// first; every 200 ms each cell's RSRP and RSRQ (ns-3: −83.288138 dBm / −3.742990 dB serving,
+/// −90.647674 dBm / −11.102526 dB the other) within 0.01 dB.
+#[test]
+fn ue_measurements_match_ns3() {
+    use iodsim_core::attribute::Vector;
+    use iodsim_core::Time;
+    use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::mobility::MobilityModel;
+    use iodsim_models::node::NodeContainer;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    let mut sim = Simulation::with_seed(1, 1);
+    let nodes = NodeContainer::create(&mut sim, 3).unwrap();
+    for (&n, x) in nodes.ids().iter().zip([0.0, 1000.0, 300.0]) {
+        let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+        sim.get_as_mut::<dyn MobilityModel>(m).unwrap().set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
+        sim.aggregate(n, m).unwrap();
+    }
+    let mut lte = LteHelper::new(&mut sim).unwrap();
+    let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
+    lte.install_enb(&mut sim, nodes.ids()[1]).unwrap();
+    let ue = lte.install_ue(&mut sim, nodes.ids()[2]).unwrap();
+    lte.attach(&mut sim, ue, enb).unwrap();
+    type Report = (u16, u16, f64, f64, bool, u8);
+    let seen: Rc<RefCell<Vec<(Time, Report)>>> = Rc::default();
+    let s = Rc::clone(&seen);
+    sim.config()
+        .connect_without_context(
+            "/NodeList/*/DeviceList/*/$ns3::LteUeNetDevice/ComponentCarrierMapUe/*/LteUePhy/ReportUeMeasurements",
+            move |t, r: &Report| s.borrow_mut().push((t, *r)),
+        )
+        .unwrap();
+    sim.stop_at(Time::from_millis(700)).unwrap();
+    sim.run().unwrap();
+    let seen = seen.borrow();
+    assert_eq!(seen.len(), 6, "{seen:?}");
+    for (k, (t, (rnti, cell, rsrp, rsrq, serving, _))) in seen.iter().enumerate() {
+        assert_eq!(*t, Time::from_millis(200 * (k as i64 / 2 + 1)));
+        let (want_rsrp, want_rsrq) =
+            if *cell == 1 { (-83.288138, -3.742990) } else { (-90.647674, -11.102526) };
+        assert_eq!((*rnti, *serving), (1, *cell == 1));
+        assert!(
+            (rsrp - want_rsrp).abs() < 0.01 && (rsrq - want_rsrq).abs() < 0.01,
+            "cell {cell}: {rsrp} dBm, {rsrq} dB"
+        );
+    }
+}

@@ -222,7 +222,8 @@ fn subframe(sim: &mut Simulation, phy: ObjectId, _: u64) {
         }
     }
     let all: Vec<usize> = (0..usize::from(sim.get::<LteEnbPhy>(phy).map_or(0, |p| p.dl_bandwidth))).collect();
-    send(sim, phy, &all, DL_CTRL_DURATION, LteFrame::DlCtrl { cell, messages });
+    let pss = sfn.subframe == 1 || sfn.subframe == 6;
+    send(sim, phy, &all, DL_CTRL_DURATION, LteFrame::DlCtrl { cell, messages, pss });
     if let Some(mac) = mac {
         mac_subframe(sim, mac, sfn);
     }
@@ -252,6 +253,7 @@ pub(crate) const HANDLERS: Handlers = Handlers {
     dl_data: |_, _, _, _| {},
     ul_data: ul_data_received,
     ul_srs: srs_received,
+    pss: |_, _, _, _| {},
 };
 
 fn sinr_db(avg: &RxAverages) -> Vec<f64> {

@@ -318,6 +318,7 @@ impl LteHelper {
         let d = sim.get_mut::<LteUeNetDevice>(device)?;
         (d.carriers, d.imsi, d.rrc) = (vec![carrier], imsi, Some(rrc));
         add_device_with_address(sim, node, device, Mac48Address::from_u64(0))?;
+        super::ue::start_measurements(sim, phy);
         Ok(device)
     }
 

@@ -197,6 +197,9 @@ pub enum LteFrame {
         cell: u16,
         /// Its control messages (DCIs).
         messages: Vec<ControlMessage>,
+        /// The subframe carries the primary synchronisation signal (subframes 1 and 6), which
+        /// every UE on the carrier measures (RSRP, RSRQ).
+        pss: bool,
     },
     /// The PDSCH of cell `cell`: every UE's MAC PDUs of the subframe.
     DlData {

@@ -172,6 +172,9 @@ pub(crate) struct Handlers {
     pub ul_data: fn(&mut Simulation, ObjectId, Vec<TbOutcome>, Vec<ControlMessage>, &RxAverages),
     /// An SRS of UE `rnti`.
     pub ul_srs: fn(&mut Simulation, ObjectId, u16, &RxAverages),
+    /// A control region with the PSS of cell `cell` arrives, received at PSD `psd` (any
+    /// cell on the carrier).
+    pub pss: fn(&mut Simulation, ObjectId, u16, &SpectrumValue),
 }
 
 impl LteSpectrumPhy {
@@ -300,6 +303,12 @@ fn pdus_of(frames: &[Rc<LteFrame>], rnti: u16) -> Vec<MacPdu> {
 pub(crate) fn arrival(sim: &mut Simulation, phy: ObjectId, a: SpectrumArrival) {
     let now = sim.now();
     let Ok(frame) = a.payload.clone().downcast::<LteFrame>() else { return };
+    let Ok(p) = sim.get_mut::<LteSpectrumPhy>(phy) else { return };
+    if let (PhySide::UeDownlink, LteFrame::DlCtrl { cell, pss: true, .. }, Some(owner)) =
+        (p.side, &*frame, p.owner)
+    {
+        (super::ue::HANDLERS.pss)(sim, owner, *cell, &a.psd);
+    }
     let Ok(p) = sim.get_mut::<LteSpectrumPhy>(phy) else { return };
     let kind = p.listens_to(&frame);
     let joins = |rx: &Reception, kind| rx.kind == kind && rx.start == now;

@@ -19,7 +19,7 @@ use super::rlc;
 use super::scheduler::rbg_size;
 use super::spectrum::tx_psd;
 use super::spectrum_phy::{ExpectedTb, Handlers, LteSpectrumPhy, TbOutcome};
-use crate::spectrum::SpectrumModel;
+use crate::spectrum::{SpectrumModel, SpectrumValue};
 use iodsim_core::random::RandomVariable;
 use iodsim_core::registry::TypeBuilder;
 use iodsim_core::sim::EventId;
@@ -68,6 +68,22 @@ pub struct LteUePhy {
     /// model costs up to 29 error-rate evaluations per group; a static channel repeats).
     cqi_memo: Option<(Vec<f64>, u8, Vec<u8>)>,
     report_rsrp_sinr: TracedCallback<(u16, u16, f64, f64, u8)>,
+    measurement_period: Time,
+    rsrq_threshold: f64,
+    /// RSRP and RSRQ samples (dB) per cell since the last report.
+    measurements: BTreeMap<u16, Measurement>,
+    /// The PSS heard in this subframe: cell and RS power summed over the blocks (W per RE).
+    pss_heard: Vec<(u16, f64)>,
+    report_ue_measurements: TracedCallback<(u16, u16, f64, f64, bool, u8)>,
+}
+
+/// Sums of the RSRP and RSRQ samples of one cell (dBm, dB), averaged at each report as ns-3.
+#[derive(Clone, Copy, Debug, Default)]
+struct Measurement {
+    rsrp_sum: f64,
+    rsrp_n: u32,
+    rsrq_sum: f64,
+    rsrq_n: u32,
 }
 
 impl Default for LteUePhy {
@@ -103,6 +119,11 @@ impl Default for LteUePhy {
             rsrp_sinr_samples: 0,
             cqi_memo: None,
             report_rsrp_sinr: TracedCallback::default(),
+            measurement_period: Time::from_millis(200),
+            rsrq_threshold: -1000.0,
+            measurements: BTreeMap::new(),
+            pss_heard: Vec::new(),
+            report_ue_measurements: TracedCallback::default(),
         }
     }
 }
@@ -167,6 +188,27 @@ impl ObjectType for LteUePhy {
             .pointer("UlSpectrumPhy", "The uplink spectrum PHY.", "ns3::LteSpectrumPhy", |p| p.ul_sphy, |p, v| {
                 p.ul_sphy = v
             })
+            .attr(
+                "UeMeasurementsFilterPeriod",
+                "Period of the RSRP/RSRQ reports (layer-1 averaging).",
+                AttrKind::time(),
+                Time::from_millis(200),
+                |p| p.measurement_period,
+                |p, v| p.measurement_period = v,
+            )
+            .attr(
+                "RsrqUeMeasThreshold",
+                "RSRQ samples below this are not kept.",
+                AttrKind::double(Unit::Db),
+                -1000.0,
+                |p| p.rsrq_threshold,
+                |p, v| p.rsrq_threshold = v,
+            )
+            .trace(
+                "ReportUeMeasurements",
+                "Each cell's average RSRP (dBm) and RSRQ (dB) over the filter period (RNTI, cell, RSRP, RSRQ, serving, carrier).",
+                |p| &mut p.report_ue_measurements,
+            )
             .trace(
                 "ReportCurrentCellRsrpSinr",
                 "RSRP (W per block) and average SINR (linear) of the serving cell (cell, RNTI, RSRP, SINR, carrier).",
@@ -346,7 +388,69 @@ pub(crate) const HANDLERS: Handlers = Handlers {
     dl_data: data_received,
     ul_data: |_, _, _, _, _| {},
     ul_srs: |_, _, _, _| {},
+    pss: pss_received,
 };
+
+/// Power of one resource element of a block at PSD `v` (W/Hz): 12 subcarriers per block.
+fn re_power(v: f64) -> f64 {
+    v * super::spectrum::RB_WIDTH_HZ / 12.0
+}
+
+/// A PSS of cell `cell` arrives at PSD `psd`: an RSRP sample (the mean RE power over the
+/// blocks, in dBm), and the RS power kept for the RSRQ, measured at the end of the serving
+/// cell's control region (ns-3's `ReceivePss`).
+fn pss_received(sim: &mut Simulation, phy: ObjectId, cell: u16, psd: &SpectrumValue) {
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    let values = psd.values();
+    let sum: f64 = values.iter().map(|&v| re_power(v)).sum();
+    let rsrp = 10.0 * (1000.0 * sum / values.len().max(1) as f64).log10();
+    let m = p.measurements.entry(cell).or_default();
+    m.rsrp_sum += rsrp;
+    m.rsrp_n += 1;
+    p.pss_heard.push((cell, sum));
+}
+
+/// The RSRQ of every PSS heard this subframe, over the serving cell's RSSI: twice the RE power
+/// of signal, interference and noise summed over the blocks (ns-3's estimate).
+fn measure_rsrq(p: &mut LteUePhy, avg: &RxAverages) {
+    let rssi: f64 = avg
+        .rx_power
+        .values()
+        .iter()
+        .zip(avg.interference.values())
+        .map(|(&s, &i)| 2.0 * (re_power(s) + re_power(i)))
+        .sum();
+    for (cell, sum) in std::mem::take(&mut p.pss_heard) {
+        let rsrq = 10.0 * (sum / rssi).log10();
+        if rsrq > p.rsrq_threshold {
+            if let Some(m) = p.measurements.get_mut(&cell) {
+                m.rsrq_sum += rsrq;
+                m.rsrq_n += 1;
+            }
+        }
+    }
+}
+
+/// Starts the periodic measurement reports (ns-3 starts them with the PHY).
+pub(crate) fn start_measurements(sim: &mut Simulation, phy: ObjectId) {
+    let period = sim.get::<LteUePhy>(phy).map_or(Time::from_millis(200), |p| p.measurement_period);
+    let _ = sim.schedule_call(period, report_measurements, phy, 0);
+}
+
+/// Each cell's average RSRP and RSRQ since the last report (`ReportUeMeasurements`; an RSRQ
+/// without samples is NaN, as ns-3's 0/0).
+fn report_measurements(sim: &mut Simulation, phy: ObjectId, _: u64) {
+    let now = sim.now();
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    for (cell, m) in std::mem::take(&mut p.measurements) {
+        let rsrp = m.rsrp_sum / f64::from(m.rsrp_n);
+        let rsrq = m.rsrq_sum / f64::from(m.rsrq_n);
+        let serving = cell == p.cell;
+        p.report_ue_measurements.fire(now, &(p.rnti, cell, rsrp, rsrq, serving, 0));
+    }
+    let period = p.measurement_period;
+    let _ = sim.schedule_call(period, report_measurements, phy, 0);
+}
 
 fn ctrl_received(sim: &mut Simulation, phy: ObjectId, messages: Option<&[ControlMessage]>, avg: &RxAverages) {
     let now = sim.now();
@@ -368,6 +472,7 @@ fn ctrl_received(sim: &mut Simulation, phy: ObjectId, messages: Option<&[Control
         }
     }
     let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    measure_rsrq(p, avg);
     let rnti = if rnti == 0 { p.rnti } else { rnti };
     if rnti == 0 {
         return;
