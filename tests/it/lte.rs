@@ -590,3 +590,61 @@ fn ue_measurements_match_ns3() {
         );
     }
 }
+
+/// Runs `ues` UEs at `distance` for ns-3's 0.6 s window and returns each UE's throughput.
+fn throughputs(scheduler: &str, ues: usize, distance: f64) -> (Vec<f64>, Vec<f64>) {
+    let mut cell = LteCell::uniform(ues, distance, scheduler);
+    cell.window = iodsim_core::Time::from_millis(600);
+    let mut sim = Simulation::with_seed(1, 1);
+    let counts = cell.build(&mut sim).expect("the cell builds");
+    sim.run().expect("run");
+    let t = counts.borrow().throughput(cell.window);
+    t
+}
+
+/// ns-3's maximum-throughput suites (`lte-tdmt-`, `lte-fdmt-`, `lte-tta-ff-mac-scheduler`):
+/// among equal UEs one takes the whole downlink (the suite's figure within 10 %), the others
+/// nothing; the uplink is shared as round robin (within 10 %).
+#[test]
+fn maximum_throughput_schedulers_give_one_ue_the_band() {
+    let cases = [
+        (1, 0.0, 2_196_000.0, 2_292_000.0),
+        (3, 0.0, 2_196_000.0, 749_000.0),
+        (6, 4800.0, 1_383_000.0, 125_000.0),
+        (12, 6000.0, 1_191_000.0, 48_667.0),
+    ];
+    for scheduler in ["ns3::TdMtFfMacScheduler", "ns3::FdMtFfMacScheduler", "ns3::TtaFfMacScheduler"] {
+        for (ues, d, dl_ref, ul_ref) in cases {
+            let (dl, ul) = throughputs(scheduler, ues, d);
+            let served: Vec<f64> = dl.iter().copied().filter(|&t| t > 0.0).collect();
+            assert_eq!(served.len(), 1, "{scheduler}, {ues} UEs at {d} m: {dl:?}");
+            assert!(
+                (served[0] - dl_ref).abs() <= dl_ref * 0.1,
+                "{scheduler}, {ues} at {d} m: {served:?} vs {dl_ref}"
+            );
+            assert!(
+                ul.iter().all(|&t| (t - ul_ref).abs() <= ul_ref * 0.1),
+                "{scheduler}, {ues} at {d} m: {ul:?} vs {ul_ref}"
+            );
+        }
+    }
+}
+
+/// ns-3's `lte-tdbet-ff-mac-scheduler` suite, test case 1: equal UEs share the downlink's
+/// time equally (the suite's figures within 10 %).
+#[test]
+fn blind_equal_throughput_shares_time() {
+    for (ues, d, dl_ref, ul_ref) in
+        [(3, 0.0, 732_000.0, 749_000.0), (6, 4800.0, 230_500.0, 125_000.0), (12, 6000.0, 99_250.0, 48_667.0)]
+    {
+        let (dl, ul) = throughputs("ns3::TdBetFfMacScheduler", ues, d);
+        assert!(
+            dl.iter().all(|&t| (t - dl_ref).abs() <= dl_ref * 0.1),
+            "{ues} UEs at {d} m: {dl:?} vs {dl_ref}"
+        );
+        assert!(
+            ul.iter().all(|&t| (t - ul_ref).abs() <= ul_ref * 0.1),
+            "{ues} UEs at {d} m: {ul:?} vs {ul_ref}"
+        );
+    }
+}

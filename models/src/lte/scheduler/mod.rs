@@ -12,6 +12,8 @@
 //! among the active flows, round robin; [`pf::PfFfMacScheduler`] gives each group to the UE
 //! whose achievable rate there is highest relative to its average throughput.
 
+mod channel_aware;
+pub mod metric;
 pub mod pf;
 pub mod rr;
 
@@ -111,6 +113,8 @@ pub struct UeState {
     next_dl_harq: u8,
     ul_harq: [UlProcess; HARQ_PROCESSES],
     next_ul_harq: u8,
+    /// Average downlink throughput (bytes/s), for the fair schedulers (ns-3 starts it at 1).
+    pub(crate) dl_average: f64,
 }
 
 impl UeState {
@@ -225,7 +229,7 @@ impl SchedulerCore {
 
     /// A UE was admitted.
     pub fn add_ue(&mut self, rnti: u16) {
-        self.ues.entry(rnti).or_default();
+        self.ues.entry(rnti).or_insert_with(|| UeState { dl_average: 1.0, ..UeState::default() });
     }
 
     /// A UE left.

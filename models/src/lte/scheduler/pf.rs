@@ -5,23 +5,22 @@
 //! subframes); a UE's block then uses the MCS of its worst subband CQI among its groups. The
 //! uplink is shared as the round-robin scheduler shares it (as in ns-3).
 
+use super::channel_aware::{
+    allocate_per_group, averages, dl_candidates, group_rates, subband_cqis, update_averages,
+};
 use super::rr::round_robin_ul;
 use super::{DlAllocation, FfMacScheduler, SchedulerCore};
-use crate::lte::amc::{dl_tb_size, mcs_from_cqi};
 use crate::lte::messages::UlDci;
 use iodsim_core::registry::TypeBuilder;
 use iodsim_core::{register_type, Object, ObjectType};
-use std::collections::BTreeMap;
 
 /// Subframes of the throughput average.
-const TIME_WINDOW: f64 = 99.0;
+pub(crate) const TIME_WINDOW: f64 = 99.0;
 
 /// The proportional-fair scheduler.
 #[derive(Debug, Default)]
 pub struct PfFfMacScheduler {
     core: SchedulerCore,
-    /// Average downlink throughput per UE (bytes/s; ns-3 starts every UE at 1).
-    dl_average: BTreeMap<u16, f64>,
     next_ul: u16,
 }
 
@@ -38,13 +37,6 @@ impl ObjectType for PfFfMacScheduler {
 }
 register_type!(PfFfMacScheduler);
 
-impl PfFfMacScheduler {
-    /// The subband CQI of `rnti` on group `g` (1, the lowest, before any report).
-    fn subband(&self, rnti: u16, g: usize) -> u8 {
-        self.core.ues.get(&rnti).and_then(|u| u.subband_cqi()).and_then(|c| c.get(g).copied()).unwrap_or(1)
-    }
-}
-
 impl FfMacScheduler for PfFfMacScheduler {
     fn core(&self) -> &SchedulerCore {
         &self.core
@@ -54,66 +46,14 @@ impl FfMacScheduler for PfFfMacScheduler {
     }
 
     fn allocate_dl(&mut self, free: &mut [bool], out: &mut Vec<DlAllocation>) {
-        for &rnti in self.core.ues.keys() {
-            self.dl_average.entry(rnti).or_insert(1.0);
-        }
-        self.dl_average.retain(|r, _| self.core.ues.contains_key(r));
-        let retx: Vec<u16> = out.iter().map(|a| a.dci.rnti).collect();
-        let eligible: Vec<u16> = self
-            .core
-            .ues
-            .iter()
-            .filter(|(r, u)| u.dl_active_lcs() > 0 && u.dl_process_free() && !retx.contains(r))
-            .map(|(&r, _)| r)
-            .collect();
-        let rbg_size = self.core.rbg_size() as u16;
-        // The rate (bytes/s) of a one-group block at each CQI, and each eligible UE's subband
-        // CQIs and average, looked up once per subframe.
-        let rate: Vec<f64> = (0..16u8)
-            .map(|c| {
-                mcs_from_cqi(c)
-                    .and_then(|m| dl_tb_size(m, rbg_size))
-                    .map_or(0.0, |b| f64::from(b / 8) / 0.001)
-            })
-            .collect();
-        let ues: Vec<(u16, Vec<u8>, f64)> = eligible
-            .iter()
-            .map(|&r| {
-                let cqi = (0..free.len()).map(|g| self.subband(r, g)).collect();
-                (r, cqi, self.dl_average[&r])
-            })
-            .collect();
-        let mut groups: BTreeMap<u16, Vec<usize>> = BTreeMap::new();
-        let open: Vec<usize> = (0..free.len()).filter(|&g| free[g]).collect();
-        for g in open {
-            let mut best: Option<(u16, f64)> = None;
-            for (rnti, cqi, average) in &ues {
-                let metric = rate[usize::from(cqi[g]).min(15)] / average;
-                if metric > best.map_or(0.0, |b| b.1) {
-                    best = Some((*rnti, metric));
-                }
-            }
-            if let Some((rnti, _)) = best {
-                free[g] = false;
-                groups.entry(rnti).or_default().push(g);
-            }
-        }
-        let mut sent: BTreeMap<u16, f64> = BTreeMap::new();
-        for (rnti, gs) in groups {
-            let worst = gs.iter().map(|&g| self.subband(rnti, g)).min().unwrap_or(1);
-            let mcs = mcs_from_cqi(worst).unwrap_or(0);
-            let bitmap = gs.iter().fold(0u32, |m, &g| m | 1 << g);
-            if let Some(a) = self.core.new_dl_block(rnti, bitmap, gs.len(), mcs) {
-                sent.insert(rnti, f64::from(a.dci.tb_size));
-                out.push(a);
-            } else {
-                gs.iter().for_each(|&g| free[g] = true);
-            }
-        }
-        for (rnti, avg) in &mut self.dl_average {
-            let bytes = sent.get(rnti).copied().unwrap_or(0.0);
-            *avg = (1.0 - 1.0 / TIME_WINDOW) * *avg + (1.0 / TIME_WINDOW) * (bytes / 0.001);
-        }
+        let candidates = dl_candidates(&self.core, out);
+        let rate = group_rates(&self.core);
+        let cqis: Vec<Vec<u8>> =
+            candidates.iter().map(|&r| subband_cqis(&self.core, r, free.len())).collect();
+        let averages = averages(&self.core, &candidates);
+        let metric = |k: usize, g: usize| rate[usize::from(cqis[k][g])] / averages[k];
+        let booked = allocate_per_group(&mut self.core, free, out, &candidates, metric);
+        update_averages(&mut self.core, &booked, TIME_WINDOW);
     }
 
     fn allocate_ul(&mut self, free: &mut [bool], out: &mut Vec<UlDci>) {
