@@ -7,6 +7,7 @@
 
 use iodsim_core::attribute::Vector;
 use iodsim_core::{ObjectId, Simulation, Time};
+use iodsim_models::lte::bearer::{EpsBearer, Qci};
 use iodsim_models::lte::helper::LteHelper;
 use iodsim_models::lte::rlc::{LteRlc, LteRlcSm};
 use iodsim_models::mobility::MobilityModel;
@@ -86,10 +87,12 @@ impl LteCell {
         let enb = lte.install_enb(sim, ids[0])?;
         let counts = Rc::new(RefCell::new(CellCounts { dl_bytes: vec![0; n], ul_bytes: vec![0; n] }));
         let (from, to) = (self.window_start, self.window_start + self.window);
+        // The suites' bearer.
+        let voice = EpsBearer::new(Qci::GBR_CONV_VOICE)?;
         for (k, &node) in ids[1..].iter().enumerate() {
             let ue = lte.install_ue(sim, node)?;
             lte.attach(sim, ue, enb)?;
-            let bearer = lte.activate_data_radio_bearer(sim, ue)?;
+            let bearer = lte.activate_data_radio_bearer(sim, ue, &voice)?;
             for (rlc, downlink) in [(bearer.ue_rlc, true), (bearer.enb_rlc, false)] {
                 let c = Rc::clone(&counts);
                 sim.connect_trace::<LteRlcSm, _>(

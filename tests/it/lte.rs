@@ -26,6 +26,11 @@ fn check(scheduler: &str, ues: usize, distance: f64, dl_ref: f64, ul_ref: f64) {
 
 const RR: &str = "ns3::RrFfMacScheduler";
 
+/// ns-3's suites' bearer.
+fn voice() -> iodsim_models::lte::bearer::EpsBearer {
+    iodsim_models::lte::bearer::EpsBearer::new(iodsim_models::lte::bearer::Qci::GBR_CONV_VOICE).unwrap()
+}
+
 #[test]
 fn rr_one_ue_next_to_the_enb() {
     check(RR, 1, 0.0, 2_196_000.0, 2_292_000.0);
@@ -196,7 +201,7 @@ mod um_bearers {
         for &n in &nodes.ids()[1..] {
             let ue = lte.install_ue(sim, n).unwrap();
             lte.attach(sim, ue, enb).unwrap();
-            let b = lte.activate_data_radio_bearer(sim, ue).unwrap();
+            let b = lte.activate_data_radio_bearer(sim, ue, &super::voice()).unwrap();
             for e in [b.ue_pdcp, b.enb_pdcp] {
                 sim.get_mut::<LtePdcp>(e).unwrap().upper = Some((sink, e));
             }
@@ -413,7 +418,7 @@ fn two_cells_interfere_as_in_the_ns3_suite() {
         for (k, &enb) in enbs.iter().enumerate() {
             let ue = lte.install_ue(&mut sim, nodes.ids()[2 + k]).unwrap();
             lte.attach(&mut sim, ue, enb).unwrap();
-            lte.activate_data_radio_bearer(&mut sim, ue).unwrap();
+            lte.activate_data_radio_bearer(&mut sim, ue, &voice()).unwrap();
         }
         let seen: Rc<RefCell<(f64, f64, Vec<u8>, Vec<u8>)>> = Rc::default();
         let mut config = sim.config();
@@ -501,7 +506,7 @@ fn uplink_power_control_follows_the_closed_form() {
         let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
         let ue = lte.install_ue(&mut sim, nodes.ids()[1]).unwrap();
         lte.attach(&mut sim, ue, enb).unwrap();
-        lte.activate_data_radio_bearer(&mut sim, ue).unwrap();
+        lte.activate_data_radio_bearer(&mut sim, ue, &voice()).unwrap();
         let seen: Rc<RefCell<(f64, f64, f64)>> = Rc::default();
         let mut config = sim.config();
         let pc = "/NodeList/1/DeviceList/0/$ns3::LteUeNetDevice/ComponentCarrierMapUe/0/LteUePhy/LteUePowerControl";

@@ -9,6 +9,7 @@
 //!
 //! ```
 //! use iodsim_core::{attribute::Vector, Simulation, Time};
+//! use iodsim_models::lte::bearer::{EpsBearer, Qci};
 //! use iodsim_models::lte::helper::LteHelper;
 //! use iodsim_models::mobility::MobilityModel;
 //! use iodsim_models::node::NodeContainer;
@@ -24,13 +25,15 @@
 //! let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
 //! let ue = lte.install_ue(&mut sim, nodes.ids()[1]).unwrap();
 //! lte.attach(&mut sim, ue, enb).unwrap();
-//! let bearer = lte.activate_data_radio_bearer(&mut sim, ue).unwrap();
+//! let voice = EpsBearer::new(Qci::GBR_CONV_VOICE).unwrap();
+//! let bearer = lte.activate_data_radio_bearer(&mut sim, ue, &voice).unwrap();
 //! assert_eq!((bearer.imsi, bearer.lcid), (1, 3));
 //! sim.stop_at(Time::from_millis(50)).unwrap();
 //! sim.run().unwrap();
 //! ```
 
 use super::amc::LteAmc;
+use super::bearer::EpsBearer;
 use super::device::{ComponentCarrierEnb, ComponentCarrierUe, LteEnbNetDevice, LteUeNetDevice, BANDWIDTHS};
 use super::enb::{LteEnbMac, LteEnbPhy};
 use super::pdcp::LtePdcp;
@@ -381,6 +384,7 @@ impl LteHelper {
         &mut self,
         sim: &mut Simulation,
         ue: ObjectId,
+        bearer: &EpsBearer,
     ) -> Result<RadioBearer, LteInstallError> {
         let u = sim.get::<LteUeNetDevice>(ue)?;
         let (enb, ue_rrc, imsi) = (
@@ -389,7 +393,7 @@ impl LteHelper {
             u.imsi,
         );
         let enb_rrc = sim.get::<LteEnbNetDevice>(enb)?.rrc.ok_or(LteInstallError::NotWired(enb))?;
-        let kind = sim.get::<LteEnbRrc>(enb_rrc)?.rlc_mode().type_name();
+        let kind = sim.get::<LteEnbRrc>(enb_rrc)?.rlc_mode().type_name(bearer);
         let lcid = 3 + sim.get::<LteUeRrc>(ue_rrc)?.bearers_asked() as u8;
         let (ue_rlc, enb_rlc) = (sim.create_by_name(kind, &[])?, sim.create_by_name(kind, &[])?);
         let (ue_pdcp, enb_pdcp) = (sim.create::<LtePdcp>()?.id(), sim.create::<LtePdcp>()?.id());

@@ -9,6 +9,7 @@
 //! - [`interference`]: per-block SINR of a reception, averaged over its interference changes.
 
 pub mod amc;
+pub mod bearer;
 pub mod device;
 pub mod enb;
 pub mod helper;

@@ -14,6 +14,7 @@
 //! (`IDLE_CONNECTING`, `CONNECTED_NORMALLY`, `ConnectionEstablished`); the data radio bearers
 //! asked for are then set up at both ends (an RRC connection reconfiguration).
 
+use super::bearer::EpsBearer;
 use super::enb::LteEnbMac;
 use super::pdcp::LtePdcp;
 use super::rlc::{self, RlcSide};
@@ -62,7 +63,8 @@ attr_enum!(UeRrcState {
     ConnectedNormally => "CONNECTED_NORMALLY",
 });
 
-/// Which RLC a data radio bearer gets (ns-3 `LteEnbRrc::LteEpsBearerToRlcMapping_t`).
+/// Which RLC a data radio bearer gets (ns-3 `LteEnbRrc::LteEpsBearerToRlcMapping_t`, by the
+/// names of its attribute).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum RlcMode {
     /// Saturation mode (ns-3's default without an EPC).
@@ -72,16 +74,25 @@ pub enum RlcMode {
     UmAlways,
     /// Acknowledged mode.
     AmAlways,
+    /// UM for bearers whose packet error loss rate is above 1e-5, AM for the others.
+    PacketErrorRateBased,
 }
-attr_enum!(RlcMode { SmAlways => "RLC_SM_ALWAYS", UmAlways => "RLC_UM_ALWAYS", AmAlways => "RLC_AM_ALWAYS" });
+attr_enum!(RlcMode {
+    SmAlways => "RlcSmAlways",
+    UmAlways => "RlcUmAlways",
+    AmAlways => "RlcAmAlways",
+    PacketErrorRateBased => "PacketErrorRateBased",
+});
 
 impl RlcMode {
-    /// The entity's registered type.
-    pub fn type_name(self) -> &'static str {
+    /// The registered type of `bearer`'s entities.
+    pub fn type_name(self, bearer: &EpsBearer) -> &'static str {
         match self {
             RlcMode::SmAlways => "ns3::LteRlcSm",
             RlcMode::UmAlways => "ns3::LteRlcUm",
             RlcMode::AmAlways => "ns3::LteRlcAm",
+            RlcMode::PacketErrorRateBased if bearer.packet_error_loss_rate() > 1.0e-5 => "ns3::LteRlcUm",
+            RlcMode::PacketErrorRateBased => "ns3::LteRlcAm",
         }
     }
 }
@@ -521,5 +532,21 @@ pub(crate) fn request_bearer(sim: &mut Simulation, ue: ObjectId, b: BearerEntiti
     let Some(enb) = enb else { return };
     if let Some(manager) = ue_manager(sim, enb, rnti) {
         let _ = setup_bearer(sim, ue, enb, manager, b);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lte::bearer::Qci;
+
+    #[test]
+    fn packet_error_rate_picks_the_rlc() {
+        let b = |q| EpsBearer::new(q).unwrap();
+        let per = RlcMode::PacketErrorRateBased;
+        assert_eq!(per.type_name(&b(Qci::GBR_CONV_VOICE)), "ns3::LteRlcUm", "PELR 1e-2");
+        assert_eq!(per.type_name(&b(Qci::NGBR_VIDEO_TCP_DEFAULT)), "ns3::LteRlcAm", "PELR 1e-6");
+        assert_eq!(RlcMode::SmAlways.type_name(&b(Qci::NGBR_IMS)), "ns3::LteRlcSm");
+        assert_eq!(RlcMode::NAMES, &["RlcSmAlways", "RlcUmAlways", "RlcAmAlways", "PacketErrorRateBased"]);
     }
 }
