@@ -37,6 +37,12 @@ Conn(std::string, uint64_t imsi, uint16_t cell, uint16_t rnti)
 }
 
 static void
+Nas(std::string, EpcUeNas::State from, EpcUeNas::State to)
+{
+    std::printf("%.6f nas %d -> %d\n", Simulator::Now().GetSeconds(), from, to);
+}
+
+static void
 Meas(std::string, uint16_t rnti, uint16_t cell, double rsrp, double rsrq, bool serving, uint8_t)
 {
     std::printf("%.6f meas rnti %u cell %u rsrp %.6f rsrq %.6f serving %d\n",
@@ -91,6 +97,8 @@ main(int argc, char** argv)
     Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/StateTransition", MakeCallback(&State));
     Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/RandomAccessSuccessful", MakeCallback(&Ra));
     Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/ConnectionEstablished", MakeCallback(&Conn));
+    Config::Connect("/NodeList/*/DeviceList/*/$ns3::LteUeNetDevice/EpcUeNas/StateTransition",
+                    MakeCallback(&Nas));
     Config::Connect("/NodeList/*/DeviceList/*/ComponentCarrierMapUe/*/LteUePhy/ReportUeMeasurements",
                     MakeCallback(&Meas));
     Simulator::Stop(Seconds(stop));

@@ -305,6 +305,7 @@ mod um_bearers {
 #[test]
 fn attach_follows_ns3_timeline() {
     use iodsim_core::Time;
+    use iodsim_models::lte::nas::NasState;
     use iodsim_models::lte::rrc::UeRrcState;
     use std::cell::RefCell;
     use std::rc::Rc;
@@ -321,9 +322,22 @@ fn attach_follows_ns3_timeline() {
             },
         )
         .expect("the UE RRC's trace");
+    let nas: Rc<RefCell<Vec<(Time, NasState)>>> = Rc::default();
+    let n = Rc::clone(&nas);
+    sim.config()
+        .connect_without_context(
+            "/NodeList/*/DeviceList/*/$ns3::LteUeNetDevice/EpcUeNas/StateTransition",
+            move |t, &(_, to): &(NasState, NasState)| n.borrow_mut().push((t, to)),
+        )
+        .expect("the UE NAS's trace");
     sim.stop_at(Time::from_millis(100)).unwrap();
     sim.run().unwrap();
     let ns = |n: i64| Time::from_nanos(n);
+    assert_eq!(
+        *nas.borrow(),
+        vec![(ns(20_214_285), NasState::Active)],
+        "ns-3: OFF to ACTIVE at the connection"
+    );
     let expected = vec![
         (ns(214_285), UeRrcState::IdleCampedNormally),
         (ns(214_285), UeRrcState::IdleWaitSib2),

@@ -182,6 +182,7 @@ pub struct LteUeNetDevice {
     pub(crate) dl_earfcn: u32,
     pub(crate) enb: Option<ObjectId>,
     pub(crate) rrc: Option<ObjectId>,
+    pub(crate) nas: Option<ObjectId>,
 }
 
 impl Default for LteUeNetDevice {
@@ -193,6 +194,7 @@ impl Default for LteUeNetDevice {
             dl_earfcn: 100,
             enb: None,
             rrc: None,
+            nas: None,
         }
     }
 }
@@ -222,6 +224,7 @@ impl ObjectType for LteUeNetDevice {
                 |d, v| d.dl_earfcn = v,
             )
             .pointer("LteUeRrc", "The RRC.", "ns3::LteUeRrc", |d| d.rrc, |d, v| d.rrc = v)
+            .pointer("EpcUeNas", "The NAS.", "ns3::EpcUeNas", |d| d.nas, |d, v| d.nas = v)
             .pointer(
                 "TargetEnb",
                 "The eNB the UE is attached to.",

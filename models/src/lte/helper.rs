@@ -36,6 +36,7 @@ use super::amc::LteAmc;
 use super::bearer::EpsBearer;
 use super::device::{ComponentCarrierEnb, ComponentCarrierUe, LteEnbNetDevice, LteUeNetDevice, BANDWIDTHS};
 use super::enb::{LteEnbMac, LteEnbPhy};
+use super::nas::EpcUeNas;
 use super::pdcp::LtePdcp;
 use super::rrc::{BearerEntities, LteEnbRrc, LteUeRrc};
 use super::scheduler::FfMacScheduler;
@@ -313,13 +314,14 @@ impl LteHelper {
         sim.get_mut::<LteUePhy>(phy)?.power_control = Some(power_control);
         let m = sim.get_mut::<LteUeMac>(mac)?;
         (m.phy, m.rrc) = (Some(phy), Some(rrc));
+        let nas = sim.create::<EpcUeNas>()?.id();
         let r = sim.get_mut::<LteUeRrc>(rrc)?;
-        (r.imsi, r.phy, r.mac) = (imsi, Some(phy), Some(mac));
+        (r.imsi, r.phy, r.mac, r.nas) = (imsi, Some(phy), Some(mac), Some(nas));
         let carrier = sim.create::<ComponentCarrierUe>()?.id();
         let c = sim.get_mut::<ComponentCarrierUe>(carrier)?;
         (c.phy, c.mac) = (Some(phy), Some(mac));
         let d = sim.get_mut::<LteUeNetDevice>(device)?;
-        (d.carriers, d.imsi, d.rrc) = (vec![carrier], imsi, Some(rrc));
+        (d.carriers, d.imsi, d.rrc, d.nas) = (vec![carrier], imsi, Some(rrc), Some(nas));
         add_device_with_address(sim, node, device, Mac48Address::from_u64(0))?;
         super::ue::start_measurements(sim, phy);
         Ok(device)

@@ -17,6 +17,7 @@ pub mod interference;
 pub mod messages;
 pub mod mi_error_model;
 mod mi_tables;
+pub mod nas;
 pub mod pdcp;
 pub mod rlc;
 pub mod rrc;

@@ -16,6 +16,7 @@
 
 use super::bearer::EpsBearer;
 use super::enb::LteEnbMac;
+use super::nas::{EpcUeNas, NasState};
 use super::pdcp::LtePdcp;
 use super::rlc::{self, RlcSide};
 use super::scheduler::FfMacScheduler;
@@ -160,6 +161,7 @@ pub struct LteUeRrc {
     state: UeRrcState,
     pub(crate) phy: Option<ObjectId>,
     pub(crate) mac: Option<ObjectId>,
+    pub(crate) nas: Option<ObjectId>,
     enb_rrc: Option<ObjectId>,
     /// Bearers asked for before the connection.
     pub(crate) pending_bearers: Vec<BearerEntities>,
@@ -460,8 +462,15 @@ pub(crate) fn random_access_successful(sim: &mut Simulation, ue: ObjectId, rnti:
     if let Some(phy) = phy {
         super::ue::configure_srs(sim, phy, srs_period, offset);
     }
-    if let Ok(u) = sim.get_mut::<LteUeRrc>(ue) {
+    let nas = sim.get_mut::<LteUeRrc>(ue).ok().and_then(|u| {
         u.switch(now, UeRrcState::ConnectedNormally);
+        u.nas
+    });
+    // Without an EPC the NAS is active as soon as the connection is (ns-3).
+    if let Some(n) = nas.and_then(|n| sim.get_mut::<EpcUeNas>(n).ok()) {
+        n.switch(now, NasState::Active);
+    }
+    if let Ok(u) = sim.get_mut::<LteUeRrc>(ue) {
         u.connection_established.fire(now, &(imsi, cell, rnti));
     }
     if let Ok(e) = sim.get_mut::<LteEnbRrc>(enb) {
