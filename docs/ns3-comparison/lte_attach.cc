@@ -43,6 +43,12 @@ Nas(std::string, EpcUeNas::State from, EpcUeNas::State to)
 }
 
 static void
+Rlf(std::string, uint64_t imsi, uint16_t cell, uint16_t rnti)
+{
+    std::printf("%.6f rlf imsi %lu cell %u rnti %u\n", Simulator::Now().GetSeconds(), (unsigned long)imsi, cell, rnti);
+}
+
+static void
 Meas(std::string, uint16_t rnti, uint16_t cell, double rsrp, double rsrq, bool serving, uint8_t)
 {
     std::printf("%.6f meas rnti %u cell %u rsrp %.6f rsrq %.6f serving %d\n",
@@ -58,6 +64,7 @@ main(int argc, char** argv)
     bool ideal = true;
     double distance = 500;
     double stop = 1;
+    double away = -1;
     CommandLine cmd;
     cmd.AddValue("ues", "number of UEs", ues);
     cmd.AddValue("enbs", "number of eNBs (1000 m apart)", enbs);
@@ -65,6 +72,7 @@ main(int argc, char** argv)
     cmd.AddValue("ideal", "ideal RRC", ideal);
     cmd.AddValue("distance", "UE distance from eNB 0 (m)", distance);
     cmd.AddValue("stop", "end (s)", stop);
+    cmd.AddValue("away", "when UE 0 jumps 200 km away (s; negative: never)", away);
     cmd.Parse(argc, argv);
     Config::SetDefault("ns3::LteHelper::UseIdealRrc", BooleanValue(ideal));
     Ptr<LteHelper> lte = CreateObject<LteHelper>();
@@ -97,6 +105,12 @@ main(int argc, char** argv)
     Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/StateTransition", MakeCallback(&State));
     Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/RandomAccessSuccessful", MakeCallback(&Ra));
     Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/ConnectionEstablished", MakeCallback(&Conn));
+    if (away >= 0)
+    {
+        Ptr<MobilityModel> m = ueNodes.Get(0)->GetObject<MobilityModel>();
+        Simulator::Schedule(Seconds(away), &MobilityModel::SetPosition, m, Vector(200000, 0, 0));
+    }
+    Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/RadioLinkFailure", MakeCallback(&Rlf));
     Config::Connect("/NodeList/*/DeviceList/*/$ns3::LteUeNetDevice/EpcUeNas/StateTransition",
                     MakeCallback(&Nas));
     Config::Connect("/NodeList/*/DeviceList/*/ComponentCarrierMapUe/*/LteUePhy/ReportUeMeasurements",

@@ -667,3 +667,66 @@ fn blind_equal_throughput_shares_time() {
         );
     }
 }
+
+/// Radio link failure (TS 36.331 5.3.11, ns-3's defaults): a connected UE thrown out of range
+/// at 0.5 s sees 20 bad frames per out-of-sync indication, so the sixth arrives at 1.7 s and
+/// starts T310 (1 s); at 2.7 s the link has failed, at the instant ns-3.37 says:
+/// `RadioLinkFailure`, the UE in CONNECTED_PHY_PROBLEM, the eNB without its context. A UE that
+/// stays is left alone.
+#[test]
+fn radio_link_failure_after_t310() {
+    use iodsim_core::attribute::Vector;
+    use iodsim_core::{ObjectId, Time};
+    use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::mobility::MobilityModel;
+    use iodsim_models::node::NodeContainer;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    let mut sim = Simulation::with_seed(1, 1);
+    let nodes = NodeContainer::create(&mut sim, 3).unwrap();
+    let mut mobility = Vec::new();
+    for (&n, x) in nodes.ids().iter().zip([0.0, 500.0, 500.0]) {
+        let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+        sim.get_as_mut::<dyn MobilityModel>(m).unwrap().set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
+        sim.aggregate(n, m).unwrap();
+        mobility.push(m);
+    }
+    let mut lte = LteHelper::new(&mut sim).unwrap();
+    let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
+    for &n in &nodes.ids()[1..] {
+        let ue = lte.install_ue(&mut sim, n).unwrap();
+        lte.attach(&mut sim, ue, enb).unwrap();
+        lte.activate_data_radio_bearer(&mut sim, ue, &voice()).unwrap();
+    }
+    let away: ObjectId = mobility[1];
+    sim.schedule(Time::from_millis(500), move |s| {
+        let now = s.now();
+        s.get_as_mut::<dyn MobilityModel>(away).unwrap().set_position(now, Vector::new(200_000.0, 0.0, 0.0));
+    })
+    .unwrap();
+    let failures: Rc<RefCell<Vec<(Time, u64)>>> = Rc::default();
+    let f = Rc::clone(&failures);
+    sim.config()
+        .connect_without_context(
+            "/NodeList/*/DeviceList/*/$ns3::LteUeNetDevice/LteUeRrc/RadioLinkFailure",
+            move |t, &(imsi, _, _): &(u64, u16, u16)| f.borrow_mut().push((t, imsi)),
+        )
+        .unwrap();
+    sim.stop_at(Time::from_secs(4)).unwrap();
+    sim.run().unwrap();
+    let failures = failures.borrow();
+    assert_eq!(failures.len(), 1, "{failures:?}");
+    let (t, imsi) = failures[0];
+    assert_eq!(imsi, 1);
+    // ns-3.37 (`lte_attach.cc --ues=2 --away=0.5 --stop=4`): 2.700214 s.
+    assert_eq!(t, Time::from_nanos(2_700_214_285), "the link failed at {t}");
+    let states =
+        sim.config().lookup_matches("/NodeList/1/DeviceList/0/$ns3::LteUeNetDevice/LteUeRrc").unwrap();
+    let rrc = states[0].id;
+    assert_eq!(sim.attribute(rrc, "State").unwrap().to_string(), "CONNECTED_PHY_PROBLEM");
+    let ue_map = sim
+        .config()
+        .lookup_matches("/NodeList/0/DeviceList/0/$ns3::LteEnbNetDevice/LteEnbRrc/UeMap/*")
+        .unwrap();
+    assert_eq!(ue_map.len(), 1, "only the UE that stayed");
+}

@@ -344,6 +344,12 @@ impl LteEnbMac {
     pub(crate) fn add_ue(&mut self, rnti: u16) {
         self.harq.entry(rnti).or_default();
     }
+
+    /// A UE left: its buffers and entities go.
+    pub(crate) fn remove_ue(&mut self, rnti: u16) {
+        self.harq.remove(&rnti);
+        self.rlcs.retain(|(r, _), _| *r != rnti);
+    }
 }
 
 fn with_scheduler<R>(

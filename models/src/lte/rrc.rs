@@ -50,6 +50,8 @@ pub enum UeRrcState {
     IdleConnecting,
     /// Connected.
     ConnectedNormally,
+    /// The radio link failed (T310 expired).
+    ConnectedPhyProblem,
 }
 attr_enum!(UeRrcState {
     IdleStart => "IDLE_START",
@@ -62,6 +64,7 @@ attr_enum!(UeRrcState {
     IdleRandomAccess => "IDLE_RANDOM_ACCESS",
     IdleConnecting => "IDLE_CONNECTING",
     ConnectedNormally => "CONNECTED_NORMALLY",
+    ConnectedPhyProblem => "CONNECTED_PHY_PROBLEM",
 });
 
 /// Which RLC a data radio bearer gets (ns-3 `LteEnbRrc::LteEpsBearerToRlcMapping_t`, by the
@@ -153,7 +156,7 @@ pub struct BearerEntities {
 }
 
 /// The UE RRC.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct LteUeRrc {
     pub(crate) imsi: u64,
     pub(crate) cell: u16,
@@ -166,9 +169,43 @@ pub struct LteUeRrc {
     /// Bearers asked for before the connection.
     pub(crate) pending_bearers: Vec<BearerEntities>,
     drbs: Vec<ObjectId>,
+    t310: Time,
+    n310: u8,
+    n311: u8,
+    sync_indications: u8,
+    t310_event: Option<iodsim_core::sim::EventId>,
     state_transition: TracedCallback<(u64, u16, u16, UeRrcState, UeRrcState)>,
     random_access_successful: TracedCallback<(u64, u16, u16)>,
     connection_established: TracedCallback<(u64, u16, u16)>,
+    radio_link_failure: TracedCallback<(u64, u16, u16)>,
+    phy_sync_detection: TracedCallback<(u64, u16, u16, &'static str, u8)>,
+}
+
+impl Default for LteUeRrc {
+    fn default() -> Self {
+        LteUeRrc {
+            imsi: 0,
+            cell: 0,
+            rnti: 0,
+            state: UeRrcState::IdleStart,
+            phy: None,
+            mac: None,
+            nas: None,
+            enb_rrc: None,
+            pending_bearers: Vec::new(),
+            drbs: Vec::new(),
+            t310: Time::from_millis(1000),
+            n310: 6,
+            n311: 2,
+            sync_indications: 0,
+            t310_event: None,
+            state_transition: TracedCallback::default(),
+            random_access_successful: TracedCallback::default(),
+            connection_established: TracedCallback::default(),
+            radio_link_failure: TracedCallback::default(),
+            phy_sync_detection: TracedCallback::default(),
+        }
+    }
 }
 
 impl Object for LteUeRrc {}
@@ -189,6 +226,38 @@ impl ObjectType for LteUeRrc {
             .object_vec("DataRadioBearerMap", "The data radio bearers.", "ns3::LteDataRadioBearerInfo", |r| {
                 &r.drbs
             })
+            .attr(
+                "T310",
+                "How long the link may stay out of sync before it has failed.",
+                AttrKind::time(),
+                Time::from_millis(1000),
+                |r| r.t310,
+                |r, v| r.t310 = v,
+            )
+            .attr(
+                "N310",
+                "Out-of-sync indications that start T310.",
+                AttrKind::uint8(Unit::Dimensionless),
+                6u8,
+                |r| r.n310,
+                |r, v| r.n310 = v,
+            )
+            .attr(
+                "N311",
+                "In-sync indications that stop T310.",
+                AttrKind::uint8(Unit::Dimensionless),
+                2u8,
+                |r| r.n311,
+                |r, v| r.n311 = v,
+            )
+            .trace("RadioLinkFailure", "The radio link failed (IMSI, cell, RNTI).", |r| {
+                &mut r.radio_link_failure
+            })
+            .trace(
+                "PhySyncDetection",
+                "An in-sync or out-of-sync indication (IMSI, RNTI, cell, kind, count).",
+                |r| &mut r.phy_sync_detection,
+            )
             .trace("StateTransition", "The RRC changed state (IMSI, cell, RNTI, old, new).", |r| {
                 &mut r.state_transition
             })
@@ -542,6 +611,91 @@ pub(crate) fn request_bearer(sim: &mut Simulation, ue: ObjectId, b: BearerEntiti
     if let Some(manager) = ue_manager(sim, enb, rnti) {
         let _ = setup_bearer(sim, ue, enb, manager, b);
     }
+}
+
+/// The state of UE RRC `rrc`.
+pub(crate) fn ue_state(sim: &Simulation, rrc: ObjectId) -> Option<UeRrcState> {
+    sim.get::<LteUeRrc>(rrc).ok().map(|r| r.state)
+}
+
+/// Radio link monitoring's indications (TS 36.331 §5.3.11): N310 out-of-sync start T310 (and
+/// the PHY then watches for in-sync frames), N311 in-sync stop it; T310's expiry is a radio
+/// link failure.
+pub(crate) fn sync_indication(sim: &mut Simulation, ue: ObjectId, indication: super::ue::SyncIndication) {
+    use super::ue::SyncIndication;
+    let now = sim.now();
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    let phy = u.phy;
+    match indication {
+        SyncIndication::Reset => u.sync_indications = 0,
+        SyncIndication::OutOfSync => {
+            u.sync_indications += 1;
+            u.phy_sync_detection
+                .fire(now, &(u.imsi, u.rnti, u.cell, "Notify out of sync", u.sync_indications));
+            if u.sync_indications == u.n310 {
+                u.sync_indications = 0;
+                let t310 = u.t310;
+                let event = sim.schedule_call(t310, radio_link_failure, ue, 0).ok();
+                if let Ok(u) = sim.get_mut::<LteUeRrc>(ue) {
+                    u.t310_event = event;
+                }
+                if let Some(phy) = phy {
+                    super::ue::start_in_sync_detection(sim, phy);
+                }
+            }
+        }
+        SyncIndication::InSync => {
+            u.sync_indications += 1;
+            u.phy_sync_detection.fire(now, &(u.imsi, u.rnti, u.cell, "Notify in sync", u.sync_indications));
+            if u.sync_indications == u.n311 {
+                u.sync_indications = 0;
+                let event = u.t310_event.take();
+                if let Some(e) = event {
+                    sim.cancel(e);
+                }
+                if let Some(phy) = phy {
+                    super::ue::reset_rlf(sim, phy);
+                }
+            }
+        }
+    }
+}
+
+/// T310 expired: the UE leaves connected mode and the eNB forgets it (ns-3's ideal context
+/// removal); the NAS is told the connection is released.
+fn radio_link_failure(sim: &mut Simulation, ue: ObjectId, _: u64) {
+    let now = sim.now();
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    u.t310_event = None;
+    let (imsi, cell, rnti) = (u.imsi, u.cell, u.rnti);
+    u.radio_link_failure.fire(now, &(imsi, cell, rnti));
+    u.switch(now, UeRrcState::ConnectedPhyProblem);
+    let (phy, nas, enb) = (u.phy, u.nas, u.enb_rrc);
+    u.drbs.clear();
+    if let Some(enb) = enb {
+        remove_ue_context(sim, enb, rnti);
+    }
+    if let Some(phy) = phy {
+        super::ue::leave_cell(sim, phy);
+    }
+    if let Some(n) = nas.and_then(|n| sim.get_mut::<EpcUeNas>(n).ok()) {
+        n.switch(now, NasState::Off);
+    }
+}
+
+/// The eNB forgets UE `rnti`: its context, its scheduler state, its MAC's entities.
+fn remove_ue_context(sim: &mut Simulation, enb: ObjectId, rnti: u16) {
+    let Some(manager) = ue_manager(sim, enb, rnti) else { return };
+    let Ok(r) = sim.get_mut::<LteEnbRrc>(enb) else { return };
+    r.ue_map.retain(|&m| m != manager);
+    let (scheduler, mac) = (r.scheduler, r.mac);
+    if let Some(s) = scheduler.and_then(|s| sim.get_as_mut::<dyn FfMacScheduler>(s).ok()) {
+        s.core_mut().remove_ue(rnti);
+    }
+    if let Some(m) = mac.and_then(|m| sim.get_mut::<LteEnbMac>(m).ok()) {
+        m.remove_ue(rnti);
+    }
+    let _ = sim.remove(manager);
 }
 
 #[cfg(test)]

@@ -75,6 +75,88 @@ pub struct LteUePhy {
     /// The PSS heard in this subframe: cell and RS power summed over the blocks (W per RE).
     pss_heard: Vec<(u16, f64)>,
     report_ue_measurements: TracedCallback<(u16, u16, f64, f64, bool, u8)>,
+    rlf: RlfDetection,
+}
+
+/// Radio link monitoring (TS 36.133 §7.6, ns-3's `RlfDetection`): the control region's SINR
+/// averaged per frame against Qout (while in sync) or Qin (while T310 runs).
+#[derive(Clone, Copy, Debug)]
+struct RlfDetection {
+    enabled: bool,
+    q_out: f64,
+    q_in: f64,
+    qout_eval_sf: u16,
+    qin_eval_sf: u16,
+    subframes: u16,
+    sinr_db_sum: f64,
+    frames: u16,
+    /// Watching for out-of-sync (true) or, once T310 runs, in-sync frames.
+    in_sync: bool,
+}
+
+impl Default for RlfDetection {
+    fn default() -> Self {
+        RlfDetection {
+            enabled: true,
+            q_out: -5.0,
+            q_in: -3.9,
+            qout_eval_sf: 200,
+            qin_eval_sf: 100,
+            subframes: 0,
+            sinr_db_sum: 0.0,
+            frames: 0,
+            in_sync: true,
+        }
+    }
+}
+
+/// What a frame of radio link monitoring tells the RRC.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum SyncIndication {
+    /// A frame broke the run: the RRC's count starts again.
+    Reset,
+    /// Qout's evaluation period of bad frames.
+    OutOfSync,
+    /// Qin's evaluation period of good frames.
+    InSync,
+}
+
+impl RlfDetection {
+    /// A subframe's control-region SINR (dB): what the RRC is told, if anything.
+    fn sample(&mut self, sinr_db: f64) -> Option<SyncIndication> {
+        self.sinr_db_sum += sinr_db;
+        self.subframes += 1;
+        let mut out = None;
+        if self.subframes == 10 {
+            let mean = self.sinr_db_sum / 10.0;
+            let counts = if self.in_sync { mean < self.q_out } else { mean > self.q_in };
+            if counts {
+                self.frames += 1;
+            } else {
+                self.frames = 0;
+                out = Some(SyncIndication::Reset);
+            }
+            self.subframes = 0;
+            self.sinr_db_sum = 0.0;
+        }
+        let period = if self.in_sync { self.qout_eval_sf } else { self.qin_eval_sf };
+        if self.frames * 10 == period && period > 0 {
+            self.frames = 0;
+            out = Some(if self.in_sync { SyncIndication::OutOfSync } else { SyncIndication::InSync });
+        }
+        out
+    }
+
+    fn reset(&mut self) {
+        *self = RlfDetection {
+            enabled: self.enabled,
+            q_out: self.q_out,
+            q_in: self.q_in,
+            qout_eval_sf: self.qout_eval_sf,
+            qin_eval_sf: self.qin_eval_sf,
+            ..RlfDetection::default()
+        };
+    }
 }
 
 /// Sums of the RSRP and RSRQ samples of one cell (dBm, dB), averaged at each report as ns-3.
@@ -124,6 +206,7 @@ impl Default for LteUePhy {
             measurements: BTreeMap::new(),
             pss_heard: Vec::new(),
             report_ue_measurements: TracedCallback::default(),
+            rlf: RlfDetection::default(),
         }
     }
 }
@@ -203,6 +286,36 @@ impl ObjectType for LteUePhy {
                 -1000.0,
                 |p| p.rsrq_threshold,
                 |p, v| p.rsrq_threshold = v,
+            )
+            .attr(
+                "EnableRlfDetection",
+                "Whether radio link failures are detected (Qout/Qin, T310).",
+                AttrKind::Bool,
+                true,
+                |p| p.rlf.enabled,
+                |p, v| p.rlf.enabled = v,
+            )
+            .attr("Qout", "Out-of-sync threshold (dB).", AttrKind::double(Unit::Db), -5.0, |p| p.rlf.q_out, |p, v| {
+                p.rlf.q_out = v
+            })
+            .attr("Qin", "In-sync threshold (dB).", AttrKind::double(Unit::Db), -3.9, |p| p.rlf.q_in, |p, v| {
+                p.rlf.q_in = v
+            })
+            .attr(
+                "NumQoutEvalSf",
+                "Subframes of bad control regions for an out-of-sync indication.",
+                AttrKind::uint16(Unit::Dimensionless),
+                200u16,
+                |p| p.rlf.qout_eval_sf,
+                |p, v| p.rlf.qout_eval_sf = v,
+            )
+            .attr(
+                "NumQinEvalSf",
+                "Subframes of good control regions for an in-sync indication.",
+                AttrKind::uint16(Unit::Dimensionless),
+                100u16,
+                |p| p.rlf.qin_eval_sf,
+                |p, v| p.rlf.qin_eval_sf = v,
             )
             .trace(
                 "ReportUeMeasurements",
@@ -452,36 +565,50 @@ fn report_measurements(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let _ = sim.schedule_call(period, report_measurements, phy, 0);
 }
 
+/// The serving cell's control region ended: first what ns-3's chunk processors do with its
+/// averages (RSRQ of the PSS heard, the power control's RSRP, and once the UE has an RNTI the
+/// CQI report, the RSRP/SINR sample and, connected, radio link monitoring), then its messages
+/// (MIB, random access response, DCIs), as ns-3's `EndRxDlCtrl` orders them.
 fn ctrl_received(sim: &mut Simulation, phy: ObjectId, messages: Option<&[ControlMessage]>, avg: &RxAverages) {
     let now = sim.now();
+    let Some(rrc) = sim.get::<LteUePhy>(phy).ok().and_then(|p| p.rrc) else { return };
+    let connected = super::rrc::ue_state(sim, rrc) == Some(super::rrc::UeRrcState::ConnectedNormally);
     let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
-    let (rnti, rrc, mac) = (p.rnti, p.rrc, p.mac);
+    measure_rsrq(p, avg);
+    if p.rnti != 0 {
+        report_cqi(p, now, avg.sinr.values());
+        report_rsrp_sinr(p, now, avg);
+    }
+    let indication = if p.rlf.enabled && connected {
+        let n = avg.sinr.values().len().max(1) as f64;
+        p.rlf.sample(10.0 * (avg.sinr.values().iter().sum::<f64>() / n).log10())
+    } else {
+        None
+    };
+    if let Some(pc) = p.power_control.filter(|_| p.enable_power_control) {
+        // The received power of the control region over the band (ns-3's RSRP for the path
+        // loss: a sum over the blocks, not a mean).
+        let total_w: f64 = avg.rx_power.values().iter().map(|v| v * super::spectrum::RB_WIDTH_HZ).sum();
+        if let Ok(c) = sim.get_mut::<LteUePowerControl>(pc) {
+            c.set_rsrp(10.0 * total_w.log10() + 30.0);
+        }
+    }
+    if let Some(i) = indication {
+        super::rrc::sync_indication(sim, rrc, i);
+    }
+    let Ok(p) = sim.get::<LteUePhy>(phy) else { return };
+    let (mac, dl_sphy, rbg) = (p.mac, p.dl_sphy, rbg_size(p.dl_bandwidth));
+    let mut grants = Vec::new();
     for m in messages.into_iter().flatten() {
+        let rnti = sim.get::<LteUePhy>(phy).map_or(0, |p| p.rnti);
         match m {
-            ControlMessage::Mib => {
-                if let Some(rrc) = rrc {
-                    super::rrc::mib_received(sim, rrc);
-                }
-            }
+            ControlMessage::Mib => super::rrc::mib_received(sim, rrc),
             ControlMessage::Rar { ra_rnti, entries } => {
                 if let Some(mac) = mac {
                     rar_received(sim, mac, *ra_rnti, entries);
                 }
             }
-            _ => {}
-        }
-    }
-    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
-    measure_rsrq(p, avg);
-    let rnti = if rnti == 0 { p.rnti } else { rnti };
-    if rnti == 0 {
-        return;
-    }
-    let (rbg, dl_sphy) = (rbg_size(p.dl_bandwidth), p.dl_sphy);
-    let mut grants = Vec::new();
-    for m in messages.into_iter().flatten() {
-        match m {
-            ControlMessage::DlDci(d) if d.rnti == rnti => {
+            ControlMessage::DlDci(d) if rnti != 0 && d.rnti == rnti => {
                 let tb = ExpectedTb {
                     rnti,
                     ndi: d.ndi,
@@ -495,26 +622,15 @@ fn ctrl_received(sim: &mut Simulation, phy: ObjectId, messages: Option<&[Control
                     sp.add_expected_tb(tb);
                 }
             }
-            ControlMessage::UlDci(d) if d.rnti == rnti => grants.push(d.clone()),
+            ControlMessage::UlDci(d) if rnti != 0 && d.rnti == rnti => grants.push(d.clone()),
             _ => {}
         }
     }
-    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
-    for g in &grants {
-        p.rb_queue.push(g.rbs());
-    }
-    report_cqi(p, now, avg.sinr.values());
-    report_rsrp_sinr(p, now, avg);
-    if let Some(pc) = p.power_control.filter(|_| p.enable_power_control) {
-        // The received power of the control region over the band (ns-3's RSRP for the path
-        // loss: a sum over the blocks, not a mean).
-        let total_w: f64 = avg.rx_power.values().iter().map(|v| v * super::spectrum::RB_WIDTH_HZ).sum();
-        if let Ok(c) = sim.get_mut::<LteUePowerControl>(pc) {
-            c.set_rsrp(10.0 * total_w.log10() + 30.0);
+    if let Ok(p) = sim.get_mut::<LteUePhy>(phy) {
+        for g in &grants {
+            p.rb_queue.push(g.rbs());
         }
     }
-    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
-    let mac = p.mac;
     for g in grants {
         if let Some(mac) = mac {
             ul_grant(sim, mac, g);
@@ -956,5 +1072,39 @@ impl LteUePowerControl {
         let p = self.clamp(offset + 10.0 * (blocks.max(1) as f64).log10() + self.open_loop());
         self.report_srs.fire(now, &(self.cell, self.rnti, p));
         p
+    }
+}
+
+/// T310 started: the PHY watches for in-sync frames.
+pub(crate) fn start_in_sync_detection(sim: &mut Simulation, phy: ObjectId) {
+    if let Ok(p) = sim.get_mut::<LteUePhy>(phy) {
+        p.rlf.reset();
+        p.rlf.in_sync = false;
+    }
+}
+
+/// The link recovered (or the UE left the cell): monitoring starts over.
+pub(crate) fn reset_rlf(sim: &mut Simulation, phy: ObjectId) {
+    if let Ok(p) = sim.get_mut::<LteUePhy>(phy) {
+        p.rlf.reset();
+    }
+}
+
+/// The UE left its cell (radio link failure): no RNTI, no uplink, nothing queued.
+pub(crate) fn leave_cell(sim: &mut Simulation, phy: ObjectId) {
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    p.rnti = 0;
+    p.ul_configured = false;
+    p.srs = (0, 0);
+    p.ctrl_queue = SlotQueue::new(UL_PUSCH_TTIS_DELAY);
+    p.pdu_queue = SlotQueue::new(UL_PUSCH_TTIS_DELAY);
+    p.rb_queue = SlotQueue::new(UL_PUSCH_TTIS_DELAY);
+    p.rlf.reset();
+    let mac = p.mac;
+    if let Some(m) = mac.and_then(|m| sim.get_mut::<LteUeMac>(m).ok()) {
+        m.rnti = 0;
+        m.rlcs.clear();
+        m.harq = Default::default();
+        m.fresh_bsr = false;
     }
 }
