@@ -11,6 +11,7 @@
 #include "ns3/lte-module.h"
 #include "ns3/mobility-module.h"
 #include "ns3/network-module.h"
+#include "ns3/point-to-point-epc-helper.h"
 
 #include <cstdio>
 
@@ -65,6 +66,7 @@ main(int argc, char** argv)
     double distance = 500;
     double stop = 1;
     double away = -1;
+    bool epc = false;
     CommandLine cmd;
     cmd.AddValue("ues", "number of UEs", ues);
     cmd.AddValue("enbs", "number of eNBs (1000 m apart)", enbs);
@@ -72,10 +74,15 @@ main(int argc, char** argv)
     cmd.AddValue("ideal", "ideal RRC", ideal);
     cmd.AddValue("distance", "UE distance from eNB 0 (m)", distance);
     cmd.AddValue("stop", "end (s)", stop);
+    cmd.AddValue("epc", "with a point-to-point EPC (needed for --auto)", epc);
     cmd.AddValue("away", "when UE 0 jumps 200 km away (s; negative: never)", away);
     cmd.Parse(argc, argv);
     Config::SetDefault("ns3::LteHelper::UseIdealRrc", BooleanValue(ideal));
     Ptr<LteHelper> lte = CreateObject<LteHelper>();
+    if (epc || automatic)
+    {
+        lte->SetEpcHelper(CreateObject<PointToPointEpcHelper>());
+    }
     NodeContainer enbNodes;
     NodeContainer ueNodes;
     enbNodes.Create(enbs);

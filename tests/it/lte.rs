@@ -730,3 +730,68 @@ fn radio_link_failure_after_t310() {
         .unwrap();
     assert_eq!(ue_map.len(), 1, "only the UE that stayed");
 }
+
+/// Automatic attachment against ns-3.37 (`lte_attach.cc --enbs=2 --distance=300 --auto=1`,
+/// with ns-3's EPC, which it needs for this): cell search until the first measurement report
+/// (200 ms), the strongest cell's MIB (0.200214 s) and SIB1 (0.205214 s), camping, SIB2
+/// (256 ms), connected at 0.260214 s to cell 1; the first report's RSRQ is NaN (no serving
+/// cell yet), as ns-3's.
+#[test]
+fn automatic_attach_follows_ns3_timeline() {
+    use iodsim_core::attribute::Vector;
+    use iodsim_core::Time;
+    use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::lte::rrc::UeRrcState;
+    use iodsim_models::mobility::MobilityModel;
+    use iodsim_models::node::NodeContainer;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    let mut sim = Simulation::with_seed(1, 1);
+    let nodes = NodeContainer::create(&mut sim, 3).unwrap();
+    for (&n, x) in nodes.ids().iter().zip([0.0, 1000.0, 300.0]) {
+        let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+        sim.get_as_mut::<dyn MobilityModel>(m).unwrap().set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
+        sim.aggregate(n, m).unwrap();
+    }
+    let mut lte = LteHelper::new(&mut sim).unwrap();
+    lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
+    lte.install_enb(&mut sim, nodes.ids()[1]).unwrap();
+    let ue = lte.install_ue(&mut sim, nodes.ids()[2]).unwrap();
+    lte.attach_auto(&mut sim, ue).unwrap();
+    lte.activate_data_radio_bearer(&mut sim, ue, &voice()).unwrap();
+    let states: Rc<RefCell<Vec<(Time, u16, UeRrcState)>>> = Rc::default();
+    let s = Rc::clone(&states);
+    let meas: Rc<RefCell<Vec<(Time, u16, f64)>>> = Rc::default();
+    let m = Rc::clone(&meas);
+    let mut config = sim.config();
+    config
+        .connect_without_context(
+            "/NodeList/*/DeviceList/*/$ns3::LteUeNetDevice/LteUeRrc/StateTransition",
+            move |t, &(_, cell, _, _, to): &(u64, u16, u16, UeRrcState, UeRrcState)| {
+                s.borrow_mut().push((t, cell, to))
+            },
+        )
+        .unwrap();
+    config
+        .connect_without_context(
+            "/NodeList/*/DeviceList/*/$ns3::LteUeNetDevice/ComponentCarrierMapUe/*/LteUePhy/ReportUeMeasurements",
+            move |t, &(_, cell, _, rsrq, _, _): &(u16, u16, f64, f64, bool, u8)| m.borrow_mut().push((t, cell, rsrq)),
+        )
+        .unwrap();
+    sim.stop_at(Time::from_millis(500)).unwrap();
+    sim.run().unwrap();
+    let ns = Time::from_nanos;
+    let expected = vec![
+        (ns(200_000_000), 0, UeRrcState::IdleWaitMibSib1),
+        (ns(200_214_285), 0, UeRrcState::IdleWaitSib1),
+        (ns(205_214_285), 1, UeRrcState::IdleCampedNormally),
+        (ns(205_214_285), 1, UeRrcState::IdleWaitSib2),
+        (ns(256_000_000), 1, UeRrcState::IdleRandomAccess),
+        (ns(260_214_285), 1, UeRrcState::IdleConnecting),
+        (ns(260_214_285), 1, UeRrcState::ConnectedNormally),
+    ];
+    assert_eq!(*states.borrow(), expected);
+    let meas = meas.borrow();
+    assert!(meas.iter().filter(|m| m.0 == ns(200_000_000)).all(|m| m.2.is_nan()), "{meas:?}");
+    assert!(meas.iter().filter(|m| m.0 == ns(400_000_000)).all(|m| m.2.is_finite()), "{meas:?}");
+}

@@ -188,6 +188,10 @@ fn subframe(sim: &mut Simulation, phy: ObjectId, _: u64) {
         // The MIB leads every frame's first control region (ns-3 queues it at frame start).
         messages.insert(0, ControlMessage::Mib);
     }
+    if sfn.subframe == 6 && sfn.frame % 2 == 1 {
+        // SIB1 in subframe 6 of odd frames (TS 36.331 5.2.1.2, counted from 1 as ns-3).
+        messages.insert(0, ControlMessage::Sib1 { cell: p.cell, q_rx_lev_min: -70 });
+    }
     let pdus = p.pdu_queue.pop();
     let rbg = rbg_size(p.dl_bandwidth);
     let mut data_rbs = Vec::new();

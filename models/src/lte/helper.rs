@@ -44,7 +44,7 @@ use super::spectrum::{carrier_frequency, rb_spectrum_model, LteSpectrumError};
 use super::spectrum_phy::{LteSpectrumPhy, PhySide};
 use super::ue::{LteUeMac, LteUePhy, LteUePowerControl};
 
-use crate::link::{add_device_with_address, NetDevice};
+use crate::link::add_device_with_address;
 use crate::mobility::MobilityModel;
 use crate::network::Mac48Address;
 use crate::spectrum::channel::{attach, SpectrumChannel, SpectrumChannelError, SpectrumEndpoint};
@@ -236,6 +236,7 @@ impl LteHelper {
         }
         let (dl_model, ul_model) =
             (rb_spectrum_model(dl_earfcn, dl_bw)?, rb_spectrum_model(ul_earfcn, ul_bw)?);
+        let (dl_model_keep, ul_model_keep) = (dl_model.clone(), ul_model.clone());
         self.set_frequencies(sim, dl_earfcn, ul_earfcn)?;
         self.cells += 1;
         let cell = self.cells;
@@ -286,6 +287,8 @@ impl LteHelper {
         };
         attach(sim, self.dl_channel, endpoint(dl_sphy, dl_model, None))?;
         attach(sim, self.ul_channel, endpoint(ul_sphy, ul_model, Some(super::spectrum_phy::arrival)))?;
+        let info = super::rrc::CellInfo { device, rrc, dl_model: dl_model_keep, ul_model: ul_model_keep };
+        sim.extension_mut::<super::rrc::LteCells>().cells.insert(cell, info);
         super::enb::start(sim, phy);
         super::rrc::start_enb(sim, rrc);
         Ok(device)
@@ -293,7 +296,6 @@ impl LteHelper {
 
     /// Installs a UE device on `node` (PHY, MAC, RRC; IMSIs from 1).
     pub fn install_ue(&mut self, sim: &mut Simulation, node: ObjectId) -> Result<ObjectId, LteInstallError> {
-        sim.find_aggregate::<dyn MobilityModel>(node).ok_or(LteInstallError::NoMobility(node))?;
         let device = sim.create::<LteUeNetDevice>()?.id();
         self.imsis += 1;
         let imsi = self.imsis;
@@ -323,6 +325,25 @@ impl LteHelper {
         let d = sim.get_mut::<LteUeNetDevice>(device)?;
         (d.carriers, d.imsi, d.rrc, d.nas) = (vec![carrier], imsi, Some(rrc), Some(nas));
         add_device_with_address(sim, node, device, Mac48Address::from_u64(0))?;
+        // The UE listens from installation on, on the six central blocks of its DlEarfcn
+        // (ns-3's cell search bandwidth), and measures every cell it hears.
+        let mobility =
+            sim.find_aggregate::<dyn MobilityModel>(node).ok_or(LteInstallError::NoMobility(node))?;
+        let search = rb_spectrum_model(sim.get::<LteUeNetDevice>(device)?.dl_earfcn, 6)?;
+        let p = sim.get_mut::<LteUePhy>(phy)?;
+        (p.dl_channel, p.device) = (Some(self.dl_channel), Some(device));
+        let nf = p.noise_figure_db();
+        sim.get_mut::<LteSpectrumPhy>(dl_sphy)?.configure(PhySide::UeDownlink, phy, &search, nf);
+        let endpoint = SpectrumEndpoint {
+            phy: dl_sphy,
+            mobility,
+            node: Some(node),
+            device: Some(device),
+            antenna: None,
+            rx_model: search,
+            deliver: Some(super::spectrum_phy::arrival),
+        };
+        attach(sim, self.dl_channel, endpoint)?;
         super::ue::start_measurements(sim, phy);
         Ok(device)
     }
@@ -346,36 +367,24 @@ impl LteHelper {
             return Err(LteInstallError::SrsExhausted { cell, periodicity });
         }
         let u = sim.get::<LteUeNetDevice>(ue)?;
-        let node = u.core().node.ok_or(LteInstallError::NotWired(ue))?;
         let ue_rrc = u.rrc.ok_or(LteInstallError::NotWired(ue))?;
         let uc = sim.get::<ComponentCarrierUe>(u.carrier().ok_or(LteInstallError::NotWired(ue))?)?;
         let phy = uc.phy.ok_or(LteInstallError::NotWired(ue))?;
-        let mobility =
-            sim.find_aggregate::<dyn MobilityModel>(node).ok_or(LteInstallError::NoMobility(node))?;
         let (dl_model, ul_model) =
             (rb_spectrum_model(dl_earfcn, dl_bw)?, rb_spectrum_model(ul_earfcn, ul_bw)?);
-        let p = sim.get_mut::<LteUePhy>(phy)?;
-        let (dl_sphy, ul_sphy, nf) = (p.dl_sphy, p.ul_sphy, p.noise_figure_db());
-        p.dl_bandwidth = dl_bw;
-        (p.dl_model, p.ul_model) = (Some(dl_model.clone()), Some(ul_model.clone()));
-        let (Some(dl_sphy), Some(ul_sphy)) = (dl_sphy, ul_sphy) else {
-            return Err(LteInstallError::NotWired(ue));
-        };
-        sim.get_mut::<LteSpectrumPhy>(dl_sphy)?.configure(PhySide::UeDownlink, phy, &dl_model, nf);
-        sim.get_mut::<LteSpectrumPhy>(ul_sphy)?.configure(PhySide::UeUplink, phy, &ul_model, nf);
-        let endpoint = |phy, model, deliver| SpectrumEndpoint {
-            phy,
-            mobility,
-            node: Some(node),
-            device: Some(ue),
-            antenna: None,
-            rx_model: model,
-            deliver,
-        };
-        attach(sim, self.dl_channel, endpoint(dl_sphy, dl_model, Some(super::spectrum_phy::arrival)))?;
-        attach(sim, self.ul_channel, endpoint(ul_sphy, ul_model, None))?;
+        super::ue::tune(sim, phy, &dl_model, &ul_model)?;
         sim.get_mut::<LteUeNetDevice>(ue)?.enb = Some(enb);
         super::rrc::attach(sim, ue_rrc, enb_rrc);
+        Ok(())
+    }
+
+    /// Attaches UE device `ue` automatically (ns-3 `Attach(ue)`): it searches for cells on its
+    /// `DlEarfcn`, synchronises at its first measurement report (200 ms) with the strongest,
+    /// camps if SIB1's criterion holds and connects (about 260 ms from start). ns-3 refuses this
+    /// without an EPC; here it works in direct mode too.
+    pub fn attach_auto(&mut self, sim: &mut Simulation, ue: ObjectId) -> Result<(), LteInstallError> {
+        let rrc = sim.get::<LteUeNetDevice>(ue)?.rrc.ok_or(LteInstallError::NotWired(ue))?;
+        super::rrc::attach_auto(sim, rrc);
         Ok(())
     }
 
@@ -389,12 +398,14 @@ impl LteHelper {
         bearer: &EpsBearer,
     ) -> Result<RadioBearer, LteInstallError> {
         let u = sim.get::<LteUeNetDevice>(ue)?;
-        let (enb, ue_rrc, imsi) = (
-            u.enb.ok_or(LteInstallError::NotWired(ue))?,
-            u.rrc.ok_or(LteInstallError::NotWired(ue))?,
-            u.imsi,
-        );
-        let enb_rrc = sim.get::<LteEnbNetDevice>(enb)?.rrc.ok_or(LteInstallError::NotWired(enb))?;
+        let (enb, ue_rrc, imsi) = (u.enb, u.rrc.ok_or(LteInstallError::NotWired(ue))?, u.imsi);
+        // The serving eNB's RLC mapping; before a cell search found one, the first cell's (the
+        // mapping is the eNB RRCs' default attribute).
+        let enb_rrc = match enb {
+            Some(enb) => sim.get::<LteEnbNetDevice>(enb)?.rrc,
+            None => sim.extension_mut::<super::rrc::LteCells>().cells.values().next().map(|c| c.rrc),
+        }
+        .ok_or(LteInstallError::NotWired(ue))?;
         let kind = sim.get::<LteEnbRrc>(enb_rrc)?.rlc_mode().type_name(bearer);
         let lcid = 3 + sim.get::<LteUeRrc>(ue_rrc)?.bearers_asked() as u8;
         let (ue_rlc, enb_rlc) = (sim.create_by_name(kind, &[])?, sim.create_by_name(kind, &[])?);

@@ -152,6 +152,14 @@ pub enum ControlMessage {
     },
     /// The master information block (every frame, in subframe 1).
     Mib,
+    /// System information block 1 (subframe 6 of odd frames): the cell's identity and its
+    /// cell-selection threshold.
+    Sib1 {
+        /// The cell.
+        cell: u16,
+        /// q-RxLevMin, in units of 2 dBm (ns-3: −70, i.e. −140 dBm).
+        q_rx_lev_min: i8,
+    },
     /// A random access preamble (on the PRACH; carried with the UE's uplink messages).
     RachPreamble {
         /// The preamble (0 to `NumberOfRaPreambles` − 1).

@@ -174,6 +174,8 @@ pub struct LteUeRrc {
     n311: u8,
     sync_indications: u8,
     t310_event: Option<iodsim_core::sim::EventId>,
+    /// The last RSRP (dBm) measured of each cell.
+    stored_rsrp: std::collections::BTreeMap<u16, f64>,
     state_transition: TracedCallback<(u64, u16, u16, UeRrcState, UeRrcState)>,
     random_access_successful: TracedCallback<(u64, u16, u16)>,
     connection_established: TracedCallback<(u64, u16, u16)>,
@@ -199,6 +201,7 @@ impl Default for LteUeRrc {
             n311: 2,
             sync_indications: 0,
             t310_event: None,
+            stored_rsrp: std::collections::BTreeMap::new(),
             state_transition: TracedCallback::default(),
             random_access_successful: TracedCallback::default(),
             connection_established: TracedCallback::default(),
@@ -415,6 +418,22 @@ impl LteEnbRrc {
     }
 }
 
+/// The cells of a simulation, by identity (per simulation, not global): what a UE needs to
+/// tune to one it found in cell search.
+#[derive(Debug, Default)]
+pub(crate) struct LteCells {
+    pub(crate) cells: std::collections::BTreeMap<u16, CellInfo>,
+}
+
+/// One cell's device, RRC and carriers.
+#[derive(Clone, Debug)]
+pub(crate) struct CellInfo {
+    pub(crate) device: ObjectId,
+    pub(crate) rrc: ObjectId,
+    pub(crate) dl_model: std::rc::Rc<crate::spectrum::SpectrumModel>,
+    pub(crate) ul_model: std::rc::Rc<crate::spectrum::SpectrumModel>,
+}
+
 /// Starts the cell's system information (16 ms after now, then periodically).
 pub(crate) fn start_enb(sim: &mut Simulation, rrc: ObjectId) {
     let _ = sim.schedule_call(Time::from_millis(16), system_information, rrc, 0);
@@ -452,14 +471,77 @@ pub(crate) fn attach(sim: &mut Simulation, ue: ObjectId, enb_rrc: ObjectId) {
     }
 }
 
+/// Automatic attachment (ns-3 `Attach(ue)`): cell search until the first measurement report.
+pub(crate) fn attach_auto(sim: &mut Simulation, ue: ObjectId) {
+    let now = sim.now();
+    if let Ok(u) = sim.get_mut::<LteUeRrc>(ue) {
+        u.switch(now, UeRrcState::IdleCellSearch);
+    }
+}
+
+/// The PHY's measurement report (cell, RSRP dBm, RSRQ dB): kept for cell selection; in cell
+/// search the UE synchronises with the strongest cell (ns-3's `SynchronizeToStrongestCell`)
+/// and waits for its MIB and SIB1.
+pub(crate) fn measurements(sim: &mut Simulation, ue: ObjectId, report: &[(u16, f64, f64)]) {
+    let now = sim.now();
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    for &(cell, rsrp, _) in report {
+        u.stored_rsrp.insert(cell, rsrp);
+    }
+    if u.state != UeRrcState::IdleCellSearch {
+        return;
+    }
+    let Some(&(cell, _, _)) = report.iter().max_by(|a, b| a.1.total_cmp(&b.1)) else { return };
+    let Some(info) = sim.extension_mut::<LteCells>().cells.get(&cell).cloned() else { return };
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    u.switch(now, UeRrcState::IdleWaitMibSib1);
+    u.enb_rrc = Some(info.rrc);
+    let phy = u.phy;
+    let Some(phy) = phy else { return };
+    if let Err(e) = super::ue::tune(sim, phy, &info.dl_model, &info.ul_model) {
+        tracing::warn!(target: "iodsim::lte", "the UE could not tune to cell {cell}: {e}");
+        return;
+    }
+    super::ue::synchronise(sim, phy, cell);
+    super::ue::set_serving_device(sim, phy, info.device);
+}
+
+/// SIB1 of the cell the UE synchronised with: its identity, and the cell-selection criterion
+/// (TS 36.304 §5.2.3.2: the stored RSRP above q-RxLevMin) decides whether the UE camps.
+pub(crate) fn sib1_received(sim: &mut Simulation, ue: ObjectId, cell: u16, q_rx_lev_min: i8) {
+    let now = sim.now();
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    if u.state != UeRrcState::IdleWaitSib1 {
+        return;
+    }
+    u.cell = cell;
+    let rsrp = u.stored_rsrp.get(&cell).copied().unwrap_or(f64::NEG_INFINITY);
+    if rsrp - 2.0 * f64::from(q_rx_lev_min) <= 0.0 {
+        u.switch(now, UeRrcState::IdleCellSearch);
+        return;
+    }
+    u.switch(now, UeRrcState::IdleCampedNormally);
+    u.switch(now, UeRrcState::IdleWaitSib2);
+    let enb = u.enb_rrc;
+    if let Some(e) = enb.and_then(|e| sim.get_mut::<LteEnbRrc>(e).ok()) {
+        if !e.listeners.contains(&ue) {
+            e.listeners.push(ue);
+        }
+    }
+}
+
 /// The MIB of the serving cell arrived.
 pub(crate) fn mib_received(sim: &mut Simulation, ue: ObjectId) {
     let now = sim.now();
     let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
-    if u.state == UeRrcState::IdleWaitMib {
-        u.switch(now, UeRrcState::IdleCampedNormally);
-        // The NAS wants a connection at once (ns-3's Attach): SIB2 first.
-        u.switch(now, UeRrcState::IdleWaitSib2);
+    match u.state {
+        UeRrcState::IdleWaitMib => {
+            u.switch(now, UeRrcState::IdleCampedNormally);
+            // The NAS wants a connection at once (ns-3's Attach): SIB2 first.
+            u.switch(now, UeRrcState::IdleWaitSib2);
+        }
+        UeRrcState::IdleWaitMibSib1 => u.switch(now, UeRrcState::IdleWaitSib1),
+        _ => {}
     }
 }
 

@@ -40,6 +40,10 @@ pub struct LteUePhy {
     pub(crate) ul_sphy: Option<ObjectId>,
     pub(crate) mac: Option<ObjectId>,
     pub(crate) ul_channel: Option<ObjectId>,
+    pub(crate) dl_channel: Option<ObjectId>,
+    pub(crate) device: Option<ObjectId>,
+    /// Attached to the uplink channel (from the first synchronisation on).
+    ul_attached: bool,
     pub(crate) dl_model: Option<Rc<SpectrumModel>>,
     pub(crate) ul_model: Option<Rc<SpectrumModel>>,
     pub(crate) rnti: u16,
@@ -179,6 +183,9 @@ impl Default for LteUePhy {
             ul_sphy: None,
             mac: None,
             ul_channel: None,
+            dl_channel: None,
+            device: None,
+            ul_attached: false,
             dl_model: None,
             ul_model: None,
             rnti: 0,
@@ -520,7 +527,10 @@ fn pss_received(sim: &mut Simulation, phy: ObjectId, cell: u16, psd: &SpectrumVa
     let m = p.measurements.entry(cell).or_default();
     m.rsrp_sum += rsrp;
     m.rsrp_n += 1;
-    p.pss_heard.push((cell, sum));
+    // The RSRQ needs the serving cell's RSSI: none before the UE synchronises.
+    if p.cell != 0 {
+        p.pss_heard.push((cell, sum));
+    }
 }
 
 /// The RSRQ of every PSS heard this subframe, over the serving cell's RSSI: twice the RE power
@@ -555,14 +565,19 @@ pub(crate) fn start_measurements(sim: &mut Simulation, phy: ObjectId) {
 fn report_measurements(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let now = sim.now();
     let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    let mut report = Vec::new();
     for (cell, m) in std::mem::take(&mut p.measurements) {
         let rsrp = m.rsrp_sum / f64::from(m.rsrp_n);
         let rsrq = m.rsrq_sum / f64::from(m.rsrq_n);
         let serving = cell == p.cell;
         p.report_ue_measurements.fire(now, &(p.rnti, cell, rsrp, rsrq, serving, 0));
+        report.push((cell, rsrp, rsrq));
     }
-    let period = p.measurement_period;
+    let (period, rrc) = (p.measurement_period, p.rrc);
     let _ = sim.schedule_call(period, report_measurements, phy, 0);
+    if let Some(rrc) = rrc {
+        super::rrc::measurements(sim, rrc, &report);
+    }
 }
 
 /// The serving cell's control region ended: first what ns-3's chunk processors do with its
@@ -603,6 +618,9 @@ fn ctrl_received(sim: &mut Simulation, phy: ObjectId, messages: Option<&[Control
         let rnti = sim.get::<LteUePhy>(phy).map_or(0, |p| p.rnti);
         match m {
             ControlMessage::Mib => super::rrc::mib_received(sim, rrc),
+            ControlMessage::Sib1 { cell, q_rx_lev_min } => {
+                super::rrc::sib1_received(sim, rrc, *cell, *q_rx_lev_min)
+            }
             ControlMessage::Rar { ra_rnti, entries } => {
                 if let Some(mac) = mac {
                     rar_received(sim, mac, *ra_rnti, entries);
@@ -1106,5 +1124,49 @@ pub(crate) fn leave_cell(sim: &mut Simulation, phy: ObjectId) {
         m.rlcs.clear();
         m.harq = Default::default();
         m.fresh_bsr = false;
+    }
+}
+
+/// Tunes the UE to a cell's carriers (`dl`, `ul`: its resource-block models): the downlink
+/// receiver leaves cell search's six central blocks for the cell's band (its interference
+/// starts over), the uplink joins the channel.
+pub(crate) fn tune(
+    sim: &mut Simulation,
+    phy: ObjectId,
+    dl: &Rc<SpectrumModel>,
+    ul: &Rc<SpectrumModel>,
+) -> Result<(), crate::spectrum::channel::SpectrumChannelError> {
+    use crate::spectrum::channel::{attach, set_rx_model, SpectrumEndpoint};
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return Ok(()) };
+    p.dl_bandwidth = dl.len() as u16;
+    (p.dl_model, p.ul_model) = (Some(Rc::clone(dl)), Some(Rc::clone(ul)));
+    let (dl_sphy, ul_sphy, dl_ch, ul_ch, nf, ul_attached) =
+        (p.dl_sphy, p.ul_sphy, p.dl_channel, p.ul_channel, p.noise_figure_db, p.ul_attached);
+    p.ul_attached = true;
+    let (Some(dl_sphy), Some(ul_sphy), Some(dl_ch), Some(ul_ch)) = (dl_sphy, ul_sphy, dl_ch, ul_ch) else {
+        return Ok(());
+    };
+    if let Ok(s) = sim.get_mut::<LteSpectrumPhy>(dl_sphy) {
+        s.configure(super::spectrum_phy::PhySide::UeDownlink, phy, dl, nf);
+    }
+    if let Ok(s) = sim.get_mut::<LteSpectrumPhy>(ul_sphy) {
+        s.configure(super::spectrum_phy::PhySide::UeUplink, phy, ul, nf);
+    }
+    set_rx_model(sim, dl_ch, dl_sphy, Rc::clone(dl))?;
+    if ul_attached {
+        return set_rx_model(sim, ul_ch, ul_sphy, Rc::clone(ul));
+    }
+    // The uplink endpoint is the downlink one's twin (same mobility, node, device).
+    let Some(mut e) = crate::spectrum::channel::endpoint_of(sim, dl_ch, dl_sphy) else { return Ok(()) };
+    (e.phy, e.rx_model, e.deliver) = (ul_sphy, Rc::clone(ul), None);
+    let _: &SpectrumEndpoint = &e;
+    attach(sim, ul_ch, e)
+}
+
+/// Records the serving eNB device (the UE device's `TargetEnb`) after a cell search.
+pub(crate) fn set_serving_device(sim: &mut Simulation, phy: ObjectId, enb: ObjectId) {
+    let Some(device) = sim.get::<LteUePhy>(phy).ok().and_then(|p| p.device) else { return };
+    if let Ok(d) = sim.get_mut::<super::device::LteUeNetDevice>(device) {
+        d.enb = Some(enb);
     }
 }

@@ -392,6 +392,32 @@ pub fn attach(
     Ok(())
 }
 
+/// The endpoint of attached PHY `phy`, if attached.
+pub fn endpoint_of(sim: &mut Simulation, channel: ObjectId, phy: ObjectId) -> Option<SpectrumEndpoint> {
+    channel_core(sim, channel).ok()?.endpoints.iter().find(|e| e.phy == phy).cloned()
+}
+
+/// Changes the receive model of attached PHY `phy` (an LTE UE tuning from cell search's six
+/// central blocks to its cell's bandwidth).
+pub fn set_rx_model(
+    sim: &mut Simulation,
+    channel: ObjectId,
+    phy: ObjectId,
+    model: Rc<SpectrumModel>,
+) -> Result<(), SpectrumChannelError> {
+    let c = channel_core(sim, channel)?;
+    if c.single && c.endpoints.iter().any(|e| e.phy != phy && *e.rx_model != *model) {
+        return Err(SpectrumChannelError::OtherModel { channel });
+    }
+    let e = c
+        .endpoints
+        .iter_mut()
+        .find(|e| e.phy == phy)
+        .ok_or(SpectrumChannelError::NotAttached { channel, phy })?;
+    e.rx_model = model;
+    Ok(())
+}
+
 /// The gain (dB) of antenna `antenna` towards `to` from `from` (0 without an antenna).
 fn antenna_gain(
     sim: &Simulation,
