@@ -3,6 +3,8 @@
 //! - `ns3::LteRlcSm`, ns-3's saturation mode: a source that always has data, filling every
 //!   transmission opportunity with one PDU, and a sink that counts what arrives (the workload
 //!   of ns-3's scheduler test suites);
+//! - `ns3::LteRlcTm`, the transparent mode: SDUs pass whole, without a header, when an
+//!   opportunity holds them (the mode of the RRC's SRB0 in the real protocol);
 //! - `ns3::LteRlcUm`, the unacknowledged mode, around the protocol machine of [`um`]
 //!   (segmentation, concatenation, reordering, t-Reordering);
 //! - `ns3::LteRlcAm`, the acknowledged mode, around [`am`] (ARQ with status reports, polling,
@@ -280,6 +282,79 @@ impl LteRlc for LteRlcSm {
     }
 }
 
+/// The transparent-mode RLC of one logical channel at one end.
+#[derive(Debug)]
+pub struct LteRlcTm {
+    core: RlcCore,
+    max_tx_buffer: u32,
+    buffer: std::collections::VecDeque<Packet>,
+    buffered: u32,
+}
+
+impl Default for LteRlcTm {
+    fn default() -> Self {
+        LteRlcTm {
+            core: RlcCore::default(),
+            max_tx_buffer: 2 * 1024 * 1024,
+            buffer: Default::default(),
+            buffered: 0,
+        }
+    }
+}
+
+impl Object for LteRlcTm {}
+
+impl ObjectType for LteRlcTm {
+    const NAME: &'static str = "ns3::LteRlcTm";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("RLC transparent mode: SDUs whole, no header (TS 36.322 4.2.1.1).")
+            .group("Lte")
+            .parent::<dyn LteRlc>()
+            .implements::<dyn LteRlc>(|r| r, |r| r)
+            .attr(
+                "MaxTxBufferSize",
+                "Largest transmit buffer; SDUs beyond it are dropped.",
+                AttrKind::uint32(Unit::Byte),
+                2u32 * 1024 * 1024,
+                |r| r.max_tx_buffer,
+                |r, v| r.max_tx_buffer = v,
+            )
+    }
+}
+register_type!(LteRlcTm);
+
+impl LteRlc for LteRlcTm {
+    fn core(&self) -> &RlcCore {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut RlcCore {
+        &mut self.core
+    }
+    fn push_sdu(&mut self, _: Time, sdu: Packet) -> bool {
+        if self.buffered + sdu.len() as u32 > self.max_tx_buffer {
+            return false;
+        }
+        self.buffered += sdu.len() as u32;
+        self.buffer.push_back(sdu);
+        true
+    }
+    fn buffer_status(&self) -> BufferStatus {
+        BufferStatus { tx_queue: self.buffered, ..BufferStatus::default() }
+    }
+    /// The first SDU if the opportunity holds it (no segmentation in this mode).
+    fn build_pdu(&mut self, _: Time, bytes: u32) -> Option<Packet> {
+        if self.buffer.front()?.len() as u32 > bytes {
+            return None;
+        }
+        let sdu = self.buffer.pop_front()?;
+        self.buffered -= sdu.len() as u32;
+        Some(sdu)
+    }
+    fn accept_pdu(&mut self, _: Time, pdu: Packet) -> Vec<Packet> {
+        vec![pdu]
+    }
+}
+
 /// The unacknowledged-mode RLC of one logical channel at one end.
 #[derive(Debug)]
 pub struct LteRlcUm {
@@ -472,6 +547,18 @@ impl LteRlcAm {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn transparent_mode_passes_whole_sdus() {
+        let mut tm = LteRlcTm::default();
+        assert!(tm.push_sdu(Time::ZERO, Packet::from_vec(1, vec![1; 100])));
+        assert_eq!(tm.buffer_status().tx_queue, 100);
+        assert!(tm.build_pdu(Time::ZERO, 99).is_none(), "no segmentation");
+        let pdu = tm.build_pdu(Time::ZERO, 100).unwrap();
+        assert_eq!(pdu.len(), 100);
+        assert_eq!(tm.accept_pdu(Time::ZERO, pdu).len(), 1);
+        assert_eq!(tm.buffer_status().tx_queue, 0);
+    }
 
     #[test]
     fn saturation_fills_every_opportunity() {
