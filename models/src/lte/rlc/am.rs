@@ -367,7 +367,9 @@ impl RlcAm {
         if self.tx_off(self.vt_s) >= WINDOW {
             return None; // the window is full
         }
-        let f = self.queue.take(bytes.checked_sub(2)?)?;
+        // ns-3 keeps 4 bytes for the header (an AMD PDU segment's size) though a PDU's fixed
+        // header takes 2: the same PDUs as ns-3's for the same opportunities.
+        let f = self.queue.take(bytes.checked_sub(4)?)?;
         let sn = self.vt_s;
         self.vt_s = (sn + 1) % SN_MODULUS;
         let header = AmdHeader {
@@ -612,9 +614,10 @@ mod tests {
         for k in 0..3 {
             a.push_sdu(sdu(k, 100));
         }
-        let p0 = a.tx_opportunity(Time::ZERO, 102).unwrap();
-        let _lost = a.tx_opportunity(Time::ZERO, 102).unwrap();
-        let p2 = a.tx_opportunity(Time::ZERO, 102).unwrap();
+        // 100 bytes of data a PDU: ns-3 keeps 4 bytes of each opportunity for the header.
+        let p0 = a.tx_opportunity(Time::ZERO, 104).unwrap();
+        let _lost = a.tx_opportunity(Time::ZERO, 104).unwrap();
+        let p2 = a.tx_opportunity(Time::ZERO, 104).unwrap();
         let mut got = b.receive(Time::ZERO, p0).unwrap();
         got.extend(b.receive(Time::ZERO, p2).unwrap());
         assert_eq!(got.len(), 1, "SDU 2 waits for SDU 1");
@@ -630,6 +633,58 @@ mod tests {
         let again = a.tx_opportunity(t, 500).unwrap();
         let got: Vec<Vec<u8>> = b.receive(t, again).unwrap().iter().map(Packet::to_bytes).collect();
         assert_eq!(got, vec![sdu(1, 100).to_bytes(), sdu(2, 100).to_bytes()]);
+    }
+
+    /// ns-3.37's `lte-rlc-am-transmitter` suite: the data of each PDU (header off) for the
+    /// suite's SDUs and opportunities.
+    #[test]
+    fn ns3_transmitter_suite() {
+        let text = |t: &str| Packet::from_vec(0, t.as_bytes().to_vec());
+        let data = |am: &mut RlcAm, bytes: usize| {
+            let mut pdu = am.tx_opportunity(Time::ZERO, bytes).expect("a PDU");
+            pdu.pop_header::<AmdHeader>().unwrap();
+            String::from_utf8(pdu.to_bytes()).unwrap()
+        };
+        let fresh = || RlcAm::new(AmSettings::default());
+        let abc = "ABCDEFGHIJKLMNOPQRSTUVWXYZ";
+        let mut am = fresh();
+        am.push_sdu(text(abc));
+        assert_eq!(data(&mut am, 30), abc);
+        let mut am = fresh();
+        am.push_sdu(text("ABCDEFGHIJKLMNOPQRSTUVWXYZZ"));
+        for (bytes, want) in [(12, "ABCDEFGH"), (12, "IJKLMNOP"), (12, "QRSTUVWX"), (7, "YZZ")] {
+            assert_eq!(data(&mut am, bytes), want);
+        }
+        let mut am = fresh();
+        for t in ["ABCDEFGH", "IJKLMNOPQR", "STUVWXYZ"] {
+            am.push_sdu(text(t));
+        }
+        assert_eq!(data(&mut am, 33), abc);
+        let mut am = fresh();
+        for t in ["ABCDEFGHIJ", "KLMNOPQRS", "TUVWXYZ"] {
+            am.push_sdu(text(t));
+        }
+        assert_eq!(data(&mut am, (4 + 2) + (10 + 6)), "ABCDEFGHIJKLMNOP");
+        for t in ["ABCDEFGH", "IJKLMNOPQRST", "UVWXYZ"] {
+            am.push_sdu(text(t));
+        }
+        assert_eq!(data(&mut am, 4 + 3), "QRS");
+        for t in ["ABCDEFGH", "IJKLMNOPQRST", "UVWXYZ", "ABCDEFGHIJ", "KLMNOPQRST", "UVWXYZ"] {
+            am.push_sdu(text(t));
+        }
+        assert_eq!(data(&mut am, 4 + 7), "TUVWXYZ");
+        assert_eq!(data(&mut am, (4 + 2) + (8 + 2)), "ABCDEFGHIJ");
+        for t in ["ABCDEFGHIJ", "KLMNOPQRSTU", "VWXYZ"] {
+            am.push_sdu(text(t));
+        }
+        assert_eq!(data(&mut am, 4 + 3), "KLM");
+        assert_eq!(data(&mut am, 4 + 3), "NOP");
+        assert_eq!(data(&mut am, 4 + 4), "QRST");
+        assert_eq!(
+            data(&mut am, (4 + 2 + 1 + 2 + 1 + 2 + 1) + (6 + 8 + 12 + 6 + 10 + 10 + 3)),
+            "UVWXYZABCDEFGHIJKLMNOPQRSTUVWXYZABCDEFGHIJKLMNOPQRSTUVW"
+        );
+        assert_eq!(data(&mut am, (4 + 2 + 1 + 2) + (3 + 10 + 10 + 7)), "XYZABCDEFGHIJKLMNOPQRSTUVWXYZ");
     }
 
     proptest! {

@@ -501,6 +501,62 @@ mod tests {
         );
     }
 
+    /// ns-3.37's `lte-rlc-um-transmitter` suite: SDUs in, opportunities of the given sizes,
+    /// the data of each PDU (header off) exactly as the suite expects.
+    #[test]
+    fn ns3_transmitter_suite() {
+        let text = |t: &str| Packet::from_vec(0, t.as_bytes().to_vec());
+        let data = |tx: &mut UmTx, bytes: usize| {
+            let mut pdu = tx.tx_opportunity(bytes).expect("a PDU");
+            pdu.pop_header::<UmdHeader>().unwrap();
+            String::from_utf8(pdu.to_bytes()).unwrap()
+        };
+        let abc = "ABCDEFGHIJKLMNOPQRSTUVWXYZ";
+        // One SDU, one PDU.
+        let mut tx = UmTx::new(10_000);
+        tx.push_sdu(text(abc));
+        assert_eq!(data(&mut tx, 28), abc);
+        // Segmentation.
+        let mut tx = UmTx::new(10_000);
+        tx.push_sdu(text(abc));
+        for (bytes, want) in [(10, "ABCDEFGH"), (10, "IJKLMNOP"), (10, "QRSTUVWX"), (4, "YZ")] {
+            assert_eq!(data(&mut tx, bytes), want);
+        }
+        // Concatenation.
+        let mut tx = UmTx::new(10_000);
+        for t in ["ABCDEFGH", "IJKLMNOPQR", "STUVWXYZ"] {
+            tx.push_sdu(text(t));
+        }
+        assert_eq!(data(&mut tx, 31), abc);
+        // The "ReportBufferStatus primitive" case: segments and concatenations in turn.
+        let mut tx = UmTx::new(10_000);
+        for t in ["ABCDEFGHIJ", "KLMNOPQRS", "TUVWXYZ"] {
+            tx.push_sdu(text(t));
+        }
+        assert_eq!(data(&mut tx, (2 + 2) + (10 + 6)), "ABCDEFGHIJKLMNOP");
+        for t in ["ABCDEFGH", "IJKLMNOPQRST", "UVWXYZ"] {
+            tx.push_sdu(text(t));
+        }
+        assert_eq!(data(&mut tx, 2 + 3), "QRS");
+        for t in ["ABCDEFGH", "IJKLMNOPQRST", "UVWXYZ", "ABCDEFGHIJ", "KLMNOPQRST", "UVWXYZ"] {
+            tx.push_sdu(text(t));
+        }
+        assert_eq!(data(&mut tx, 2 + 7), "TUVWXYZ");
+        assert_eq!(data(&mut tx, (2 + 2) + (8 + 2)), "ABCDEFGHIJ");
+        for t in ["ABCDEFGHIJ", "KLMNOPQRST", "UVWXYZ"] {
+            tx.push_sdu(text(t));
+        }
+        assert_eq!(data(&mut tx, 2 + 2), "KL");
+        assert_eq!(data(&mut tx, 2 + 3), "MNO");
+        assert_eq!(data(&mut tx, 2 + 5), "PQRST");
+        assert_eq!(
+            data(&mut tx, (2 + 2 + 1 + 2 + 1 + 2 + 1) + (6 + 8 + 12 + 6 + 10 + 10 + 3)),
+            "UVWXYZABCDEFGHIJKLMNOPQRSTUVWXYZABCDEFGHIJKLMNOPQRSTUVW"
+        );
+        assert_eq!(data(&mut tx, (2 + 2 + 1 + 2) + (3 + 10 + 10 + 6)), "XYZABCDEFGHIJKLMNOPQRSTUVWXYZ");
+        assert_eq!(tx.queued_bytes(), 0);
+    }
+
     #[test]
     fn the_buffer_limit_drops() {
         let mut tx = UmTx::new(100);
