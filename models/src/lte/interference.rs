@@ -66,12 +66,14 @@ pub struct LteInterference {
     rx: Option<Reception>,
     /// The buffers of the last reception, for the next.
     spare: Option<(SpectrumValue, Accumulator)>,
+    /// Scratch: the medium's total per block.
+    total: Vec<f64>,
 }
 
 impl LteInterference {
     /// A receiver with noise PSD `noise` (its model is the receiver's).
     pub fn new(noise: SpectrumValue) -> LteInterference {
-        LteInterference { noise, signals: Vec::new(), rx: None, spare: None }
+        LteInterference { noise, signals: Vec::new(), rx: None, spare: None, total: Vec::new() }
     }
 
     /// Changes the noise PSD (and so the model): signals on the medium are forgotten and a
@@ -173,11 +175,18 @@ impl LteInterference {
                 self.signals.iter().map(|(_, e)| *e).filter(|&e| e > from && e < now).min().unwrap_or(now);
             let seconds = (to - from).as_secs_f64();
             let n = rx.signal.values().len();
+            // Every signal on the medium in this interval, summed per block (in the signals'
+            // order, so each block's sum is the same as adding them one block at a time).
+            self.total.clear();
+            self.total.resize(n, 0.0);
+            for (p, _) in self.signals.iter().filter(|(_, end)| *end > from) {
+                for (t, v) in self.total.iter_mut().zip(p.values()) {
+                    *t += v;
+                }
+            }
             for k in 0..n {
-                let all: f64 =
-                    self.signals.iter().filter(|(_, end)| *end > from).map(|(p, _)| p.values()[k]).sum();
                 let signal = rx.signal.values()[k];
-                let interference = all - signal + self.noise.values()[k];
+                let interference = self.total[k] - signal + self.noise.values()[k];
                 rx.sums.sinr[k] += signal / interference * seconds;
                 rx.sums.interference[k] += interference * seconds;
                 rx.sums.rx_power[k] += signal * seconds;

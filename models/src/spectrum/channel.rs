@@ -481,6 +481,8 @@ pub fn transmit(
     }
     let (loss, delay_model, max_loss, attached) = (c.loss, c.delay, c.max_loss_db, c.endpoints.len());
     let mut arrivals = std::mem::take(&mut c.arrivals);
+    let from_at = position_of(sim, from.mobility)
+        .map_err(|error| SpectrumChannelError::Propagation { receiver: sender, error })?;
     // By index: the loss and delay models need the simulation while the channel is looked up.
     for k in 0..attached {
         let r = channel_core(sim, channel)?.endpoints[k].clone();
@@ -488,10 +490,7 @@ pub fn transmit(
             continue;
         }
         let propagation = |error| SpectrumChannelError::Propagation { receiver: r.phy, error };
-        let at = (
-            position_of(sim, from.mobility).map_err(propagation)?,
-            position_of(sim, r.mobility).map_err(propagation)?,
-        );
+        let at = (from_at, position_of(sim, r.mobility).map_err(propagation)?);
         let mut gain_db =
             antenna_gain(sim, from.antenna, at.0, at.1)? + antenna_gain(sim, r.antenna, at.1, at.0)?;
         if let Some(loss) = loss {
