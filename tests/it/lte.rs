@@ -795,3 +795,36 @@ fn automatic_attach_follows_ns3_timeline() {
     assert!(meas.iter().filter(|m| m.0 == ns(200_000_000)).all(|m| m.2.is_nan()), "{meas:?}");
     assert!(meas.iter().filter(|m| m.0 == ns(400_000_000)).all(|m| m.2.is_finite()), "{meas:?}");
 }
+
+/// The RLC statistics files against ns-3.37's (`lte_cell.cc --ues=1 --stop=0.7` writes
+/// `DlRlcStats.txt` and `UlRlcStats.txt` with the suites' window: start 0.3 s, epoch 0.4 s):
+/// byte for byte, at 1000 m and 4800 m.
+#[test]
+fn rlc_stats_files_equal_ns3() {
+    use iodsim_core::Time;
+    use iodsim_models::lte::stats::enable_rlc_stats;
+    let header = "% start\tend\tCellId\tIMSI\tRNTI\tLCID\tnTxPDUs\tTxBytes\tnRxPDUs\tRxBytes\tdelay\tstdDev\tmin\tmax\tPduSize\tstdDev\tmin\tmax\n";
+    let cases = [
+        (
+            1000.0,
+            "0.3\t0.7\t1\t1\t1\t3\t400\t878400\t399\t876204\t0.003\t0\t0.003\t0.003\t2196\t0\t2196\t2196\t\n",
+            "0.3\t0.7\t1\t1\t1\t3\t400\t916800\t399\t914508\t0.00471429\t0\t0.00471429\t0.00471429\t2292\t0\t2292\t2292\t\n",
+        ),
+        (
+            4800.0,
+            "0.3\t0.7\t1\t1\t1\t3\t400\t553200\t399\t551817\t0.003\t0\t0.003\t0.003\t1383\t0\t1383\t1383\t\n",
+            "0.3\t0.7\t1\t1\t1\t3\t400\t322800\t399\t321993\t0.00471429\t0\t0.00471429\t0.00471429\t807\t0\t807\t807\t\n",
+        ),
+    ];
+    for (d, dl, ul) in cases {
+        let cell = LteCell::uniform(1, d, PF);
+        let mut sim = Simulation::with_seed(1, 1);
+        let stats = enable_rlc_stats(&mut sim, Time::from_millis(300), Time::from_millis(400));
+        let _counts = cell.build(&mut sim).expect("the cell builds");
+        sim.run().expect("run");
+        stats.borrow_mut().finish();
+        let s = stats.borrow();
+        assert_eq!(s.dl_text(), format!("{header}{dl}"), "{d} m downlink");
+        assert_eq!(s.ul_text(), format!("{header}{ul}"), "{d} m uplink");
+    }
+}

@@ -24,5 +24,6 @@ pub mod rrc;
 pub mod scheduler;
 pub mod spectrum;
 pub mod spectrum_phy;
+pub mod stats;
 mod tbs_table;
 pub mod ue;

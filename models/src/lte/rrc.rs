@@ -675,6 +675,12 @@ fn setup_bearer(
         (p.rnti, p.lcid, p.rlc) = (rnti, lcid, Some(rlc));
         sim.get_as_mut::<dyn rlc::LteRlc>(rlc).ok()?.core_mut().upper = Some((super::pdcp::receive, pdcp));
     }
+    let (imsi, cell) = sim.get::<LteUeRrc>(ue).map(|u| (u.imsi, u.cell)).ok()?;
+    let stats = sim.extension_mut::<super::stats::LteStats>().rlc.clone();
+    for entity in [b.ue_rlc, b.enb_rlc] {
+        let core = sim.get_as_mut::<dyn rlc::LteRlc>(entity).ok()?.core_mut();
+        (core.imsi, core.cell, core.stats) = (imsi, cell, stats.clone());
+    }
     rlc::bind(sim, b.ue_rlc, rnti, lcid, RlcSide::Ue(ue_mac)).ok()?;
     rlc::bind(sim, b.enb_rlc, rnti, lcid, RlcSide::Enb(enb_mac)).ok()?;
     Some(())

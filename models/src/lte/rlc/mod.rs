@@ -71,6 +71,12 @@ pub struct RlcCore {
     pub side: RlcSide,
     /// The layer above: where received SDUs go.
     pub upper: Option<(SduSink, ObjectId)>,
+    /// The UE's IMSI and the cell, for the statistics.
+    pub imsi: u64,
+    /// The serving cell.
+    pub cell: u16,
+    /// The statistics calculator the entity reports its PDUs to (`LteHelper::enable_rlc_traces`).
+    pub stats: Option<std::rc::Rc<std::cell::RefCell<super::stats::RadioBearerStatsCalculator>>>,
     timer: Option<(Time, EventId)>,
     tx_pdu: TracedCallback<(u16, u8, u32)>,
     rx_pdu: TracedCallback<(u16, u8, u32, u64)>,
@@ -175,6 +181,10 @@ pub fn tx_opportunity(sim: &mut Simulation, rlc: ObjectId, bytes: u32) -> Option
     let core = r.core_mut();
     let (rnti, lcid) = (core.rnti, core.lcid);
     core.tx_pdu.fire(now, &(rnti, lcid, packet.len() as u32));
+    if let Some(stats) = &core.stats {
+        let downlink = matches!(core.side, RlcSide::Enb(_));
+        stats.borrow_mut().tx_pdu(now, downlink, core.cell, core.imsi, rnti, lcid, packet.len() as u32);
+    }
     rearm(sim, rlc);
     report(sim, rlc);
     Some(MacPdu { rnti, lcid, packet, sent: now })
@@ -192,6 +202,18 @@ pub fn receive(sim: &mut Simulation, rlc: ObjectId, pdu: MacPdu) {
     let delay = (now - pdu.sent).as_nanos().max(0) as u64;
     let core = r.core_mut();
     core.rx_pdu.fire(now, &(core.rnti, core.lcid, pdu.packet.len() as u32, delay));
+    if let Some(stats) = &core.stats {
+        let downlink = matches!(core.side, RlcSide::Ue(_));
+        stats.borrow_mut().rx_pdu(
+            now,
+            downlink,
+            core.cell,
+            core.imsi,
+            core.lcid,
+            pdu.packet.len() as u32,
+            delay,
+        );
+    }
     let sdus = r.accept_pdu(now, pdu.packet);
     deliver(sim, rlc, sdus);
     rearm(sim, rlc);

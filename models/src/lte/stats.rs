@@ -1,0 +1,305 @@
+//! ns-3's `RadioBearerStatsCalculator`: per bearer (IMSI and logical channel) and epoch, the
+//! PDUs and bytes an RLC (or PDCP) layer sent and received in each direction, and the delay
+//! and size of those received (mean, standard deviation, minimum, maximum), written as ns-3
+//! writes `DlRlcStats.txt` / `UlRlcStats.txt` (and the PDCP twins): one tab-separated line per
+//! bearer active in the epoch, numbers as C++ streams print them.
+//!
+//! ```
+//! use iodsim_models::lte::stats::ostream_f64;
+//! assert_eq!(ostream_f64(0.0047142857), "0.00471429");
+//! assert_eq!(ostream_f64(439200.0), "439200");
+//! assert_eq!(ostream_f64(1.5e-7), "1.5e-07");
+//! ```
+
+use iodsim_core::{Simulation, Time};
+use std::cell::RefCell;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::rc::Rc;
+
+/// The calculators a simulation's LTE helper enabled: the bearers set up afterwards report to
+/// them (a per-simulation extension, as ns-3's helper keeps them).
+#[derive(Debug, Default)]
+pub(crate) struct LteStats {
+    pub(crate) rlc: Option<Rc<RefCell<RadioBearerStatsCalculator>>>,
+}
+
+/// Starts RLC statistics in `sim` (ns-3 `LteHelper::EnableRlcTraces`): every bearer set up
+/// from now on reports its PDUs; each epoch's lines are written at its end, the last one when
+/// the simulation is destroyed or [`RadioBearerStatsCalculator::finish`] is called.
+pub fn enable_rlc_stats(
+    sim: &mut Simulation,
+    start: Time,
+    epoch: Time,
+) -> Rc<RefCell<RadioBearerStatsCalculator>> {
+    let calc = Rc::new(RefCell::new(RadioBearerStatsCalculator::new(start, epoch)));
+    sim.extension_mut::<LteStats>().rlc = Some(Rc::clone(&calc));
+    schedule_epoch(sim, Rc::clone(&calc));
+    calc
+}
+
+fn schedule_epoch(sim: &mut Simulation, calc: Rc<RefCell<RadioBearerStatsCalculator>>) {
+    let at = calc.borrow().epoch_end();
+    let _ = sim.schedule_at(at, move |s| {
+        calc.borrow_mut().end_epoch();
+        schedule_epoch(s, calc);
+    });
+}
+
+/// A double as a C++ `ostream` prints it by default (`%g`, 6 significant digits).
+pub fn ostream_f64(v: f64) -> String {
+    if v == 0.0 {
+        return if v.is_sign_negative() { "-0".into() } else { "0".into() };
+    }
+    if !v.is_finite() {
+        return if v.is_nan() {
+            "nan".into()
+        } else if v > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        };
+    }
+    // The exponent of the value rounded to 6 significant digits decides the notation.
+    let sci = format!("{v:.5e}");
+    let (mantissa, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    let trim = |s: &str| -> String {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s.to_string()
+        }
+    };
+    if !(-4..6).contains(&exp) {
+        let sign = if exp < 0 { '-' } else { '+' };
+        format!("{}e{sign}{:02}", trim(mantissa), exp.abs())
+    } else {
+        let decimals = (5 - exp).max(0) as usize;
+        trim(&format!("{v:.decimals$}"))
+    }
+}
+
+/// ns-3's `MinMaxAvgTotalCalculator`: count, minimum, maximum and Knuth's running mean and
+/// variance (the same operations, so the same doubles).
+#[derive(Clone, Copy, Debug, Default)]
+struct Running {
+    count: u64,
+    min: f64,
+    max: f64,
+    mean: f64,
+    s: f64,
+}
+
+impl Running {
+    fn update(&mut self, x: f64) {
+        self.count += 1;
+        if self.count == 1 {
+            (self.min, self.max, self.mean, self.s) = (x, x, x, 0.0);
+            return;
+        }
+        self.min = self.min.min(x);
+        self.max = self.max.max(x);
+        let previous = self.mean;
+        self.mean = previous + (x - previous) / self.count as f64;
+        self.s += (x - previous) * (x - self.mean);
+    }
+
+    fn stddev(&self) -> f64 {
+        if self.count <= 1 {
+            0.0
+        } else {
+            (self.s / (self.count - 1) as f64).sqrt()
+        }
+    }
+}
+
+/// One direction's counters of an epoch, per (IMSI, LCID).
+#[derive(Debug, Default)]
+struct Direction {
+    cell: BTreeMap<(u64, u8), u16>,
+    tx_packets: BTreeMap<(u64, u8), u32>,
+    tx_bytes: BTreeMap<(u64, u8), u64>,
+    rx_packets: BTreeMap<(u64, u8), u32>,
+    rx_bytes: BTreeMap<(u64, u8), u64>,
+    delay: BTreeMap<(u64, u8), Running>,
+    size: BTreeMap<(u64, u8), Running>,
+}
+
+/// The calculator of one layer (RLC or PDCP).
+#[derive(Debug)]
+pub struct RadioBearerStatsCalculator {
+    start: Time,
+    epoch: Time,
+    /// The RNTI of each bearer, from its last transmission (ns-3's `m_flowId`).
+    flow: BTreeMap<(u64, u8), u16>,
+    dl: Direction,
+    ul: Direction,
+    dl_text: String,
+    ul_text: String,
+    pending: bool,
+}
+
+const HEADER: &str =
+    "% start\tend\tCellId\tIMSI\tRNTI\tLCID\tnTxPDUs\tTxBytes\tnRxPDUs\tRxBytes\tdelay\tstdDev\tmin\tmax\tPduSize\tstdDev\tmin\tmax\n";
+
+impl RadioBearerStatsCalculator {
+    /// A calculator whose first epoch starts at `start` and lasts `epoch` (ns-3's
+    /// `StartTime` 0 s and `EpochDuration` 0.25 s by default).
+    pub fn new(start: Time, epoch: Time) -> RadioBearerStatsCalculator {
+        RadioBearerStatsCalculator {
+            start,
+            epoch,
+            flow: BTreeMap::new(),
+            dl: Direction::default(),
+            ul: Direction::default(),
+            dl_text: HEADER.to_string(),
+            ul_text: HEADER.to_string(),
+            pending: false,
+        }
+    }
+
+    /// When the current epoch ends.
+    pub fn epoch_end(&self) -> Time {
+        self.start + self.epoch
+    }
+
+    /// A PDU sent (`downlink`: at the eNB, else at the UE).
+    pub fn tx_pdu(
+        &mut self,
+        now: Time,
+        downlink: bool,
+        cell: u16,
+        imsi: u64,
+        rnti: u16,
+        lcid: u8,
+        bytes: u32,
+    ) {
+        let key = (imsi, lcid);
+        if now >= self.start {
+            let d = if downlink { &mut self.dl } else { &mut self.ul };
+            d.cell.insert(key, cell);
+            self.flow.insert(key, rnti);
+            *d.tx_packets.entry(key).or_default() += 1;
+            *d.tx_bytes.entry(key).or_default() += u64::from(bytes);
+        }
+        self.pending = true;
+    }
+
+    /// A PDU received (`downlink`: at the UE, else at the eNB) after `delay_ns`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn rx_pdu(
+        &mut self,
+        now: Time,
+        downlink: bool,
+        cell: u16,
+        imsi: u64,
+        lcid: u8,
+        bytes: u32,
+        delay_ns: u64,
+    ) {
+        let key = (imsi, lcid);
+        if now >= self.start {
+            let d = if downlink { &mut self.dl } else { &mut self.ul };
+            d.cell.insert(key, cell);
+            *d.rx_packets.entry(key).or_default() += 1;
+            *d.rx_bytes.entry(key).or_default() += u64::from(bytes);
+            d.delay.entry(key).or_default().update(delay_ns as f64);
+            d.size.entry(key).or_default().update(f64::from(bytes));
+        }
+        self.pending = true;
+    }
+
+    /// The epoch ended: its lines are written and the next one starts.
+    pub fn end_epoch(&mut self) {
+        self.write();
+        self.start = self.start + self.epoch;
+    }
+
+    /// The simulation ended: what is pending is written (ns-3 writes it when disposed).
+    pub fn finish(&mut self) {
+        if self.pending {
+            self.write();
+        }
+    }
+
+    fn write(&mut self) {
+        let end = self.start + self.epoch;
+        let (start, flow) = (self.start, &self.flow);
+        for (d, text) in [(&mut self.ul, &mut self.ul_text), (&mut self.dl, &mut self.dl_text)] {
+            let mut keys: Vec<(u64, u8)> = d.tx_packets.keys().copied().collect();
+            keys.extend(d.rx_packets.keys().filter(|k| !d.tx_packets.contains_key(k)));
+            for key in keys {
+                let g = |v: f64| ostream_f64(v);
+                let _ = write!(
+                    text,
+                    "{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t",
+                    g(start.as_secs_f64()),
+                    g(end.as_secs_f64()),
+                    d.cell.get(&key).copied().unwrap_or(0),
+                    key.0,
+                    flow.get(&key).copied().unwrap_or(0),
+                    key.1,
+                    d.tx_packets.get(&key).copied().unwrap_or(0),
+                    d.tx_bytes.get(&key).copied().unwrap_or(0),
+                    d.rx_packets.get(&key).copied().unwrap_or(0),
+                    d.rx_bytes.get(&key).copied().unwrap_or(0),
+                );
+                let delay = d.delay.get(&key).copied().unwrap_or_default();
+                let size = d.size.get(&key).copied().unwrap_or_default();
+                for v in [delay.mean, delay.stddev(), delay.min, delay.max] {
+                    let _ = write!(text, "{}\t", g(v * 1e-9));
+                }
+                for v in [size.mean, size.stddev(), size.min, size.max] {
+                    let _ = write!(text, "{}\t", g(v));
+                }
+                text.push('\n');
+            }
+            *d = Direction::default();
+        }
+        self.pending = false;
+    }
+
+    /// The downlink file's text so far.
+    pub fn dl_text(&self) -> &str {
+        &self.dl_text
+    }
+
+    /// The uplink file's text so far.
+    pub fn ul_text(&self) -> &str {
+        &self.ul_text
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cpp_formatting() {
+        for (v, s) in [
+            (0.3, "0.3"),
+            (0.7, "0.7"),
+            (0.003, "0.003"),
+            (2196.0, "2196"),
+            (0.00471429, "0.00471429"),
+            (123456.0, "123456"),
+            (1234567.0, "1.23457e+06"),
+            (0.0001, "0.0001"),
+            (0.00001234, "1.234e-05"),
+            (0.0, "0"),
+        ] {
+            assert_eq!(ostream_f64(v), s, "{v}");
+        }
+    }
+
+    #[test]
+    fn running_statistics_as_ns3() {
+        let mut r = Running::default();
+        for x in [2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0] {
+            r.update(x);
+        }
+        assert_eq!((r.count, r.min, r.max, r.mean), (8, 2.0, 9.0, 5.0));
+        assert!((r.stddev() - (32.0f64 / 7.0).sqrt()).abs() < 1e-12);
+    }
+}
