@@ -126,6 +126,19 @@ struct Direction {
     size: BTreeMap<(u64, u8), Running>,
 }
 
+/// Which bearer a PDU belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BearerKey {
+    /// The serving cell.
+    pub cell: u16,
+    /// The UE's IMSI.
+    pub imsi: u64,
+    /// The UE's RNTI.
+    pub rnti: u16,
+    /// The logical channel.
+    pub lcid: u8,
+}
+
 /// The calculator of one layer (RLC or PDCP).
 #[derive(Debug)]
 pub struct RadioBearerStatsCalculator {
@@ -164,44 +177,25 @@ impl RadioBearerStatsCalculator {
         self.start + self.epoch
     }
 
-    /// A PDU sent (`downlink`: at the eNB, else at the UE).
-    pub fn tx_pdu(
-        &mut self,
-        now: Time,
-        downlink: bool,
-        cell: u16,
-        imsi: u64,
-        rnti: u16,
-        lcid: u8,
-        bytes: u32,
-    ) {
-        let key = (imsi, lcid);
+    /// A PDU of `bearer` sent (`downlink`: at the eNB, else at the UE).
+    pub fn tx_pdu(&mut self, now: Time, downlink: bool, bearer: BearerKey, bytes: u32) {
+        let key = (bearer.imsi, bearer.lcid);
         if now >= self.start {
             let d = if downlink { &mut self.dl } else { &mut self.ul };
-            d.cell.insert(key, cell);
-            self.flow.insert(key, rnti);
+            d.cell.insert(key, bearer.cell);
+            self.flow.insert(key, bearer.rnti);
             *d.tx_packets.entry(key).or_default() += 1;
             *d.tx_bytes.entry(key).or_default() += u64::from(bytes);
         }
         self.pending = true;
     }
 
-    /// A PDU received (`downlink`: at the UE, else at the eNB) after `delay_ns`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn rx_pdu(
-        &mut self,
-        now: Time,
-        downlink: bool,
-        cell: u16,
-        imsi: u64,
-        lcid: u8,
-        bytes: u32,
-        delay_ns: u64,
-    ) {
-        let key = (imsi, lcid);
+    /// A PDU of `bearer` received (`downlink`: at the UE, else at the eNB) after `delay_ns`.
+    pub fn rx_pdu(&mut self, now: Time, downlink: bool, bearer: BearerKey, bytes: u32, delay_ns: u64) {
+        let key = (bearer.imsi, bearer.lcid);
         if now >= self.start {
             let d = if downlink { &mut self.dl } else { &mut self.ul };
-            d.cell.insert(key, cell);
+            d.cell.insert(key, bearer.cell);
             *d.rx_packets.entry(key).or_default() += 1;
             *d.rx_bytes.entry(key).or_default() += u64::from(bytes);
             d.delay.entry(key).or_default().update(delay_ns as f64);
@@ -213,7 +207,7 @@ impl RadioBearerStatsCalculator {
     /// The epoch ended: its lines are written and the next one starts.
     pub fn end_epoch(&mut self) {
         self.write();
-        self.start = self.start + self.epoch;
+        self.start += self.epoch;
     }
 
     /// The simulation ended: what is pending is written (ns-3 writes it when disposed).

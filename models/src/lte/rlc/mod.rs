@@ -183,7 +183,8 @@ pub fn tx_opportunity(sim: &mut Simulation, rlc: ObjectId, bytes: u32) -> Option
     core.tx_pdu.fire(now, &(rnti, lcid, packet.len() as u32));
     if let Some(stats) = &core.stats {
         let downlink = matches!(core.side, RlcSide::Enb(_));
-        stats.borrow_mut().tx_pdu(now, downlink, core.cell, core.imsi, rnti, lcid, packet.len() as u32);
+        let key = super::stats::BearerKey { cell: core.cell, imsi: core.imsi, rnti, lcid };
+        stats.borrow_mut().tx_pdu(now, downlink, key, packet.len() as u32);
     }
     rearm(sim, rlc);
     report(sim, rlc);
@@ -204,15 +205,9 @@ pub fn receive(sim: &mut Simulation, rlc: ObjectId, pdu: MacPdu) {
     core.rx_pdu.fire(now, &(core.rnti, core.lcid, pdu.packet.len() as u32, delay));
     if let Some(stats) = &core.stats {
         let downlink = matches!(core.side, RlcSide::Ue(_));
-        stats.borrow_mut().rx_pdu(
-            now,
-            downlink,
-            core.cell,
-            core.imsi,
-            core.lcid,
-            pdu.packet.len() as u32,
-            delay,
-        );
+        let key =
+            super::stats::BearerKey { cell: core.cell, imsi: core.imsi, rnti: core.rnti, lcid: core.lcid };
+        stats.borrow_mut().rx_pdu(now, downlink, key, pdu.packet.len() as u32, delay);
     }
     let sdus = r.accept_pdu(now, pdu.packet);
     deliver(sim, rlc, sdus);
