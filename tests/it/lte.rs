@@ -218,6 +218,7 @@ mod um_bearers {
     #[test]
     fn um_delivers_everything_below_capacity() {
         let mut sim = Simulation::with_seed(1, 1);
+        let pdcp = iodsim_models::lte::stats::enable_pdcp_stats(&mut sim, Time::ZERO, Time::from_millis(250));
         let bearers = cell(&mut sim, 2, 1000.0);
         let stop = Time::from_millis(1050);
         for b in &bearers {
@@ -233,6 +234,18 @@ mod um_bearers {
             assert_eq!(numbers(down), (0..1000).collect::<Vec<_>>(), "downlink of IMSI {}", b.imsi);
             assert_eq!(numbers(up), (0..500).collect::<Vec<_>>(), "uplink of IMSI {}", b.imsi);
             assert!(down.iter().zip(0..).all(|(p, k)| p.to_bytes() == sdu(k, 500).to_bytes()));
+        }
+        // The PDCP statistics count every PDU (the SDU and its 2-byte header), per epoch.
+        pdcp.borrow_mut().finish();
+        let stats = pdcp.borrow();
+        for (text, per_ue, size) in [(stats.dl_text(), 1000u32, "502"), (stats.ul_text(), 500, "302")] {
+            let mut rx = std::collections::BTreeMap::<u64, u32>::new();
+            for line in text.lines().skip(1) {
+                let f: Vec<&str> = line.split('\t').collect();
+                *rx.entry(f[3].parse().unwrap()).or_default() += f[8].parse::<u32>().unwrap();
+                assert_eq!(f[14], size, "{line}");
+            }
+            assert_eq!(rx.values().copied().collect::<Vec<_>>(), vec![per_ue; 2], "{text}");
         }
     }
 

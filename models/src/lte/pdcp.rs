@@ -53,6 +53,12 @@ pub struct LtePdcp {
     pub(crate) rlc: Option<ObjectId>,
     /// Where received SDUs go.
     pub upper: Option<(SduSink, ObjectId)>,
+    /// The UE's IMSI, the cell, and whether this end sends the downlink (the eNB's), for the
+    /// statistics.
+    pub(crate) imsi: u64,
+    pub(crate) cell: u16,
+    pub(crate) at_enb: bool,
+    pub(crate) stats: Option<std::rc::Rc<std::cell::RefCell<super::stats::RadioBearerStatsCalculator>>>,
     next_sn: u16,
     tx_pdu: TracedCallback<(u16, u8, u32)>,
     rx_pdu: TracedCallback<(u16, u8, u32, u64)>,
@@ -92,6 +98,10 @@ pub fn transmit(sim: &mut Simulation, pdcp: ObjectId, mut sdu: Packet) -> bool {
     sdu.push_header(&header);
     sdu.add_packet_tag(PdcpTag(now));
     p.tx_pdu.fire(now, &(p.rnti, p.lcid, sdu.len() as u32));
+    if let Some(stats) = &p.stats {
+        let key = super::stats::BearerKey { cell: p.cell, imsi: p.imsi, rnti: p.rnti, lcid: p.lcid };
+        stats.borrow_mut().tx_pdu(now, p.at_enb, key, sdu.len() as u32);
+    }
     let Some(rlc) = p.rlc else { return false };
     rlc::transmit_sdu(sim, rlc, sdu)
 }
@@ -102,6 +112,10 @@ pub(crate) fn receive(sim: &mut Simulation, pdcp: ObjectId, mut pdu: Packet) {
     let Ok(p) = sim.get_mut::<LtePdcp>(pdcp) else { return };
     let delay = pdu.remove_packet_tag::<PdcpTag>().map_or(0, |t| (now - t.0).as_nanos().max(0) as u64);
     p.rx_pdu.fire(now, &(p.rnti, p.lcid, pdu.len() as u32, delay));
+    if let Some(stats) = &p.stats {
+        let key = super::stats::BearerKey { cell: p.cell, imsi: p.imsi, rnti: p.rnti, lcid: p.lcid };
+        stats.borrow_mut().rx_pdu(now, !p.at_enb, key, pdu.len() as u32, delay);
+    }
     if pdu.pop_header::<PdcpHeader>().is_err() {
         return;
     }

@@ -670,12 +670,14 @@ fn setup_bearer(
     sim.get_mut::<UeManager>(manager).ok()?.drbs.push(enb_info);
     sim.get_mut::<LteUeMac>(ue_mac).ok()?.add_lc(lcid, b.ue_rlc);
     sim.get_mut::<LteEnbMac>(enb_mac).ok()?.rlcs.insert((rnti, lcid), b.enb_rlc);
-    for (rlc, pdcp) in [(b.ue_rlc, b.ue_pdcp), (b.enb_rlc, b.enb_pdcp)] {
+    let (imsi, cell) = sim.get::<LteUeRrc>(ue).map(|u| (u.imsi, u.cell)).ok()?;
+    let pdcp_stats = sim.extension_mut::<super::stats::LteStats>().pdcp.clone();
+    for (rlc, pdcp, at_enb) in [(b.ue_rlc, b.ue_pdcp, false), (b.enb_rlc, b.enb_pdcp, true)] {
         let p = sim.get_mut::<LtePdcp>(pdcp).ok()?;
         (p.rnti, p.lcid, p.rlc) = (rnti, lcid, Some(rlc));
+        (p.imsi, p.cell, p.at_enb, p.stats) = (imsi, cell, at_enb, pdcp_stats.clone());
         sim.get_as_mut::<dyn rlc::LteRlc>(rlc).ok()?.core_mut().upper = Some((super::pdcp::receive, pdcp));
     }
-    let (imsi, cell) = sim.get::<LteUeRrc>(ue).map(|u| (u.imsi, u.cell)).ok()?;
     let stats = sim.extension_mut::<super::stats::LteStats>().rlc.clone();
     for entity in [b.ue_rlc, b.enb_rlc] {
         let core = sim.get_as_mut::<dyn rlc::LteRlc>(entity).ok()?.core_mut();

@@ -22,6 +22,7 @@ use std::rc::Rc;
 #[derive(Debug, Default)]
 pub(crate) struct LteStats {
     pub(crate) rlc: Option<Rc<RefCell<RadioBearerStatsCalculator>>>,
+    pub(crate) pdcp: Option<Rc<RefCell<RadioBearerStatsCalculator>>>,
 }
 
 /// Starts RLC statistics in `sim` (ns-3 `LteHelper::EnableRlcTraces`): every bearer set up
@@ -34,6 +35,19 @@ pub fn enable_rlc_stats(
 ) -> Rc<RefCell<RadioBearerStatsCalculator>> {
     let calc = Rc::new(RefCell::new(RadioBearerStatsCalculator::new(start, epoch)));
     sim.extension_mut::<LteStats>().rlc = Some(Rc::clone(&calc));
+    schedule_epoch(sim, Rc::clone(&calc));
+    calc
+}
+
+/// Starts PDCP statistics in `sim` (ns-3 `LteHelper::EnablePdcpTraces`: `DlPdcpStats.txt`,
+/// `UlPdcpStats.txt`), as [`enable_rlc_stats`].
+pub fn enable_pdcp_stats(
+    sim: &mut Simulation,
+    start: Time,
+    epoch: Time,
+) -> Rc<RefCell<RadioBearerStatsCalculator>> {
+    let calc = Rc::new(RefCell::new(RadioBearerStatsCalculator::new(start, epoch)));
+    sim.extension_mut::<LteStats>().pdcp = Some(Rc::clone(&calc));
     schedule_epoch(sim, Rc::clone(&calc));
     calc
 }
