@@ -118,7 +118,9 @@ fn type_listing(reg: &Registry, t: &TypeInfo) -> TypeListing {
                 kind: a.kind.name(),
                 unit: a.kind.unit().symbol(),
                 accepts: a.kind.expected(),
-                default: if a.has_default && !matches!(a.kind, AttrKind::ObjectVec(_)) {
+                default: if a.has_default
+                    && !matches!(a.kind, AttrKind::ObjectVec(_) | AttrKind::ObjectMap(_))
+                {
                     a.default.to_string()
                 } else {
                     String::new()

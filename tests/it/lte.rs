@@ -351,6 +351,13 @@ fn attach_follows_ns3_timeline() {
         vec![(ns(20_214_285), NasState::Active)],
         "ns-3: OFF to ACTIVE at the connection"
     );
+    // ns-3's maps are keyed: UeMap by RNTI, DataRadioBearerMap by DRB identity (from 1).
+    let enb = "/NodeList/0/DeviceList/0/$ns3::LteEnbNetDevice/LteEnbRrc/UeMap";
+    let rlc = sim.config().lookup_matches(&format!("{enb}/1/DataRadioBearerMap/1/LteRlc")).unwrap();
+    assert_eq!(rlc.len(), 1);
+    assert!(sim.config().lookup_matches(&format!("{enb}/0")).is_err(), "no RNTI 0");
+    let ue = "/NodeList/1/DeviceList/0/$ns3::LteUeNetDevice/LteUeRrc/DataRadioBearerMap/1/LtePdcp";
+    assert_eq!(sim.config().lookup_matches(ue).unwrap().len(), 1);
     let expected = vec![
         (ns(214_285), UeRrcState::IdleCampedNormally),
         (ns(214_285), UeRrcState::IdleWaitSib2),

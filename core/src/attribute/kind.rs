@@ -118,6 +118,8 @@ pub enum AttrKind {
     Pointer(&'static str),
     /// An ordered list of objects of (types derived from) the named type; read-only in paths.
     ObjectVec(&'static str),
+    /// Objects of (types derived from) the named type by key (ns-3 `ObjectMapValue`); read-only.
+    ObjectMap(&'static str),
     /// An object recipe for (a type derived from) the named type.
     Factory(&'static str),
     /// A random variable: a recipe for a type derived from `ns3::RandomVariableStream`.
@@ -285,6 +287,7 @@ impl AttrKind {
             AttrKind::Box => "Box".into(),
             AttrKind::Pointer(t) => format!("Pointer<{t}>"),
             AttrKind::ObjectVec(t) => format!("ObjectVector<{t}>"),
+            AttrKind::ObjectMap(t) => format!("ObjectMap<{t}>"),
             AttrKind::Factory(t) => format!("ObjectFactory<{t}>"),
             AttrKind::Random => "RandomVariable".into(),
             AttrKind::List { item, .. } => format!("List<{}>", item.name()),
@@ -337,6 +340,7 @@ impl AttrKind {
                 format!("an object of type {t} (\"ns3::Type[Attr=value|...]\" or a model object)")
             }
             AttrKind::ObjectVec(t) => format!("a list of objects of type {t}"),
+            AttrKind::ObjectMap(t) => format!("a map of objects of type {t} by key"),
             AttrKind::Factory(t) => {
                 format!("an object factory \"ns3::Type[Attr=value|...]\" of a type derived from {t}")
             }
@@ -452,7 +456,7 @@ impl AttrKind {
                 AttrValue::Factory(reg.parse_factory(t, base).ok()?)
             }
             AttrKind::Random => AttrValue::Random(reg.parse_factory(t, crate::random_types::BASE).ok()?),
-            AttrKind::ObjectVec(_) => return None,
+            AttrKind::ObjectVec(_) | AttrKind::ObjectMap(_) => return None,
             AttrKind::List { item, .. } => {
                 if let Ok(json) = serde_json::from_str::<Json>(t) {
                     if json.is_array() {
@@ -558,6 +562,7 @@ impl AttrKind {
                 | (AttrKind::Box, AttrValue::Box(_))
                 | (AttrKind::Pointer(_), AttrValue::Pointer(_))
                 | (AttrKind::ObjectVec(_), AttrValue::ObjectVec(_))
+                | (AttrKind::ObjectMap(_), AttrValue::ObjectMap(_))
         )
     }
 

@@ -131,6 +131,8 @@ pub enum AttrValue {
     Pointer(Option<ObjectId>),
     /// An ordered list of objects of the simulation.
     ObjectVec(Vec<ObjectId>),
+    /// Objects of the simulation by key (ns-3 `ObjectMapValue`: a path's index is the key).
+    ObjectMap(Vec<(u64, ObjectId)>),
     /// An object recipe; for pointer attributes it means "create this and point to it".
     Factory(ObjectFactory),
     /// A random variable recipe; bound to its own RNG stream when it is set on an object.
@@ -157,6 +159,7 @@ impl PartialEq for AttrValue {
             (Box(a), Box(b)) => a == b,
             (Pointer(a), Pointer(b)) => a == b,
             (ObjectVec(a), ObjectVec(b)) => a == b,
+            (ObjectMap(a), ObjectMap(b)) => a == b,
             (Factory(a), Factory(b)) | (Random(a), Random(b)) => a == b,
             (List(a), List(b)) => a == b,
             (Custom(a), Custom(b)) => a.eq_dyn(b.as_ref()),
@@ -188,6 +191,10 @@ impl fmt::Display for AttrValue {
                 let items: Vec<String> = ids.iter().map(|i| i.to_string()).collect();
                 write!(f, "{}", items.join(","))
             }
+            AttrValue::ObjectMap(entries) => {
+                let items: Vec<String> = entries.iter().map(|(k, i)| format!("{k}={i}")).collect();
+                write!(f, "{}", items.join(","))
+            }
             AttrValue::Factory(x) | AttrValue::Random(x) => write!(f, "{x}"),
             AttrValue::List(items) => {
                 let items: Vec<String> = items.iter().map(|i| i.to_string()).collect();
@@ -214,6 +221,7 @@ impl AttrValue {
             AttrValue::Box(_) => "a box",
             AttrValue::Pointer(_) => "an object reference",
             AttrValue::ObjectVec(_) => "a list of objects",
+            AttrValue::ObjectMap(_) => "a map of objects",
             AttrValue::Factory(_) => "an object factory",
             AttrValue::Random(_) => "a random variable",
             AttrValue::List(_) => "a list",

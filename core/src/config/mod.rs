@@ -203,8 +203,9 @@ impl Simulation {
             ));
         }
         // A pending list waits for its index segment.
-        let mut pending: Option<Vec<(String, Vec<ObjectId>)>> =
-            Some(vec![(format!("/{root}"), self.root(root).to_vec())]);
+        // Each list's elements with their keys (positions, or a map's keys).
+        let mut pending: Option<Vec<(String, Vec<(usize, ObjectId)>)>> =
+            Some(vec![(format!("/{root}"), self.root(root).iter().copied().enumerate().collect())]);
         let mut matches: Vec<PathMatch> = Vec::new();
         for (i, (seg, _)) in segs.iter().enumerate().skip(1) {
             if let Some(lists) = pending.take() {
@@ -217,7 +218,6 @@ impl Simulation {
                     .iter()
                     .flat_map(|(trail, ids)| {
                         ids.iter()
-                            .enumerate()
                             .filter(|(k, _)| index(*k))
                             .map(move |(k, id)| PathMatch { id: *id, trail: format!("{trail}/{k}") })
                     })
@@ -263,7 +263,11 @@ impl Simulation {
                         let trail = format!("{}/{name}", m.trail);
                         match self.attribute(m.id, attr.name) {
                             Ok(AttrValue::Pointer(Some(id))) => next.push(PathMatch { id, trail }),
-                            Ok(AttrValue::ObjectVec(ids)) => lists.push((trail, ids)),
+                            Ok(AttrValue::ObjectVec(ids)) => {
+                                lists.push((trail, ids.into_iter().enumerate().collect()))
+                            }
+                            Ok(AttrValue::ObjectMap(entries)) => lists
+                                .push((trail, entries.into_iter().map(|(k, id)| (k as usize, id)).collect())),
                             _ => {}
                         }
                     }
@@ -316,9 +320,7 @@ impl Simulation {
             matches = lists
                 .into_iter()
                 .flat_map(|(trail, ids)| {
-                    ids.into_iter()
-                        .enumerate()
-                        .map(move |(k, id)| PathMatch { id, trail: format!("{trail}/{k}") })
+                    ids.into_iter().map(move |(k, id)| PathMatch { id, trail: format!("{trail}/{k}") })
                 })
                 .collect();
         }
@@ -340,7 +342,9 @@ impl Simulation {
             seen.push(t.name);
             let links: Vec<&str> = reg
                 .all_attributes(t)
-                .filter(|a| matches!(a.kind, AttrKind::Pointer(_) | AttrKind::ObjectVec(_)))
+                .filter(|a| {
+                    matches!(a.kind, AttrKind::Pointer(_) | AttrKind::ObjectVec(_) | AttrKind::ObjectMap(_))
+                })
                 .map(|a| a.name)
                 .collect();
             let aggregate: Vec<&str> = self

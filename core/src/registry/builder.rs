@@ -245,6 +245,21 @@ impl<T: ?Sized + Facet> TypeBuilder<T> {
         self.push_attr(name, help, AttrKind::ObjectVec(target), None, None, flags, Some(g), None)
     }
 
+    /// A read-only map of objects by key (ns-3 `ObjectMapValue`, e.g. `UeMap` by RNTI): a
+    /// config path's index after it is a key, not a position.
+    pub fn object_map(
+        self,
+        name: &'static str,
+        help: &'static str,
+        target: &'static str,
+        get: fn(&T) -> &[(u64, ObjectId)],
+    ) -> Self {
+        let g: Getter =
+            Box::new(move |o, reg, _| T::view(o, reg).map(|t| AttrValue::ObjectMap(get(t).to_vec())));
+        let flags = AttrFlags { read: true, write: false, construct: false };
+        self.push_attr(name, help, AttrKind::ObjectMap(target), None, None, flags, Some(g), None)
+    }
+
     /// A trace source with argument type `A`.
     pub fn trace<A: 'static>(
         self,

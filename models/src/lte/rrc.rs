@@ -168,7 +168,7 @@ pub struct LteUeRrc {
     enb_rrc: Option<ObjectId>,
     /// Bearers asked for before the connection.
     pub(crate) pending_bearers: Vec<BearerEntities>,
-    drbs: Vec<ObjectId>,
+    drbs: Vec<(u64, ObjectId)>,
     t310: Time,
     n310: u8,
     n311: u8,
@@ -226,9 +226,12 @@ impl ObjectType for LteUeRrc {
                 |r| r.rnti,
             )
             .attr_read_only("State", "The RRC state.", UeRrcState::kind(), |r| r.state)
-            .object_vec("DataRadioBearerMap", "The data radio bearers.", "ns3::LteDataRadioBearerInfo", |r| {
-                &r.drbs
-            })
+            .object_map(
+                "DataRadioBearerMap",
+                "The data radio bearers, by DRB identity.",
+                "ns3::LteDataRadioBearerInfo",
+                |r| &r.drbs,
+            )
             .attr(
                 "T310",
                 "How long the link may stay out of sync before it has failed.",
@@ -303,7 +306,7 @@ pub struct UeManager {
     pub(crate) rnti: u16,
     pub(crate) imsi: u64,
     pub(crate) srs_offset: u32,
-    drbs: Vec<ObjectId>,
+    drbs: Vec<(u64, ObjectId)>,
 }
 
 impl Object for UeManager {}
@@ -314,9 +317,9 @@ impl ObjectType for UeManager {
         t.help("A UE's context at its eNB.")
             .group("Lte")
             .attr_read_only("C-RNTI", "The UE's RNTI.", AttrKind::uint16(Unit::Dimensionless), |u| u.rnti)
-            .object_vec(
+            .object_map(
                 "DataRadioBearerMap",
-                "The UE's data radio bearers.",
+                "The UE's data radio bearers, by DRB identity.",
                 "ns3::LteDataRadioBearerInfo",
                 |u| &u.drbs,
             )
@@ -336,7 +339,8 @@ pub struct LteEnbRrc {
     pub(crate) scheduler: Option<ObjectId>,
     /// UE RRCs synchronised with the cell (the ideal protocol's reach).
     listeners: Vec<ObjectId>,
-    ue_map: Vec<ObjectId>,
+    /// UE contexts by RNTI.
+    ue_map: Vec<(u64, ObjectId)>,
     last_rnti: u16,
     connection_established: TracedCallback<(u64, u16, u16)>,
     new_ue_context: TracedCallback<(u16, u16)>,
@@ -392,7 +396,7 @@ impl ObjectType for LteEnbRrc {
                 |r| r.rlc_mode,
                 |r, v| r.rlc_mode = v,
             )
-            .object_vec("UeMap", "The UE contexts, in creation order.", "ns3::UeManager", |r| &r.ue_map)
+            .object_map("UeMap", "The UE contexts, by RNTI.", "ns3::UeManager", |r| &r.ue_map)
             .trace("ConnectionEstablished", "A UE's RRC connection is set up (IMSI, cell, RNTI).", |r| {
                 &mut r.connection_established
             })
@@ -568,7 +572,7 @@ pub(crate) fn allocate_ue(sim: &mut Simulation, rrc: ObjectId) -> Option<u16> {
     let now = sim.now();
     let r = sim.get::<LteEnbRrc>(rrc).ok()?;
     let used: Vec<u32> =
-        r.ue_map.iter().filter_map(|&m| sim.get::<UeManager>(m).ok().map(|u| u.srs_offset)).collect();
+        r.ue_map.iter().filter_map(|&(_, m)| sim.get::<UeManager>(m).ok().map(|u| u.srs_offset)).collect();
     let Some(offset) = (0..r.srs_periodicity).find(|o| !used.contains(o)) else {
         tracing::warn!(target: "iodsim::lte", "cell {}: no SRS configuration left for a new UE (SrsPeriodicity {})", r.cell, r.srs_periodicity);
         return None;
@@ -578,7 +582,7 @@ pub(crate) fn allocate_ue(sim: &mut Simulation, rrc: ObjectId) -> Option<u16> {
     let manager = sim.insert(UeManager { rnti, imsi: 0, srs_offset: offset, drbs: Vec::new() }).ok()?.id();
     let r = sim.get_mut::<LteEnbRrc>(rrc).ok()?;
     r.last_rnti = rnti;
-    r.ue_map.push(manager);
+    r.ue_map.push((u64::from(rnti), manager));
     let cell = r.cell;
     r.new_ue_context.fire(now, &(cell, rnti));
     if let Some(s) = scheduler.and_then(|s| sim.get_as_mut::<dyn FfMacScheduler>(s).ok()) {
@@ -632,7 +636,7 @@ pub(crate) fn random_access_successful(sim: &mut Simulation, ue: ObjectId, rnti:
 
 fn ue_manager(sim: &Simulation, enb: ObjectId, rnti: u16) -> Option<ObjectId> {
     let r = sim.get::<LteEnbRrc>(enb).ok()?;
-    r.ue_map.iter().copied().find(|&m| sim.get::<UeManager>(m).is_ok_and(|u| u.rnti == rnti))
+    r.ue_map.iter().find(|(k, _)| *k == u64::from(rnti)).map(|&(_, m)| m)
 }
 
 /// Sets up every bearer asked for: the eNB's and the UE's entities bound to the connection,
@@ -666,8 +670,8 @@ fn setup_bearer(
     };
     let ue_info = sim.insert(info(b.ue_rlc, b.ue_pdcp)).ok()?.id();
     let enb_info = sim.insert(info(b.enb_rlc, b.enb_pdcp)).ok()?.id();
-    sim.get_mut::<LteUeRrc>(ue).ok()?.drbs.push(ue_info);
-    sim.get_mut::<UeManager>(manager).ok()?.drbs.push(enb_info);
+    sim.get_mut::<LteUeRrc>(ue).ok()?.drbs.push((u64::from(drb_id), ue_info));
+    sim.get_mut::<UeManager>(manager).ok()?.drbs.push((u64::from(drb_id), enb_info));
     sim.get_mut::<LteUeMac>(ue_mac).ok()?.add_lc(lcid, b.ue_rlc);
     sim.get_mut::<LteEnbMac>(enb_mac).ok()?.rlcs.insert((rnti, lcid), b.enb_rlc);
     let (imsi, cell) = sim.get::<LteUeRrc>(ue).map(|u| (u.imsi, u.cell)).ok()?;
@@ -777,7 +781,7 @@ fn radio_link_failure(sim: &mut Simulation, ue: ObjectId, _: u64) {
 fn remove_ue_context(sim: &mut Simulation, enb: ObjectId, rnti: u16) {
     let Some(manager) = ue_manager(sim, enb, rnti) else { return };
     let Ok(r) = sim.get_mut::<LteEnbRrc>(enb) else { return };
-    r.ue_map.retain(|&m| m != manager);
+    r.ue_map.retain(|&(_, m)| m != manager);
     let (scheduler, mac) = (r.scheduler, r.mac);
     if let Some(s) = scheduler.and_then(|s| sim.get_as_mut::<dyn FfMacScheduler>(s).ok()) {
         s.core_mut().remove_ue(rnti);
