@@ -2,7 +2,8 @@
 // iodsim-helpers --bench lte_cell`): one eNB, N UEs at a distance on the x axis, Friis, no EPC
 // (RLC saturation mode), the configuration of ns-3's own scheduler test suites (eNB 30 dBm NF
 // 5 dB, UE 23 dBm NF 9 dB, uplink power control off, SRS UL CQI). Prints the RLC bytes received
-// per UE in [start, stop) in each direction, the events executed and the wall time.
+// per UE in [start, stop) in each direction, the events executed and the wall time; writes ns-3's
+// DlRlcStats.txt, UlRlcStats.txt, DlMacStats.txt and UlMacStats.txt in the working directory.
 //   g++ -O2 -std=c++17 lte_cell.cc -o lte_cell -I/usr/include -lns3-lte -lns3-spectrum \
 //       -lns3-mobility -lns3-network -lns3-core -lns3-propagation -lns3-antenna -lns3-internet \
 //       -lns3-buildings -lns3-point-to-point -lns3-applications -lns3-virtual-net-device \
@@ -58,6 +59,7 @@ main(int argc, char** argv)
     EpsBearer bearer(EpsBearer::GBR_CONV_VOICE);
     lte->ActivateDataRadioBearer(ueDevs, bearer);
     lte->EnableRlcTraces();
+    lte->EnableMacTraces();
     Ptr<RadioBearerStatsCalculator> rlc = lte->GetRlcStats();
     rlc->SetAttribute("StartTime", TimeValue(Seconds(start)));
     rlc->SetAttribute("EpochDuration", TimeValue(Seconds(stop - start)));

@@ -848,3 +848,28 @@ fn rlc_stats_files_equal_ns3() {
         assert_eq!(s.ul_text(), format!("{header}{ul}"), "{d} m uplink");
     }
 }
+
+/// The MAC statistics files against ns-3.37's, line for line (`lte_cell.cc --ues=1
+/// --distance=1000 --stop=0.7`, its output in `tests/data/ns3/`): the first assignments at
+/// MCS 0 until the first CQI, the uplink at MCS 0 until the first SRS, then MCS 28, every
+/// subframe, with ns-3's frame and subframe numbers.
+#[test]
+fn mac_stats_files_equal_ns3() {
+    use iodsim_models::lte::stats::enable_mac_stats;
+    let cell = LteCell::uniform(1, 1000.0, PF);
+    let mut sim = Simulation::with_seed(1, 1);
+    let stats = enable_mac_stats(&mut sim);
+    let _counts = cell.build(&mut sim).expect("the cell builds");
+    sim.run().expect("run");
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/data/ns3/");
+    for (got, file) in [
+        (stats.borrow().dl_text().to_string(), "lte_cell_1ue_1000m_DlMacStats.txt"),
+        (stats.borrow().ul_text().to_string(), "lte_cell_1ue_1000m_UlMacStats.txt"),
+    ] {
+        let want = std::fs::read_to_string(format!("{dir}{file}")).expect("ns-3's file");
+        for (k, (g, w)) in got.lines().zip(want.lines()).enumerate() {
+            assert_eq!(g, w, "{file}, line {}", k + 1);
+        }
+        assert_eq!(got.lines().count(), want.lines().count(), "{file}");
+    }
+}

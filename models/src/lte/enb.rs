@@ -316,6 +316,10 @@ pub struct LteEnbMac {
     pub(crate) rlcs: BTreeMap<(u16, u8), ObjectId>,
     harq: BTreeMap<u16, [Vec<MacPdu>; HARQ_PROCESSES]>,
     pub(crate) rrc: Option<ObjectId>,
+    pub(crate) cell: u16,
+    /// Each connected UE's IMSI, for the statistics.
+    pub(crate) imsis: BTreeMap<u16, u64>,
+    pub(crate) stats: Option<std::rc::Rc<std::cell::RefCell<super::stats::MacStatsCalculator>>>,
     /// Control messages received since the last subframe.
     inbox: Vec<ControlMessage>,
     ul_harq: Vec<HarqInfo>,
@@ -414,8 +418,7 @@ fn mac_subframe(sim: &mut Simulation, mac: ObjectId, sfn: SfnSf) {
     });
     let Some((dl, ul)) = scheduled else { return };
     let delay = sim.get::<LteEnbPhy>(phy).map_or(2, |p| p.mac_to_channel_delay);
-    let dl_sf = sfn.plus(u32::from(delay));
-    let ul_sf = dl_sf.plus(UL_PUSCH_TTIS_DELAY as u32);
+    let _ = delay;
     for a in dl {
         let (rnti, harq) = (a.dci.rnti, usize::from(a.dci.harq) % HARQ_PROCESSES);
         let pdus = if a.dci.ndi {
@@ -439,8 +442,23 @@ fn mac_subframe(sim: &mut Simulation, mac: ObjectId, sfn: SfnSf) {
                 .map_or_else(Vec::new, |h| h[harq].clone())
         };
         if let Ok(m) = sim.get_mut::<LteEnbMac>(mac) {
-            let row = (dl_sf.frame, dl_sf.subframe, rnti, a.dci.mcs, a.dci.tb_size, 0, 0, 0);
+            // ns-3 reports the MAC's own frame and subframe, not the one scheduled for.
+            let row = (sfn.frame, sfn.subframe, rnti, a.dci.mcs, a.dci.tb_size, 0, 0, 0);
             m.dl_scheduling.fire(now, &row);
+            if let Some(s) = &m.stats {
+                let imsi = m.imsis.get(&rnti).copied().unwrap_or(0);
+                let (frame, subframe, mcs, size) = (sfn.frame, sfn.subframe, a.dci.mcs, a.dci.tb_size);
+                s.borrow_mut().dl(super::stats::Scheduled {
+                    now,
+                    cell: m.cell,
+                    imsi,
+                    frame,
+                    subframe,
+                    rnti,
+                    mcs,
+                    size,
+                });
+            }
         }
         if let Ok(p) = sim.get_mut::<LteEnbPhy>(phy) {
             pdus.into_iter().for_each(|pdu| p.pdu_queue.push(pdu));
@@ -449,7 +467,21 @@ fn mac_subframe(sim: &mut Simulation, mac: ObjectId, sfn: SfnSf) {
     }
     if let Ok(m) = sim.get_mut::<LteEnbMac>(mac) {
         for d in &ul {
-            m.ul_scheduling.fire(now, &(ul_sf.frame, ul_sf.subframe, d.rnti, d.mcs, d.tb_size, 0));
+            m.ul_scheduling.fire(now, &(sfn.frame, sfn.subframe, d.rnti, d.mcs, d.tb_size, 0));
+            if let Some(s) = &m.stats {
+                let imsi = m.imsis.get(&d.rnti).copied().unwrap_or(0);
+                let (frame, subframe, rnti, mcs, size) = (sfn.frame, sfn.subframe, d.rnti, d.mcs, d.tb_size);
+                s.borrow_mut().ul(super::stats::Scheduled {
+                    now,
+                    cell: m.cell,
+                    imsi,
+                    frame,
+                    subframe,
+                    rnti,
+                    mcs,
+                    size,
+                });
+            }
         }
     }
     if let Ok(p) = sim.get_mut::<LteEnbPhy>(phy) {

@@ -264,8 +264,10 @@ impl LteHelper {
         (p.dl_sphy, p.ul_sphy, p.mac, p.dl_channel) =
             (Some(dl_sphy), Some(ul_sphy), Some(mac), Some(self.dl_channel));
         (p.dl_model, p.cell, p.dl_bandwidth) = (Some(dl_model.clone()), cell, dl_bw);
+        let mac_stats = sim.extension_mut::<super::stats::LteStats>().mac.clone();
         let m = sim.get_mut::<LteEnbMac>(mac)?;
-        (m.phy, m.scheduler, m.rrc) = (Some(phy), Some(scheduler), Some(rrc));
+        (m.phy, m.scheduler, m.rrc, m.cell, m.stats) =
+            (Some(phy), Some(scheduler), Some(rrc), cell, mac_stats);
         let r = sim.get_mut::<LteEnbRrc>(rrc)?;
         (r.cell, r.phy, r.mac, r.scheduler) = (cell, Some(phy), Some(mac), Some(scheduler));
         let carrier = sim.create::<ComponentCarrierEnb>()?.id();

@@ -613,6 +613,10 @@ pub(crate) fn random_access_successful(sim: &mut Simulation, ue: ObjectId, rnti:
     if let Ok(m) = sim.get_mut::<UeManager>(manager) {
         m.imsi = imsi;
     }
+    let enb_mac = sim.get::<LteEnbRrc>(enb).ok().and_then(|r| r.mac);
+    if let Some(m) = enb_mac.and_then(|m| sim.get_mut::<LteEnbMac>(m).ok()) {
+        m.imsis.insert(rnti, imsi);
+    }
     let phy = sim.get::<LteUeRrc>(ue).ok().and_then(|u| u.phy);
     if let Some(phy) = phy {
         super::ue::configure_srs(sim, phy, srs_period, offset);

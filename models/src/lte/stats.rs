@@ -23,6 +23,98 @@ use std::rc::Rc;
 pub(crate) struct LteStats {
     pub(crate) rlc: Option<Rc<RefCell<RadioBearerStatsCalculator>>>,
     pub(crate) pdcp: Option<Rc<RefCell<RadioBearerStatsCalculator>>>,
+    pub(crate) mac: Option<Rc<RefCell<MacStatsCalculator>>>,
+}
+
+/// ns-3's `MacStatsCalculator`: a line per downlink assignment and uplink grant an eNB MAC
+/// makes (`DlMacStats.txt`, `UlMacStats.txt`).
+#[derive(Debug)]
+pub struct MacStatsCalculator {
+    dl_text: String,
+    ul_text: String,
+}
+
+impl Default for MacStatsCalculator {
+    fn default() -> Self {
+        MacStatsCalculator {
+            dl_text: "% time\tcellId\tIMSI\tframe\tsframe\tRNTI\tmcsTb1\tsizeTb1\tmcsTb2\tsizeTb2\tccId\n"
+                .into(),
+            ul_text: "% time\tcellId\tIMSI\tframe\tsframe\tRNTI\tmcs\tsize\tccId\n".into(),
+        }
+    }
+}
+
+/// One scheduling decision: when, where, for whom, in which subframe, at which MCS and size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Scheduled {
+    /// When the MAC decided.
+    pub now: Time,
+    /// The cell.
+    pub cell: u16,
+    /// The UE's IMSI (0 before its connection).
+    pub imsi: u64,
+    /// The MAC's frame and subframe.
+    pub frame: u32,
+    /// Subframe, 1 to 10.
+    pub subframe: u32,
+    /// The UE.
+    pub rnti: u16,
+    /// MCS.
+    pub mcs: u8,
+    /// Transport block size (bytes).
+    pub size: u16,
+}
+
+impl MacStatsCalculator {
+    /// A downlink assignment (one block; the second of MIMO is 0 0).
+    pub fn dl(&mut self, s: Scheduled) {
+        let _ = writeln!(
+            self.dl_text,
+            "{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t0\t0\t0",
+            ostream_f64(s.now.as_secs_f64()),
+            s.cell,
+            s.imsi,
+            s.frame,
+            s.subframe,
+            s.rnti,
+            s.mcs,
+            s.size
+        );
+    }
+
+    /// An uplink grant.
+    pub fn ul(&mut self, s: Scheduled) {
+        let _ = writeln!(
+            self.ul_text,
+            "{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t0",
+            ostream_f64(s.now.as_secs_f64()),
+            s.cell,
+            s.imsi,
+            s.frame,
+            s.subframe,
+            s.rnti,
+            s.mcs,
+            s.size
+        );
+    }
+
+    /// `DlMacStats.txt` so far.
+    pub fn dl_text(&self) -> &str {
+        &self.dl_text
+    }
+
+    /// `UlMacStats.txt` so far.
+    pub fn ul_text(&self) -> &str {
+        &self.ul_text
+    }
+}
+
+/// Starts MAC statistics in `sim` (ns-3 `LteHelper::EnableMacTraces`) for the eNBs installed
+/// from now on.
+pub fn enable_mac_stats(sim: &mut Simulation) -> Rc<RefCell<MacStatsCalculator>> {
+    let calc = Rc::new(RefCell::new(MacStatsCalculator::default()));
+    sim.extension_mut::<LteStats>().mac = Some(Rc::clone(&calc));
+    calc
 }
 
 /// Starts RLC statistics in `sim` (ns-3 `LteHelper::EnableRlcTraces`): every bearer set up

@@ -656,8 +656,9 @@ fn ctrl_received(sim: &mut Simulation, phy: ObjectId, messages: Option<&[Control
     }
 }
 
-/// The CQI report due at `now`, from the control region's SINR: wideband when due, else
-/// subband when due (ns-3 alternates the two when both periods are one subframe).
+/// The CQI reports due at `now`, from the control region's SINR: the wideband one when its
+/// period has passed, then the subband one when its own has (ns-3 checks both each subframe and
+/// sends both, which with one-subframe periods happens every other subframe).
 fn report_cqi(p: &mut LteUePhy, now: Time, sinr: &[f64]) {
     let wideband_due = now > p.last_wideband + p.cqi_period;
     let subband_due = now > p.last_subband + p.cqi_period;
@@ -673,14 +674,15 @@ fn report_cqi(p: &mut LteUePhy, now: Time, sinr: &[f64]) {
         p.cqi_memo = Some((sinr.to_vec(), wideband, subband));
     }
     let Some((_, wideband, subband)) = &p.cqi_memo else { return };
-    let report = if wideband_due {
+    let (wideband, subband) = (*wideband, subband.clone());
+    if wideband_due {
         p.last_wideband = now;
-        DlCqiReport::Wideband { rnti: p.rnti, cqi: *wideband }
-    } else {
+        p.ctrl_queue.push(ControlMessage::DlCqi(DlCqiReport::Wideband { rnti: p.rnti, cqi: wideband }));
+    }
+    if subband_due {
         p.last_subband = now;
-        DlCqiReport::Subband { rnti: p.rnti, cqi: subband.clone() }
-    };
-    p.ctrl_queue.push(ControlMessage::DlCqi(report));
+        p.ctrl_queue.push(ControlMessage::DlCqi(DlCqiReport::Subband { rnti: p.rnti, cqi: subband }));
+    }
 }
 
 /// ns-3's integer average of per-block CQIs (blocks without one count as 0 over `n`; a
