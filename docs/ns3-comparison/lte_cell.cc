@@ -3,7 +3,8 @@
 // (RLC saturation mode), the configuration of ns-3's own scheduler test suites (eNB 30 dBm NF
 // 5 dB, UE 23 dBm NF 9 dB, uplink power control off, SRS UL CQI). Prints the RLC bytes received
 // per UE in [start, stop) in each direction, the events executed and the wall time; writes ns-3's
-// DlRlcStats.txt, UlRlcStats.txt, DlMacStats.txt and UlMacStats.txt in the working directory.
+// RLC, MAC and PHY statistics files (DlRlcStats.txt, ..., UlInterferenceStats.txt) in the
+// working directory (their 1-UE 1000 m output is in tests/data/ns3/).
 //   g++ -O2 -std=c++17 lte_cell.cc -o lte_cell -I/usr/include -lns3-lte -lns3-spectrum \
 //       -lns3-mobility -lns3-network -lns3-core -lns3-propagation -lns3-antenna -lns3-internet \
 //       -lns3-buildings -lns3-point-to-point -lns3-applications -lns3-virtual-net-device \
@@ -60,6 +61,7 @@ main(int argc, char** argv)
     lte->ActivateDataRadioBearer(ueDevs, bearer);
     lte->EnableRlcTraces();
     lte->EnableMacTraces();
+    lte->EnablePhyTraces();
     Ptr<RadioBearerStatsCalculator> rlc = lte->GetRlcStats();
     rlc->SetAttribute("StartTime", TimeValue(Seconds(start)));
     rlc->SetAttribute("EpochDuration", TimeValue(Seconds(stop - start)));

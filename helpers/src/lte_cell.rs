@@ -1,6 +1,6 @@
 //! One LTE cell as ns-3's scheduler test suites build it (`lte-rr-ff-mac-scheduler`,
 //! `lte-pf-ff-mac-scheduler`): an eNB at the origin (30 dBm, noise figure 5 dB), UEs at given
-//! distances on the x axis (23 dBm, 9 dB, uplink power control off), Friis loss, ideal
+//! distances on the x axis (23 dBm, 9 dB, uplink power control off), Friis loss per resource block (`ns3::FriisSpectrumPropagationLossModel`), ideal
 //! attachment, one saturated data radio bearer (RLC SM) per UE, and the RLC bytes received per
 //! UE in each direction inside a measurement window. The same cell drives the tests against
 //! the suites' figures and the `lte_cell` bench (against `docs/ns3-comparison/lte_cell.cc`).
@@ -81,7 +81,8 @@ impl LteCell {
         sim.set_default("ns3::LteUePhy::TxPower", 23.0)?;
         sim.set_default("ns3::LteUePhy::EnableUplinkPowerControl", false)?;
         sim.set_default("ns3::LteEnbRrc::SrsPeriodicity", self.srs_periodicity)?;
-        let mut lte = LteHelper::new(sim)?;
+        // The suites' path loss: Friis at each block's own frequency.
+        let mut lte = LteHelper::with_pathloss(sim, "ns3::FriisSpectrumPropagationLossModel")?;
         lte.scheduler_type = self.scheduler.clone();
 
         let enb = lte.install_enb(sim, ids[0])?;

@@ -873,3 +873,69 @@ fn mac_stats_files_equal_ns3() {
         assert_eq!(got.lines().count(), want.lines().count(), "{file}");
     }
 }
+
+/// The PHY statistics files against ns-3.37's (the same run as the MAC files': `lte_cell.cc
+/// --ues=1 --distance=1000 --stop=0.7`, `EnablePhyTraces`; its output in `tests/data/ns3/`):
+/// the serving cell's RSRP and SINR every subframe from the first control region (before the
+/// UE has an RNTI too), the SRS SINR, the uplink interference per block, every block sent and
+/// received each way. Line for line; integers equal, real numbers within 1e-4 relative (ns-3
+/// prints six digits; its downlink SINR from the second subframe on is 8.8e-5 above the
+/// closed form, which ours and its first subframe's give).
+#[test]
+fn phy_stats_files_equal_ns3() {
+    use iodsim_models::lte::stats::enable_phy_stats;
+    let cell = LteCell::uniform(1, 1000.0, PF);
+    let mut sim = Simulation::with_seed(1, 1);
+    let stats = enable_phy_stats(&mut sim);
+    let _counts = cell.build(&mut sim).expect("the cell builds");
+    sim.run().expect("run");
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/data/ns3/");
+    let stats = stats.borrow();
+    if let Ok(d) = std::env::var("IODSIM_DUMP") {
+        for (file, got) in stats.files() {
+            std::fs::write(format!("{d}/{file}"), got).expect("dump");
+        }
+    }
+    for (file, got) in stats.files() {
+        let want = std::fs::read_to_string(format!("{dir}lte_cell_1ue_1000m_{file}")).expect("ns-3's file");
+        for (k, (g, w)) in got.lines().zip(want.lines()).enumerate() {
+            assert!(same_fields(g, w), "{file}, line {}:\n ours  {g}\n ns-3  {w}", k + 1);
+        }
+        assert_eq!(got.lines().count(), want.lines().count(), "{file}");
+    }
+}
+
+/// Two lines of a statistics file agree: the same fields, integers and words equal, real
+/// numbers within 1e-4 relative.
+fn same_fields(a: &str, b: &str) -> bool {
+    let (fa, fb): (Vec<&str>, Vec<&str>) = (a.split_whitespace().collect(), b.split_whitespace().collect());
+    fa.len() == fb.len()
+        && fa.iter().zip(&fb).all(|(x, y)| {
+            match (x.parse::<i64>(), y.parse::<i64>(), x.parse::<f64>(), y.parse::<f64>()) {
+                (Ok(i), Ok(j), _, _) => i == j,
+                (_, _, Ok(u), Ok(v)) => (u - v).abs() <= 1e-4 * u.abs().max(v.abs()),
+                _ => x == y,
+            }
+        })
+}
+
+/// Wrong model names for the helper are typed errors naming the value and what was expected,
+/// with a suggestion for a misspelling.
+#[test]
+fn helper_refuses_wrong_model_names() {
+    use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::node::NodeContainer;
+    let mut sim = Simulation::with_seed(1, 1);
+    let e = LteHelper::with_pathloss(&mut sim, "ns3::RrFfMacScheduler").unwrap_err().to_string();
+    assert!(e.contains("ns3::RrFfMacScheduler is not a loss model"), "{e}");
+    let e =
+        LteHelper::with_pathloss(&mut sim, "ns3::FriisSpectrumPropagationLosModel").unwrap_err().to_string();
+    assert!(e.contains("ns3::FriisSpectrumPropagationLossModel"), "{e}");
+    let nodes = NodeContainer::create(&mut sim, 1).unwrap();
+    let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+    sim.aggregate(nodes.ids()[0], m).unwrap();
+    let mut lte = LteHelper::with_pathloss(&mut sim, "ns3::FriisSpectrumPropagationLossModel").unwrap();
+    lte.scheduler_type = "ns3::FriisPropagationLossModel".into();
+    let e = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap_err().to_string();
+    assert!(e.contains("is not a MAC scheduler"), "{e}");
+}

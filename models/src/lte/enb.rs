@@ -18,11 +18,13 @@ use super::rlc;
 use super::scheduler::{dl_trigger, rbg_size, ul_trigger, FfMacScheduler, HarqInfo, UlCqiSource};
 use super::spectrum::tx_psd;
 use super::spectrum_phy::{ExpectedTb, Handlers, LteSpectrumPhy, TbOutcome};
+use super::stats::{PhyBlock, PhyStatsCalculator};
 use crate::spectrum::SpectrumModel;
 use iodsim_core::registry::TypeBuilder;
 use iodsim_core::{
     register_type, AttrKind, Object, ObjectId, ObjectType, Simulation, Time, TracedCallback, Unit,
 };
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::rc::Rc;
 
@@ -49,6 +51,7 @@ pub struct LteEnbPhy {
     srs_samples: BTreeMap<u16, u16>,
     report_ue_sinr: TracedCallback<(u16, u16, f64, u8)>,
     dl_phy_transmission: TracedCallback<(i64, u16, u16, u8, u16, u8, bool)>,
+    pub(crate) phy_stats: Option<Rc<RefCell<PhyStatsCalculator>>>,
 }
 
 impl Default for LteEnbPhy {
@@ -74,6 +77,7 @@ impl Default for LteEnbPhy {
             srs_samples: BTreeMap::new(),
             report_ue_sinr: TracedCallback::default(),
             dl_phy_transmission: TracedCallback::default(),
+            phy_stats: None,
         }
     }
 }
@@ -201,6 +205,12 @@ fn subframe(sim: &mut Simulation, phy: ObjectId, _: u64) {
                 data_rbs.extend(d.rbs(rbg));
                 let row = (now.as_millis(), p.cell, d.rnti, d.mcs, d.tb_size, d.rv, d.ndi);
                 p.dl_phy_transmission.fire(now, &row);
+                if let Some(s) = &p.phy_stats {
+                    let mut s = s.borrow_mut();
+                    let imsi = s.imsi(p.cell, d.rnti);
+                    let (rnti, mcs, size, rv, ndi) = (d.rnti, d.mcs, d.tb_size, d.rv, d.ndi);
+                    s.dl_tx(PhyBlock { ms: now.as_millis(), cell: p.cell, imsi, rnti, mcs, size, rv, ndi });
+                }
             }
             ControlMessage::UlDci(d) => p.ul_dci_queue.push(d.clone()),
             _ => {}
@@ -271,7 +281,11 @@ fn ul_data_received(
     messages: Vec<ControlMessage>,
     avg: &RxAverages,
 ) {
-    let Some(mac) = sim.get::<LteEnbPhy>(phy).ok().and_then(|p| p.mac) else { return };
+    let Ok(p) = sim.get::<LteEnbPhy>(phy) else { return };
+    if let Some(s) = p.phy_stats.as_ref().filter(|_| !outcomes.is_empty()) {
+        report_ul_reception(&mut s.borrow_mut(), sim.now(), p.cell, &outcomes, avg);
+    }
+    let Some(mac) = p.mac else { return };
     let all = sinr_db(avg);
     let Ok(m) = sim.get_mut::<LteEnbMac>(mac) else { return };
     m.inbox.extend(messages);
@@ -290,6 +304,22 @@ fn ul_data_received(
     deliver_up(sim, mac, delivered);
 }
 
+/// The PHY statistics of an uplink data reception: its interference and each block's outcome.
+fn report_ul_reception(
+    s: &mut PhyStatsCalculator,
+    now: Time,
+    cell: u16,
+    outcomes: &[TbOutcome],
+    avg: &RxAverages,
+) {
+    s.ul_interference(now, cell, avg.interference.values());
+    for o in outcomes {
+        let (rnti, mcs, size, rv, ndi) = (o.tb.rnti, o.tb.mcs, o.tb.size, o.tb.rv, o.tb.ndi);
+        let imsi = s.imsi(cell, rnti);
+        s.ul_rx(PhyBlock { ms: now.as_millis(), cell, imsi, rnti, mcs, size, rv, ndi }, o.ok);
+    }
+}
+
 fn srs_received(sim: &mut Simulation, phy: ObjectId, rnti: u16, avg: &RxAverages) {
     let now = sim.now();
     let Ok(p) = sim.get_mut::<LteEnbPhy>(phy) else { return };
@@ -300,6 +330,11 @@ fn srs_received(sim: &mut Simulation, phy: ObjectId, rnti: u16, avg: &RxAverages
         let n = avg.sinr.values().len().max(1) as f64;
         let mean = avg.sinr.values().iter().sum::<f64>() / n;
         p.report_ue_sinr.fire(now, &(p.cell, rnti, mean, 0));
+        if let Some(s) = &p.phy_stats {
+            let mut s = s.borrow_mut();
+            let imsi = s.imsi(p.cell, rnti);
+            s.ul_sinr(now, p.cell, imsi, rnti, mean);
+        }
     }
     let Some(mac) = p.mac else { return };
     if let Ok(m) = sim.get_mut::<LteEnbMac>(mac) {

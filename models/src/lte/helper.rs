@@ -47,7 +47,9 @@ use super::ue::{LteUeMac, LteUePhy, LteUePowerControl};
 use crate::link::add_device_with_address;
 use crate::mobility::MobilityModel;
 use crate::network::Mac48Address;
+use crate::propagation::PropagationLossModel;
 use crate::spectrum::channel::{attach, SpectrumChannel, SpectrumChannelError, SpectrumEndpoint};
+use crate::spectrum::loss::SpectrumPropagationLossModel;
 use crate::spectrum::MultiModelSpectrumChannel;
 use iodsim_core::registry::FactoryError;
 use iodsim_core::{ObjectError, ObjectId, Simulation};
@@ -66,6 +68,9 @@ pub enum LteInstallError {
     Channel(SpectrumChannelError),
     /// `Scheduler` named a type that is not a MAC scheduler.
     NotAScheduler(String),
+    /// `PathlossModel` named a type that is neither a propagation nor a spectrum propagation
+    /// loss model.
+    NotALossModel(String),
     /// A bandwidth that E-UTRA does not define.
     Bandwidth(u16),
     /// The node has no mobility model (the channel needs positions).
@@ -94,6 +99,11 @@ impl fmt::Display for LteInstallError {
             LteInstallError::NotAScheduler(t) => {
                 write!(f, "{t} is not a MAC scheduler (expected ns3::RrFfMacScheduler or another ns3::FfMacScheduler)")
             }
+            LteInstallError::NotALossModel(t) => write!(
+                f,
+                "{t} is not a loss model (expected ns3::FriisPropagationLossModel or another \
+                 ns3::PropagationLossModel, or a ns3::SpectrumPropagationLossModel)"
+            ),
             LteInstallError::Bandwidth(b) => {
                 write!(f, "{b} resource blocks is not an E-UTRA bandwidth (expected one of {BANDWIDTHS:?})")
             }
@@ -176,12 +186,22 @@ impl LteHelper {
         LteHelper::with_pathloss(sim, "ns3::FriisPropagationLossModel")
     }
 
-    /// Channels with loss models of type `pathloss` (one per direction).
+    /// Channels with loss models of type `pathloss` (one per direction): a
+    /// `PropagationLossModel` heads each channel's loss chain, a `SpectrumPropagationLossModel`
+    /// (`ns3::FriisSpectrumPropagationLossModel`) is its frequency-dependent loss, as ns-3's
+    /// `PathlossModel` attribute decides.
     pub fn with_pathloss(sim: &mut Simulation, pathloss: &str) -> Result<LteHelper, LteInstallError> {
         let channel = |sim: &mut Simulation| -> Result<ObjectId, LteInstallError> {
             let loss = sim.create_by_name(pathloss, &[])?;
             let ch = MultiModelSpectrumChannel::create(sim, &[])?;
-            sim.get_as_mut::<dyn SpectrumChannel>(ch)?.core_mut().set_loss_model(Some(loss));
+            let scalar = sim.get_as::<dyn PropagationLossModel>(loss).is_ok();
+            let spectral = sim.get_as::<dyn SpectrumPropagationLossModel>(loss).is_ok();
+            let core = sim.get_as_mut::<dyn SpectrumChannel>(ch)?.core_mut();
+            match (scalar, spectral) {
+                (true, _) => core.set_loss_model(Some(loss)),
+                (false, true) => core.set_spectrum_loss_model(Some(loss)),
+                (false, false) => return Err(LteInstallError::NotALossModel(pathloss.to_string())),
+            }
             Ok(ch)
         };
         Ok(LteHelper {
@@ -265,6 +285,8 @@ impl LteHelper {
             (Some(dl_sphy), Some(ul_sphy), Some(mac), Some(self.dl_channel));
         (p.dl_model, p.cell, p.dl_bandwidth) = (Some(dl_model.clone()), cell, dl_bw);
         let mac_stats = sim.extension_mut::<super::stats::LteStats>().mac.clone();
+        let phy_stats = sim.extension_mut::<super::stats::LteStats>().phy.clone();
+        sim.get_mut::<LteEnbPhy>(phy)?.phy_stats = phy_stats;
         let m = sim.get_mut::<LteEnbMac>(mac)?;
         (m.phy, m.scheduler, m.rrc, m.cell, m.stats) =
             (Some(phy), Some(scheduler), Some(rrc), cell, mac_stats);
@@ -314,6 +336,9 @@ impl LteHelper {
         (p.dl_sphy, p.ul_sphy, p.mac, p.ul_channel, p.rrc) =
             (Some(dl_sphy), Some(ul_sphy), Some(mac), Some(self.ul_channel), Some(rrc));
         p.amc = amc_settings;
+        p.imsi = imsi;
+        let phy_stats = sim.extension_mut::<super::stats::LteStats>().phy.clone();
+        sim.get_mut::<LteUePhy>(phy)?.phy_stats = phy_stats;
         let power_control = sim.create::<LteUePowerControl>()?.id();
         sim.get_mut::<LteUePhy>(phy)?.power_control = Some(power_control);
         let m = sim.get_mut::<LteUeMac>(mac)?;

@@ -617,6 +617,9 @@ pub(crate) fn random_access_successful(sim: &mut Simulation, ue: ObjectId, rnti:
     if let Some(m) = enb_mac.and_then(|m| sim.get_mut::<LteEnbMac>(m).ok()) {
         m.imsis.insert(rnti, imsi);
     }
+    if let Some(s) = &sim.extension_mut::<super::stats::LteStats>().phy {
+        s.borrow_mut().register(cell, rnti, imsi);
+    }
     let phy = sim.get::<LteUeRrc>(ue).ok().and_then(|u| u.phy);
     if let Some(phy) = phy {
         super::ue::configure_srs(sim, phy, srs_period, offset);

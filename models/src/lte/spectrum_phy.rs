@@ -249,8 +249,12 @@ impl LteSpectrumPhy {
     fn decode(&mut self, now: Time, sinr: &SpectrumValue, frames: &[Rc<LteFrame>]) -> Vec<TbOutcome> {
         let expected = std::mem::take(&mut self.expected);
         let mut out = Vec::with_capacity(expected.len());
-        for tb in expected {
+        for mut tb in expected {
             let history = self.harq.get(&(tb.rnti, tb.harq)).map_or(&[][..], Vec::as_slice);
+            if self.side == PhySide::EnbUplink {
+                // The uplink's redundancy version is its process's failed attempts (ns-3).
+                tb.rv = history.len() as u8;
+            }
             let stats = tb_error(sinr.values(), &tb.rbs, tb.size, tb.mcs, history).ok();
             let ok = match (&stats, self.data_error_model) {
                 (_, false) => true,

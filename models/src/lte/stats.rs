@@ -24,6 +24,184 @@ pub(crate) struct LteStats {
     pub(crate) rlc: Option<Rc<RefCell<RadioBearerStatsCalculator>>>,
     pub(crate) pdcp: Option<Rc<RefCell<RadioBearerStatsCalculator>>>,
     pub(crate) mac: Option<Rc<RefCell<MacStatsCalculator>>>,
+    pub(crate) phy: Option<Rc<RefCell<PhyStatsCalculator>>>,
+}
+
+/// ns-3's PHY statistics (`PhyStatsCalculator`, `PhyTxStatsCalculator`,
+/// `PhyRxStatsCalculator`): `DlRsrpSinrStats.txt`, `UlSinrStats.txt`,
+/// `UlInterferenceStats.txt`, `DlTxPhyStats.txt`, `DlRxPhyStats.txt`, `UlTxPhyStats.txt`,
+/// `UlRxPhyStats.txt`, line for line as ns-3 writes them.
+#[derive(Debug)]
+pub struct PhyStatsCalculator {
+    files: [(String, &'static str); 7],
+    /// Each connected UE's IMSI by cell and RNTI (ns-3 finds them by the eNB RRC's UE map).
+    imsis: BTreeMap<(u16, u16), u64>,
+}
+
+/// One transport block sent or received, for the PHY statistics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PhyBlock {
+    /// Milliseconds.
+    pub ms: i64,
+    /// The cell.
+    pub cell: u16,
+    /// The UE's IMSI.
+    pub imsi: u64,
+    /// The UE.
+    pub rnti: u16,
+    /// MCS.
+    pub mcs: u8,
+    /// Size (bytes).
+    pub size: u16,
+    /// Redundancy version.
+    pub rv: u8,
+    /// New data.
+    pub ndi: bool,
+}
+
+impl Default for PhyStatsCalculator {
+    fn default() -> Self {
+        PhyStatsCalculator {
+            files: [
+                (
+                    "% time\tcellId\tIMSI\tRNTI\trsrp\tsinr\tComponentCarrierId\n".into(),
+                    "DlRsrpSinrStats.txt",
+                ),
+                ("% time\tcellId\tIMSI\tRNTI\tsinrLinear\tcomponentCarrierId\n".into(), "UlSinrStats.txt"),
+                ("% time\tcellId\tInterference\n".into(), "UlInterferenceStats.txt"),
+                ("% time\tcellId\tIMSI\tRNTI\tlayer\tmcs\tsize\trv\tndi\tccId\n".into(), "DlTxPhyStats.txt"),
+                (
+                    "% time\tcellId\tIMSI\tRNTI\ttxMode\tlayer\tmcs\tsize\trv\tndi\tcorrect\tccId\n".into(),
+                    "DlRxPhyStats.txt",
+                ),
+                ("% time\tcellId\tIMSI\tRNTI\tlayer\tmcs\tsize\trv\tndi\tccId\n".into(), "UlTxPhyStats.txt"),
+                (
+                    "% time\tcellId\tIMSI\tRNTI\tlayer\tmcs\tsize\trv\tndi\tcorrect\tccId\n".into(),
+                    "UlRxPhyStats.txt",
+                ),
+            ],
+            imsis: BTreeMap::new(),
+        }
+    }
+}
+
+impl PhyStatsCalculator {
+    /// Learns that `rnti` in `cell` is `imsi` (at RRC connection).
+    pub(crate) fn register(&mut self, cell: u16, rnti: u16, imsi: u64) {
+        self.imsis.insert((cell, rnti), imsi);
+    }
+
+    /// The IMSI of `rnti` in `cell`, 0 if not connected.
+    pub(crate) fn imsi(&self, cell: u16, rnti: u16) -> u64 {
+        self.imsis.get(&(cell, rnti)).copied().unwrap_or(0)
+    }
+
+    /// A serving-cell RSRP (W per resource element) and average SINR (linear) sample.
+    pub fn dl_rsrp_sinr(&mut self, now: Time, cell: u16, imsi: u64, rnti: u16, rsrp: f64, sinr: f64) {
+        let g = ostream_f64;
+        let _ = writeln!(
+            self.files[0].0,
+            "{}\t{cell}\t{imsi}\t{rnti}\t{}\t{}\t0",
+            g(now.as_secs_f64()),
+            g(rsrp),
+            g(sinr)
+        );
+    }
+
+    /// A UE's SRS SINR (linear) at its eNB.
+    pub fn ul_sinr(&mut self, now: Time, cell: u16, imsi: u64, rnti: u16, sinr: f64) {
+        let g = ostream_f64;
+        let _ = writeln!(self.files[1].0, "{}\t{cell}\t{imsi}\t{rnti}\t{}\t0", g(now.as_secs_f64()), g(sinr));
+    }
+
+    /// The interference and noise (W/Hz) per block of an uplink reception.
+    pub fn ul_interference(&mut self, now: Time, cell: u16, per_block: &[f64]) {
+        let t = &mut self.files[2].0;
+        let _ = write!(t, "{}\t{cell}\t", ostream_f64(now.as_secs_f64()));
+        for v in per_block {
+            let _ = write!(t, "{} ", ostream_f64(*v));
+        }
+        t.push('\n');
+    }
+
+    /// A downlink block sent.
+    pub fn dl_tx(&mut self, b: PhyBlock) {
+        let _ = writeln!(
+            self.files[3].0,
+            "{}\t{}\t{}\t{}\t0\t{}\t{}\t{}\t{}\t0",
+            b.ms,
+            b.cell,
+            b.imsi,
+            b.rnti,
+            b.mcs,
+            b.size,
+            b.rv,
+            u8::from(b.ndi)
+        );
+    }
+
+    /// A downlink block received (or not).
+    pub fn dl_rx(&mut self, b: PhyBlock, correct: bool) {
+        let _ = writeln!(
+            self.files[4].0,
+            "{}\t{}\t{}\t{}\t0\t0\t{}\t{}\t{}\t{}\t{}\t0",
+            b.ms,
+            b.cell,
+            b.imsi,
+            b.rnti,
+            b.mcs,
+            b.size,
+            b.rv,
+            u8::from(b.ndi),
+            u8::from(correct)
+        );
+    }
+
+    /// An uplink block sent.
+    pub fn ul_tx(&mut self, b: PhyBlock) {
+        let _ = writeln!(
+            self.files[5].0,
+            "{}\t{}\t{}\t{}\t0\t{}\t{}\t{}\t{}\t0",
+            b.ms,
+            b.cell,
+            b.imsi,
+            b.rnti,
+            b.mcs,
+            b.size,
+            b.rv,
+            u8::from(b.ndi)
+        );
+    }
+
+    /// An uplink block received (or not).
+    pub fn ul_rx(&mut self, b: PhyBlock, correct: bool) {
+        let _ = writeln!(
+            self.files[6].0,
+            "{}\t{}\t{}\t{}\t0\t{}\t{}\t{}\t{}\t{}\t0",
+            b.ms,
+            b.cell,
+            b.imsi,
+            b.rnti,
+            b.mcs,
+            b.size,
+            b.rv,
+            u8::from(b.ndi),
+            u8::from(correct)
+        );
+    }
+
+    /// Each file's name and text so far.
+    pub fn files(&self) -> impl Iterator<Item = (&'static str, &str)> {
+        self.files.iter().map(|(t, n)| (*n, t.as_str()))
+    }
+}
+
+/// Starts PHY statistics in `sim` (ns-3 `LteHelper::EnablePhyTraces`) for the devices
+/// installed from now on.
+pub fn enable_phy_stats(sim: &mut Simulation) -> Rc<RefCell<PhyStatsCalculator>> {
+    let calc = Rc::new(RefCell::new(PhyStatsCalculator::default()));
+    sim.extension_mut::<LteStats>().phy = Some(Rc::clone(&calc));
+    calc
 }
 
 /// ns-3's `MacStatsCalculator`: a line per downlink assignment and uplink grant an eNB MAC

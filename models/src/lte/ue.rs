@@ -19,6 +19,7 @@ use super::rlc;
 use super::scheduler::rbg_size;
 use super::spectrum::tx_psd;
 use super::spectrum_phy::{ExpectedTb, Handlers, LteSpectrumPhy, TbOutcome};
+use super::stats::{PhyBlock, PhyStatsCalculator};
 use crate::spectrum::{SpectrumModel, SpectrumValue};
 use iodsim_core::random::RandomVariable;
 use iodsim_core::registry::TypeBuilder;
@@ -26,6 +27,7 @@ use iodsim_core::sim::EventId;
 use iodsim_core::{
     register_type, AttrKind, Object, ObjectId, ObjectType, Simulation, Time, TracedCallback, Unit,
 };
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::rc::Rc;
 
@@ -80,6 +82,8 @@ pub struct LteUePhy {
     pss_heard: Vec<(u16, f64)>,
     report_ue_measurements: TracedCallback<(u16, u16, f64, f64, bool, u8)>,
     rlf: RlfDetection,
+    pub(crate) imsi: u64,
+    pub(crate) phy_stats: Option<Rc<RefCell<PhyStatsCalculator>>>,
 }
 
 /// Radio link monitoring (TS 36.133 §7.6, ns-3's `RlfDetection`): the control region's SINR
@@ -214,6 +218,8 @@ impl Default for LteUePhy {
             pss_heard: Vec::new(),
             report_ue_measurements: TracedCallback::default(),
             rlf: RlfDetection::default(),
+            imsi: 0,
+            phy_stats: None,
         }
     }
 }
@@ -592,8 +598,8 @@ fn ctrl_received(sim: &mut Simulation, phy: ObjectId, messages: Option<&[Control
     measure_rsrq(p, avg);
     if p.rnti != 0 {
         report_cqi(p, now, avg.sinr.values());
-        report_rsrp_sinr(p, now, avg);
     }
+    report_rsrp_sinr(p, now, avg);
     let indication = if p.rlf.enabled && connected {
         let n = avg.sinr.values().len().max(1) as f64;
         p.rlf.sample(10.0 * (avg.sinr.values().iter().sum::<f64>() / n).log10())
@@ -647,6 +653,22 @@ fn ctrl_received(sim: &mut Simulation, phy: ObjectId, messages: Option<&[Control
     if let Ok(p) = sim.get_mut::<LteUePhy>(phy) {
         for g in &grants {
             p.rb_queue.push(g.rbs());
+            if let Some(s) = &p.phy_stats {
+                // Stamped with the subframe it goes in; ns-3's UE never counts uplink
+                // retransmissions here (its HARQ module only learns downlink ones): RV 0.
+                let (ms, cell, imsi, rnti) =
+                    (now.as_millis() + UL_PUSCH_TTIS_DELAY as i64, p.cell, p.imsi, g.rnti);
+                s.borrow_mut().ul_tx(PhyBlock {
+                    ms,
+                    cell,
+                    imsi,
+                    rnti,
+                    mcs: g.mcs,
+                    size: g.tb_size,
+                    rv: 0,
+                    ndi: g.ndi,
+                });
+            }
         }
     }
     for g in grants {
@@ -703,16 +725,27 @@ fn report_rsrp_sinr(p: &mut LteUePhy, now: Time, avg: &RxAverages) {
     }
     p.rsrp_sinr_samples = 0;
     let n = avg.rx_power.values().len().max(1) as f64;
-    let rsrp_w = avg.rx_power.values().iter().map(|v| v * super::spectrum::RB_WIDTH_HZ).sum::<f64>() / n;
+    // Per resource element: the channel is flat within a block of 12 subcarriers (ns-3).
+    let rsrp_w =
+        avg.rx_power.values().iter().map(|v| v * super::spectrum::RB_WIDTH_HZ / 12.0).sum::<f64>() / n;
     let sinr = avg.sinr.values().iter().sum::<f64>() / n;
     p.report_rsrp_sinr.fire(now, &(p.cell, p.rnti, rsrp_w, sinr, 0));
+    if let Some(s) = &p.phy_stats {
+        s.borrow_mut().dl_rsrp_sinr(now, p.cell, p.imsi, p.rnti, rsrp_w, sinr);
+    }
 }
 
 fn data_received(sim: &mut Simulation, phy: ObjectId, outcomes: Vec<TbOutcome>, _: &RxAverages) {
+    let now = sim.now();
     let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
     let rnti = p.rnti;
     let mut delivered = Vec::new();
     for o in outcomes.into_iter().filter(|o| o.tb.rnti == rnti) {
+        if let Some(s) = &p.phy_stats {
+            let (cell, imsi, mcs, size, rv, ndi) = (p.cell, p.imsi, o.tb.mcs, o.tb.size, o.tb.rv, o.tb.ndi);
+            s.borrow_mut()
+                .dl_rx(PhyBlock { ms: now.as_millis(), cell, imsi, rnti, mcs, size, rv, ndi }, o.ok);
+        }
         p.ctrl_queue.push(ControlMessage::DlHarq { rnti, harq: o.tb.harq, ack: o.ok });
         delivered.extend(o.pdus);
     }

@@ -45,6 +45,7 @@
 //! sim.run().unwrap();
 //! ```
 
+use super::loss::SpectrumPropagationLossModel;
 use super::{SpectrumModel, SpectrumValue};
 use crate::antenna::{Angles, AntennaModel};
 use crate::link::{Channel, CHANNEL_LIST};
@@ -198,6 +199,7 @@ pub struct SpectrumChannelCore {
     endpoints: Vec<SpectrumEndpoint>,
     devices: Vec<ObjectId>,
     loss: Option<ObjectId>,
+    spectrum_loss: Option<ObjectId>,
     delay: Option<ObjectId>,
     max_loss_db: f64,
     /// Single-model: PSDs and receivers must share one model.
@@ -215,6 +217,7 @@ impl SpectrumChannelCore {
             endpoints: Vec::new(),
             devices: Vec::new(),
             loss: None,
+            spectrum_loss: None,
             delay: None,
             max_loss_db: 1e9,
             single,
@@ -237,6 +240,11 @@ impl SpectrumChannelCore {
     /// Sets the head of the loss chain.
     pub fn set_loss_model(&mut self, model: Option<ObjectId>) {
         self.loss = model;
+    }
+
+    /// Sets the frequency-dependent loss, applied after the loss chain.
+    pub fn set_spectrum_loss_model(&mut self, model: Option<ObjectId>) {
+        self.spectrum_loss = model;
     }
 
     /// Sets the delay model.
@@ -271,6 +279,13 @@ fn describe_spectrum_channel(t: TypeBuilder<dyn SpectrumChannel>) -> TypeBuilder
             "ns3::PropagationLossModel",
             |c| c.core().loss,
             |c, v| c.core_mut().loss = v,
+        )
+        .pointer(
+            "SpectrumPropagationLossModel",
+            "A frequency-dependent loss applied band by band after the loss chain.",
+            "ns3::SpectrumPropagationLossModel",
+            |c| c.core().spectrum_loss,
+            |c, v| c.core_mut().spectrum_loss = v,
         )
         .pointer(
             "PropagationDelayModel",
@@ -479,7 +494,8 @@ pub fn transmit(
     if c.single && **tx.psd.model() != *from.rx_model {
         return Err(SpectrumChannelError::OtherModel { channel });
     }
-    let (loss, delay_model, max_loss, attached) = (c.loss, c.delay, c.max_loss_db, c.endpoints.len());
+    let (loss, spectrum_loss, delay_model) = (c.loss, c.spectrum_loss, c.delay);
+    let (max_loss, attached) = (c.max_loss_db, c.endpoints.len());
     let mut arrivals = std::mem::take(&mut c.arrivals);
     let from_at = position_of(sim, from.mobility)
         .map_err(|error| SpectrumChannelError::Propagation { receiver: sender, error })?;
@@ -513,7 +529,16 @@ pub fn transmit(
                 reason,
             }));
         }
-        let psd = convert_scaled(&tx.psd, 10f64.powf(gain_db / 10.0), &r.rx_model);
+        let mut psd = convert_scaled(&tx.psd, 10f64.powf(gain_db / 10.0), &r.rx_model);
+        if let Some(model) = spectrum_loss {
+            let m = sim.get_as_mut::<dyn SpectrumPropagationLossModel>(model).map_err(|error| {
+                propagation(PropagationError::Invalid {
+                    model: "ns3::SpectrumPropagationLossModel",
+                    reason: error.to_string(),
+                })
+            })?;
+            m.apply(psd.values_mut(), r.rx_model.bands(), at.0, at.1);
+        }
         arrivals.push((r, delay, psd));
     }
     let n = arrivals.len();

@@ -25,6 +25,7 @@ use std::fmt;
 use std::rc::Rc;
 
 pub mod channel;
+pub mod loss;
 
 pub use channel::{MultiModelSpectrumChannel, SingleModelSpectrumChannel, SpectrumChannel};
 
