@@ -40,7 +40,7 @@ use super::nas::EpcUeNas;
 use super::pdcp::LtePdcp;
 use super::rrc::{BearerEntities, LteEnbRrc, LteUeRrc};
 use super::scheduler::FfMacScheduler;
-use super::spectrum::{carrier_frequency, rb_spectrum_model, LteSpectrumError};
+use super::spectrum::{carrier_frequency, shared_rb_spectrum_model, LteSpectrumError};
 use super::spectrum_phy::{LteSpectrumPhy, PhySide};
 use super::ue::{LteUeMac, LteUePhy, LteUePowerControl};
 
@@ -254,8 +254,10 @@ impl LteHelper {
                 return Err(LteInstallError::Bandwidth(bw));
             }
         }
-        let (dl_model, ul_model) =
-            (rb_spectrum_model(dl_earfcn, dl_bw)?, rb_spectrum_model(ul_earfcn, ul_bw)?);
+        let (dl_model, ul_model) = (
+            shared_rb_spectrum_model(sim, dl_earfcn, dl_bw)?,
+            shared_rb_spectrum_model(sim, ul_earfcn, ul_bw)?,
+        );
         let (dl_model_keep, ul_model_keep) = (dl_model.clone(), ul_model.clone());
         self.set_frequencies(sim, dl_earfcn, ul_earfcn)?;
         self.cells += 1;
@@ -356,7 +358,8 @@ impl LteHelper {
         // (ns-3's cell search bandwidth), and measures every cell it hears.
         let mobility =
             sim.find_aggregate::<dyn MobilityModel>(node).ok_or(LteInstallError::NoMobility(node))?;
-        let search = rb_spectrum_model(sim.get::<LteUeNetDevice>(device)?.dl_earfcn, 6)?;
+        let dl_earfcn = sim.get::<LteUeNetDevice>(device)?.dl_earfcn;
+        let search = shared_rb_spectrum_model(sim, dl_earfcn, 6)?;
         let p = sim.get_mut::<LteUePhy>(phy)?;
         (p.dl_channel, p.device) = (Some(self.dl_channel), Some(device));
         let nf = p.noise_figure_db();
@@ -397,8 +400,10 @@ impl LteHelper {
         let ue_rrc = u.rrc.ok_or(LteInstallError::NotWired(ue))?;
         let uc = sim.get::<ComponentCarrierUe>(u.carrier().ok_or(LteInstallError::NotWired(ue))?)?;
         let phy = uc.phy.ok_or(LteInstallError::NotWired(ue))?;
-        let (dl_model, ul_model) =
-            (rb_spectrum_model(dl_earfcn, dl_bw)?, rb_spectrum_model(ul_earfcn, ul_bw)?);
+        let (dl_model, ul_model) = (
+            shared_rb_spectrum_model(sim, dl_earfcn, dl_bw)?,
+            shared_rb_spectrum_model(sim, ul_earfcn, ul_bw)?,
+        );
         super::ue::tune(sim, phy, &dl_model, &ul_model)?;
         sim.get_mut::<LteUeNetDevice>(ue)?.enb = Some(enb);
         super::rrc::attach(sim, ue_rrc, enb_rrc);

@@ -21,6 +21,8 @@
 //! ```
 
 use crate::spectrum::{SpectrumModel, SpectrumValue};
+use iodsim_core::Simulation;
+use std::collections::BTreeMap;
 use std::fmt;
 use std::rc::Rc;
 
@@ -182,6 +184,26 @@ pub fn rb_spectrum_model(earfcn: u32, rb: u16) -> Result<Rc<SpectrumModel>, LteS
     let first = fc - f64::from(rb) * RB_WIDTH_HZ / 2.0 + RB_WIDTH_HZ / 2.0;
     let centres: Vec<f64> = (0..rb).map(|i| first + f64::from(i) * RB_WIDTH_HZ).collect();
     Ok(Rc::new(SpectrumModel::from_centres(&centres, RB_WIDTH_HZ)))
+}
+
+/// The simulation's resource-block models, one per carrier and bandwidth (ns-3 keeps such a map
+/// process-wide): PSDs over one shared model need no conversion between devices.
+#[derive(Debug, Default)]
+struct RbSpectrumModels(BTreeMap<(u32, u16), Rc<SpectrumModel>>);
+
+/// [`rb_spectrum_model`], shared by every device of `sim` on that carrier and bandwidth.
+pub fn shared_rb_spectrum_model(
+    sim: &mut Simulation,
+    earfcn: u32,
+    rb: u16,
+) -> Result<Rc<SpectrumModel>, LteSpectrumError> {
+    let models = &mut sim.extension_mut::<RbSpectrumModels>().0;
+    if let Some(m) = models.get(&(earfcn, rb)) {
+        return Ok(Rc::clone(m));
+    }
+    let m = rb_spectrum_model(earfcn, rb)?;
+    models.insert((earfcn, rb), Rc::clone(&m));
+    Ok(m)
 }
 
 /// The transmit PSD of `power_dbm` spread over all the carrier's blocks, on the `active` ones

@@ -205,7 +205,8 @@ pub struct SpectrumChannelCore {
     /// Single-model: PSDs and receivers must share one model.
     single: bool,
     /// Reused by [`transmit`] so that sending allocates only the received PSDs.
-    arrivals: Vec<(SpectrumEndpoint, Time, SpectrumValue)>,
+    arrivals: Vec<Arrival>,
+    due: Vec<(u32, Time, u64)>,
     /// Arrivals scheduled and not yet delivered, by slot, and the free slots.
     pending: Vec<Option<Pending>>,
     free_slots: Vec<usize>,
@@ -222,6 +223,7 @@ impl SpectrumChannelCore {
             max_loss_db: 1e9,
             single,
             arrivals: Vec::new(),
+            due: Vec::new(),
             pending: Vec::new(),
             free_slots: Vec::new(),
         }
@@ -484,73 +486,40 @@ pub fn transmit(
     sender: ObjectId,
     tx: &SpectrumTx,
 ) -> Result<usize, SpectrumChannelError> {
+    // The endpoints and buffers leave the channel while the links are evaluated (the loss and
+    // delay models need the simulation), and come back whatever the outcome.
     let c = channel_core(sim, channel)?;
-    let from = c
-        .endpoints
-        .iter()
-        .find(|e| e.phy == sender)
-        .cloned()
-        .ok_or(SpectrumChannelError::NotAttached { channel, phy: sender })?;
-    if c.single && **tx.psd.model() != *from.rx_model {
-        return Err(SpectrumChannelError::OtherModel { channel });
-    }
-    let (loss, spectrum_loss, delay_model) = (c.loss, c.spectrum_loss, c.delay);
-    let (max_loss, attached) = (c.max_loss_db, c.endpoints.len());
+    let links = Links {
+        channel,
+        endpoints: std::mem::take(&mut c.endpoints),
+        loss: c.loss,
+        spectrum_loss: c.spectrum_loss,
+        delay: c.delay,
+        max_loss_db: c.max_loss_db,
+        single: c.single,
+    };
     let mut arrivals = std::mem::take(&mut c.arrivals);
-    let from_at = position_of(sim, from.mobility)
-        .map_err(|error| SpectrumChannelError::Propagation { receiver: sender, error })?;
-    // By index: the loss and delay models need the simulation while the channel is looked up.
-    for k in 0..attached {
-        let r = channel_core(sim, channel)?.endpoints[k].clone();
-        if r.phy == sender || r.deliver.is_none() || !tx.psd.model().overlaps(&r.rx_model) {
-            continue;
-        }
-        let propagation = |error| SpectrumChannelError::Propagation { receiver: r.phy, error };
-        let at = (from_at, position_of(sim, r.mobility).map_err(propagation)?);
-        let mut gain_db =
-            antenna_gain(sim, from.antenna, at.0, at.1)? + antenna_gain(sim, r.antenna, at.1, at.0)?;
-        if let Some(loss) = loss {
-            gain_db +=
-                calc_rx_power_between(sim, loss, 0.0, from.mobility, r.mobility, at).map_err(propagation)?;
-        }
-        if -gain_db > max_loss {
-            continue;
-        }
-        let delay = match delay_model {
-            Some(d) => {
-                propagation_delay_between(sim, d, from.mobility, r.mobility, at).map_err(propagation)?
-            }
-            None => Time::ZERO,
-        };
-        if delay.is_negative() {
-            let reason = format!("the delay model gave a negative delay ({delay})");
-            return Err(propagation(PropagationError::Invalid {
-                model: "ns3::PropagationDelayModel",
-                reason,
-            }));
-        }
-        let mut psd = convert_scaled(&tx.psd, 10f64.powf(gain_db / 10.0), &r.rx_model);
-        if let Some(model) = spectrum_loss {
-            let m = sim.get_as_mut::<dyn SpectrumPropagationLossModel>(model).map_err(|error| {
-                propagation(PropagationError::Invalid {
-                    model: "ns3::SpectrumPropagationLossModel",
-                    reason: error.to_string(),
-                })
-            })?;
-            m.apply(psd.values_mut(), r.rx_model.bands(), at.0, at.1);
-        }
-        arrivals.push((r, delay, psd));
+    let evaluated = links.arrivals(sim, sender, tx, &mut arrivals);
+    let c = channel_core(sim, channel)?;
+    c.endpoints = links.endpoints;
+    if let Err(e) = evaluated {
+        arrivals.clear();
+        c.arrivals = arrivals;
+        return Err(e);
     }
     let n = arrivals.len();
-    arrivals.sort_by_key(|a| a.1);
-    for (r, delay, psd) in arrivals.drain(..) {
-        let arrival =
-            SpectrumArrival { channel, sender, psd, duration: tx.duration, payload: Rc::clone(&tx.payload) };
-        let context = r.node.map_or(NO_CONTEXT, ObjectId::index);
-        let Some(deliver) = r.deliver else { continue };
-        // Parked in the channel until due, so the event is a plain call (no boxed closure).
-        let c = channel_core(sim, channel)?;
-        let pending = Pending { deliver, phy: r.phy, arrival };
+    arrivals.sort_by_key(|a| a.delay);
+    // Parked in the channel until due, so each event is a plain call (no boxed closure).
+    let mut due = std::mem::take(&mut c.due);
+    for a in arrivals.drain(..) {
+        let arrival = SpectrumArrival {
+            channel,
+            sender,
+            psd: a.psd,
+            duration: tx.duration,
+            payload: Rc::clone(&tx.payload),
+        };
+        let pending = Pending { deliver: a.deliver, phy: a.phy, arrival };
         let slot = match c.free_slots.pop() {
             Some(k) => {
                 c.pending[k] = Some(pending);
@@ -561,11 +530,101 @@ pub fn transmit(
                 c.pending.len() - 1
             }
         };
-        sim.schedule_call_with_context(context, delay, deliver_pending, channel, slot as u64)
+        due.push((a.context, a.delay, slot as u64));
+    }
+    c.arrivals = arrivals;
+    for &(context, delay, slot) in &due {
+        sim.schedule_call_with_context(context, delay, deliver_pending, channel, slot)
             .expect("delays were checked to be >= 0");
     }
-    channel_core(sim, channel)?.arrivals = arrivals;
+    due.clear();
+    channel_core(sim, channel)?.due = due;
     Ok(n)
+}
+
+/// One receiver's copy of a transmission, before it is scheduled.
+#[derive(Debug)]
+struct Arrival {
+    phy: ObjectId,
+    deliver: fn(&mut Simulation, ObjectId, SpectrumArrival),
+    context: u32,
+    delay: Time,
+    psd: SpectrumValue,
+}
+
+/// What [`transmit`] evaluates links with, taken out of the channel.
+struct Links {
+    channel: ObjectId,
+    endpoints: Vec<SpectrumEndpoint>,
+    loss: Option<ObjectId>,
+    spectrum_loss: Option<ObjectId>,
+    delay: Option<ObjectId>,
+    max_loss_db: f64,
+    single: bool,
+}
+
+impl Links {
+    /// The arrivals of `tx` from `sender`, in attachment order.
+    fn arrivals(
+        &self,
+        sim: &mut Simulation,
+        sender: ObjectId,
+        tx: &SpectrumTx,
+        out: &mut Vec<Arrival>,
+    ) -> Result<(), SpectrumChannelError> {
+        let Some(from) = self.endpoints.iter().find(|e| e.phy == sender) else {
+            return Err(SpectrumChannelError::NotAttached { channel: self.channel, phy: sender });
+        };
+        if self.single && **tx.psd.model() != *from.rx_model {
+            return Err(SpectrumChannelError::OtherModel { channel: self.channel });
+        }
+        let from_at = position_of(sim, from.mobility)
+            .map_err(|error| SpectrumChannelError::Propagation { receiver: sender, error })?;
+        for r in &self.endpoints {
+            let Some(deliver) = r.deliver else { continue };
+            if r.phy == sender || !tx.psd.model().overlaps(&r.rx_model) {
+                continue;
+            }
+            let propagation = |error| SpectrumChannelError::Propagation { receiver: r.phy, error };
+            let at = (from_at, position_of(sim, r.mobility).map_err(propagation)?);
+            let mut gain_db =
+                antenna_gain(sim, from.antenna, at.0, at.1)? + antenna_gain(sim, r.antenna, at.1, at.0)?;
+            if let Some(loss) = self.loss {
+                gain_db += calc_rx_power_between(sim, loss, 0.0, from.mobility, r.mobility, at)
+                    .map_err(propagation)?;
+            }
+            if -gain_db > self.max_loss_db {
+                continue;
+            }
+            let delay = match self.delay {
+                Some(d) => {
+                    propagation_delay_between(sim, d, from.mobility, r.mobility, at).map_err(propagation)?
+                }
+                None => Time::ZERO,
+            };
+            if delay.is_negative() {
+                let reason = format!("the delay model gave a negative delay ({delay})");
+                return Err(propagation(PropagationError::Invalid {
+                    model: "ns3::PropagationDelayModel",
+                    reason,
+                }));
+            }
+            let mut psd = convert_scaled(&tx.psd, 10f64.powf(gain_db / 10.0), &r.rx_model);
+            if let Some(model) = self.spectrum_loss {
+                let m = sim.get_as_mut::<dyn SpectrumPropagationLossModel>(model).map_err(|error| {
+                    let reason = error.to_string();
+                    propagation(PropagationError::Invalid {
+                        model: "ns3::SpectrumPropagationLossModel",
+                        reason,
+                    })
+                })?;
+                m.apply(psd.values_mut(), &r.rx_model, at.0, at.1);
+            }
+            let context = r.node.map_or(NO_CONTEXT, ObjectId::index);
+            out.push(Arrival { phy: r.phy, deliver, context, delay, psd });
+        }
+        Ok(())
+    }
 }
 
 /// An arrival waiting for its time.

@@ -9,15 +9,16 @@
 //! assert!((10.0 * friis_band_loss(2.12e9, 1000.0).log10() - 98.97).abs() < 0.01);
 //! ```
 
-use super::BandInfo;
+use super::SpectrumModel;
 use iodsim_core::registry::TypeBuilder;
 use iodsim_core::{register_interface, register_type, AttrKind, Object, ObjectType, Unit};
 use nalgebra::Vector3;
+use std::rc::Rc;
 
 /// Scales a received PSD band by band from the two ends' positions.
 pub trait SpectrumPropagationLossModel: Object {
-    /// Divides each value of `psd` (over `bands`) by the loss from `a` to `b`.
-    fn apply(&mut self, psd: &mut [f64], bands: &[BandInfo], a: Vector3<f64>, b: Vector3<f64>);
+    /// Divides each value of `psd` (over `model`'s bands) by the loss from `a` to `b`.
+    fn apply(&mut self, psd: &mut [f64], model: &Rc<SpectrumModel>, a: Vector3<f64>, b: Vector3<f64>);
 }
 
 fn describe(
@@ -40,15 +41,28 @@ pub fn friis_band_loss(f: f64, d: f64) -> f64 {
 /// Free-space loss at each band's centre frequency (ns-3
 /// `ns3::FriisSpectrumPropagationLossModel`, the spectrum model ns-3's LTE test suites use).
 #[derive(Debug, Default)]
-pub struct FriisSpectrumPropagationLossModel;
+pub struct FriisSpectrumPropagationLossModel {
+    /// The last model seen and `(3e8 / 4 pi fc)^2` of each of its bands: the gain at 1 m.
+    gains_at_1m: Option<(Rc<SpectrumModel>, Vec<f64>)>,
+}
 
 impl Object for FriisSpectrumPropagationLossModel {}
 
 impl SpectrumPropagationLossModel for FriisSpectrumPropagationLossModel {
-    fn apply(&mut self, psd: &mut [f64], bands: &[BandInfo], a: Vector3<f64>, b: Vector3<f64>) {
+    fn apply(&mut self, psd: &mut [f64], model: &Rc<SpectrumModel>, a: Vector3<f64>, b: Vector3<f64>) {
         let d = (a - b).norm();
-        for (v, band) in psd.iter_mut().zip(bands) {
-            *v /= friis_band_loss(band.fc, d);
+        if d <= 0.0 {
+            return;
+        }
+        if self.gains_at_1m.as_ref().is_none_or(|(m, _)| !Rc::ptr_eq(m, model)) {
+            let gains = model.bands().iter().map(|band| 1.0 / friis_band_loss(band.fc, 1.0)).collect();
+            self.gains_at_1m = Some((Rc::clone(model), gains));
+        }
+        let Some((_, gains)) = &self.gains_at_1m else { return };
+        // The gain falls as 1/d^2; ns-3 caps it at 1 (no gain closer than lambda / 4 pi).
+        let inv_d2 = 1.0 / (d * d);
+        for (v, g) in psd.iter_mut().zip(gains) {
+            *v *= (g * inv_d2).min(1.0);
         }
     }
 }
@@ -79,7 +93,7 @@ impl Default for ConstantSpectrumPropagationLossModel {
 impl Object for ConstantSpectrumPropagationLossModel {}
 
 impl SpectrumPropagationLossModel for ConstantSpectrumPropagationLossModel {
-    fn apply(&mut self, psd: &mut [f64], _: &[BandInfo], _: Vector3<f64>, _: Vector3<f64>) {
+    fn apply(&mut self, psd: &mut [f64], _: &Rc<SpectrumModel>, _: Vector3<f64>, _: Vector3<f64>) {
         let k = 10f64.powf(-self.loss_db / 10.0);
         psd.iter_mut().for_each(|v| *v *= k);
     }
@@ -110,26 +124,31 @@ mod tests {
 
     #[test]
     fn friis_per_band_follows_each_centre_frequency() {
-        let bands = [2.1e9, 2.2e9].map(|fc| BandInfo { fl: fc - 90e3, fc, fh: fc + 90e3 });
-        let mut psd = [1.0, 1.0];
+        let model = Rc::new(SpectrumModel::from_centres(&[2.1e9, 2.2e9], 180e3));
+        let mut friis = FriisSpectrumPropagationLossModel::default();
         let a = Vector3::zeros();
-        FriisSpectrumPropagationLossModel.apply(&mut psd, &bands, a, Vector3::new(300.0, 400.0, 0.0));
-        for (v, f) in psd.iter().zip([2.1e9, 2.2e9]) {
-            let lambda = 3e8 / f;
-            let want = (lambda / (4.0 * std::f64::consts::PI * 500.0)).powi(2);
-            assert!((v / want - 1.0).abs() < 1e-12, "{v} {want}");
+        for d in [500.0, 5000.0] {
+            let mut psd = [1.0, 1.0];
+            friis.apply(&mut psd, &model, a, Vector3::new(0.6 * d, 0.8 * d, 0.0));
+            for (v, f) in psd.iter().zip([2.1e9, 2.2e9]) {
+                let lambda = 3e8 / f;
+                let want = (lambda / (4.0 * std::f64::consts::PI * d)).powi(2);
+                assert!((v / want - 1.0).abs() < 1e-12, "{v} {want}");
+            }
         }
-        // Closer than a wavelength over 4 pi: no gain.
-        let mut near = [1.0];
-        FriisSpectrumPropagationLossModel.apply(&mut near, &bands[..1], a, Vector3::new(0.001, 0.0, 0.0));
-        assert_eq!(near, [1.0]);
+        // Closer than a wavelength over 4 pi, or at the same place: no gain.
+        for d in [0.001, 0.0] {
+            let mut near = [1.0, 1.0];
+            friis.apply(&mut near, &model, a, Vector3::new(d, 0.0, 0.0));
+            assert_eq!(near, [1.0, 1.0]);
+        }
     }
 
     #[test]
     fn constant_loss_in_db() {
         let mut m = ConstantSpectrumPropagationLossModel { loss_db: 10.0 };
         let mut psd = [2.0, 4.0];
-        m.apply(&mut psd, &[], Vector3::zeros(), Vector3::zeros());
+        m.apply(&mut psd, &Rc::new(SpectrumModel::new(Vec::new())), Vector3::zeros(), Vector3::zeros());
         assert!((psd[0] - 0.2).abs() < 1e-15 && (psd[1] - 0.4).abs() < 1e-15);
     }
 }
