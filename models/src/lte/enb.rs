@@ -286,16 +286,17 @@ fn ul_data_received(
         report_ul_reception(&mut s.borrow_mut(), sim.now(), p.cell, &outcomes, avg);
     }
     let Some(mac) = p.mac else { return };
-    let all = sinr_db(avg);
+    let all = avg.sinr.values();
     let Ok(m) = sim.get_mut::<LteEnbMac>(mac) else { return };
     m.inbox.extend(messages);
     let mut delivered = Vec::new();
     for o in outcomes {
         m.ul_harq.push(HarqInfo { rnti: o.tb.rnti, harq: o.tb.harq, ack: o.ok });
+        // The PUSCH CQI: the SINR (dB) of the block's own resource blocks.
         let mut sinr = vec![f64::NEG_INFINITY; all.len()];
         for &rb in &o.tb.rbs {
             if let (Some(s), Some(&v)) = (sinr.get_mut(rb), all.get(rb)) {
-                *s = v;
+                *s = 10.0 * v.log10();
             }
         }
         m.ul_cqi.push((o.tb.rnti, UlCqiSource::Pusch, sinr));

@@ -17,7 +17,7 @@
 
 use super::interference::{LteInterference, RxAverages};
 use super::messages::{ControlMessage, LteFrame, MacPdu};
-use super::mi_error_model::{pcfich_pdcch_error, tb_error, HarqTransmission};
+use super::mi_error_model::{pcfich_pdcch_error, tb_error, HarqTransmission, TbStats};
 use crate::spectrum::channel::SpectrumArrival;
 use crate::spectrum::{SpectrumModel, SpectrumValue};
 use iodsim_core::random::RandomVariable;
@@ -123,6 +123,19 @@ pub struct LteSpectrumPhy {
     harq: BTreeMap<(u16, u8), Vec<HarqTransmission>>,
     dl_reception: TracedCallback<PhyReceptionStats>,
     ul_reception: TracedCallback<PhyReceptionStats>,
+    tb_memo: BTreeMap<u16, TbMemo>,
+    ctrl_memo: Option<(Vec<f64>, f64)>,
+}
+
+/// A first transmission's error statistics and what they were computed from.
+#[derive(Debug)]
+struct TbMemo {
+    /// The SINR of its blocks, in block order.
+    sinr: Vec<f64>,
+    rbs: Vec<usize>,
+    size: u16,
+    mcs: u8,
+    stats: TbStats,
 }
 
 impl Object for LteSpectrumPhy {}
@@ -226,6 +239,7 @@ impl LteSpectrumPhy {
     pub fn remove_ue(&mut self, rnti: u16) {
         self.expected.retain(|t| t.rnti != rnti);
         self.harq.retain(|(r, _), _| *r != rnti);
+        self.tb_memo.remove(&rnti);
     }
 
     fn draw(&mut self) -> f64 {
@@ -245,6 +259,42 @@ impl LteSpectrumPhy {
         }
     }
 
+    /// The error statistics of a first transmission, remembered per UE: a static channel gives
+    /// each UE the same SINR, blocks and MCS subframe after subframe.
+    fn first_transmission_error(&mut self, sinr: &[f64], tb: &ExpectedTb) -> Option<TbStats> {
+        let same = |m: &TbMemo| {
+            m.size == tb.size
+                && m.mcs == tb.mcs
+                && m.rbs == tb.rbs
+                && m.sinr.iter().zip(&tb.rbs).all(|(s, &rb)| sinr.get(rb) == Some(s))
+        };
+        if let Some(m) = self.tb_memo.get(&tb.rnti).filter(|m| same(m)) {
+            return Some(m.stats);
+        }
+        let stats = tb_error(sinr, &tb.rbs, tb.size, tb.mcs, &[]).ok()?;
+        let memo = TbMemo {
+            sinr: tb.rbs.iter().filter_map(|&rb| sinr.get(rb).copied()).collect(),
+            rbs: tb.rbs.clone(),
+            size: tb.size,
+            mcs: tb.mcs,
+            stats,
+        };
+        self.tb_memo.insert(tb.rnti, memo);
+        Some(stats)
+    }
+
+    /// The PCFICH/PDCCH error rate over `sinr`, remembered for the next control region.
+    fn ctrl_error(&mut self, sinr: &[f64]) -> f64 {
+        match &self.ctrl_memo {
+            Some((s, e)) if s.as_slice() == sinr => *e,
+            _ => {
+                let e = pcfich_pdcch_error(sinr);
+                self.ctrl_memo = Some((sinr.to_vec(), e));
+                e
+            }
+        }
+    }
+
     /// Decides the expected blocks of a data reception over `sinr` and forgets them.
     fn decode(&mut self, now: Time, sinr: &SpectrumValue, frames: &[Rc<LteFrame>]) -> Vec<TbOutcome> {
         let expected = std::mem::take(&mut self.expected);
@@ -255,7 +305,11 @@ impl LteSpectrumPhy {
                 // The uplink's redundancy version is its process's failed attempts (ns-3).
                 tb.rv = history.len() as u8;
             }
-            let stats = tb_error(sinr.values(), &tb.rbs, tb.size, tb.mcs, history).ok();
+            let stats = if history.is_empty() {
+                self.first_transmission_error(sinr.values(), &tb)
+            } else {
+                tb_error(sinr.values(), &tb.rbs, tb.size, tb.mcs, history).ok()
+            };
             let ok = match (&stats, self.data_error_model) {
                 (_, false) => true,
                 (Some(s), true) => self.draw() > s.tbler,
@@ -317,8 +371,10 @@ pub(crate) fn arrival(sim: &mut Simulation, phy: ObjectId, a: SpectrumArrival) {
     let kind = p.listens_to(&frame);
     let joins = |rx: &Reception, kind| rx.kind == kind && rx.start == now;
     // A frame of the cell starts (or joins) a reception unless another is in progress; every
-    // signal interferes.
-    let receives = kind.filter(|&k| p.rx.as_ref().is_none_or(|rx| joins(rx, k)));
+    // signal interferes. A PDSCH that carries no block for this UE is only interference: ns-3
+    // receives it and decodes nothing, with the same outcome.
+    let wanted = |k: RxKind| k != RxKind::DlData || !p.expected.is_empty();
+    let receives = kind.filter(|&k| wanted(k) && p.rx.as_ref().is_none_or(|rx| joins(rx, k)));
     let Some(interference) = &mut p.interference else { return };
     let started = receives.is_some() && interference.start_rx(now, &a.psd).is_ok();
     interference.add_signal(now, a.psd, a.duration);
@@ -357,7 +413,7 @@ fn handle(sim: &mut Simulation, phy: ObjectId, rx: Reception, avg: &RxAverages) 
     };
     match rx.kind {
         RxKind::DlCtrl => {
-            let error = if p.ctrl_error_model { pcfich_pdcch_error(avg.sinr.values()) } else { 0.0 };
+            let error = if p.ctrl_error_model { p.ctrl_error(avg.sinr.values()) } else { 0.0 };
             let lost = error > 0.0 && p.draw() <= error;
             let messages = rx.frames.iter().find_map(|f| match &**f {
                 LteFrame::DlCtrl { messages, .. } if !lost => Some(messages.as_slice()),
