@@ -1,65 +1,41 @@
 //! Special functions the error models share.
 
-use std::f64::consts::{FRAC_1_SQRT_2, PI};
+use std::f64::consts::FRAC_1_SQRT_2;
 
 /// The complementary error function, erfc(x) = 1 − erf(x).
 ///
-/// Power series of erf for |x| < 2 and the continued fraction of erfc beyond (Abramowitz &
-/// Stegun 7.1.5 and 7.1.14, evaluated by the modified Lentz method); relative error below 1e-13
-/// over the range the models use.
+/// fdlibm's rational approximations (through the `libm` crate), the algorithm of the C
+/// library's `erfc` that ns-3 calls: under 1 ulp, and a few times faster than a series.
 pub fn erfc(x: f64) -> f64 {
-    if x.is_nan() {
-        return f64::NAN;
-    }
-    if x < 0.0 {
-        return 2.0 - erfc(-x);
-    }
-    if x < 2.0 {
-        // erf(x) = 2/√π Σ (−1)^n x^(2n+1) / (n! (2n+1))
-        let x2 = x * x;
-        let mut term = x; // (−1)^n x^(2n+1) / n!
-        let mut sum = x;
-        let mut n = 0.0;
-        while n < 200.0 {
-            n += 1.0;
-            term *= -x2 / n;
-            let add = term / (2.0 * n + 1.0);
-            sum += add;
-            if add.abs() <= 1e-17 * sum.abs() {
-                break;
-            }
-        }
-        return 1.0 - 2.0 / PI.sqrt() * sum;
-    }
-    if x > 27.0 {
-        return 0.0; // below the smallest subnormal
-    }
-    // erfc(x) = e^(−x²)/√π · 1/(x + (1/2)/(x + 1/(x + (3/2)/(x + 2/(x + …)))))
-    let tiny = 1e-300;
-    let mut f = x;
-    let mut c = x;
-    let mut d = 0.0;
-    for k in 1..500 {
-        let a = k as f64 / 2.0;
-        d = x + a * d;
-        if d.abs() < tiny {
-            d = tiny;
-        }
-        c = x + a / c;
-        if c.abs() < tiny {
-            c = tiny;
-        }
-        d = 1.0 / d;
-        let delta = c * d;
-        f *= delta;
-        if (delta - 1.0).abs() < 1e-16 {
-            break;
-        }
-    }
-    (-x * x).exp() / (PI.sqrt() * f)
+    libm::erfc(x)
 }
 
 /// The Gaussian tail Q(x) = ½·erfc(x/√2).
 pub fn q_function(x: f64) -> f64 {
     0.5 * erfc(x * FRAC_1_SQRT_2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Against values to 16 digits (Abramowitz & Stegun table 7.1, extended).
+    #[test]
+    fn erfc_known_values() {
+        let cases = [
+            (0.0, 1.0),
+            (0.5, 0.479_500_122_186_953_5),
+            (1.0, 0.157_299_207_050_285_13),
+            (-1.0, 1.842_700_792_949_715),
+            (3.0, 2.209_049_699_858_544e-5),
+            (6.0, 2.151_973_671_249_891_3e-17),
+        ];
+        for (x, want) in cases {
+            let got = erfc(x);
+            assert!((got - want).abs() <= 4.0 * f64::EPSILON * want, "erfc({x}) = {got}, not {want}");
+        }
+        assert!(erfc(f64::NAN).is_nan());
+        assert_eq!(erfc(30.0), 0.0);
+        assert!((q_function(1.0) - 0.158_655_253_931_457_05).abs() < 1e-16);
+    }
 }
