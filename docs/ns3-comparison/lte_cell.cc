@@ -9,7 +9,7 @@
 //       -lns3-mobility -lns3-network -lns3-core -lns3-propagation -lns3-antenna -lns3-internet \
 //       -lns3-buildings -lns3-point-to-point -lns3-applications -lns3-virtual-net-device \
 //       -lns3-fd-net-device -lns3-stats -lns3-config-store
-//   ./lte_cell --ues=10 --distance=1000 --scheduler=ns3::PfFfMacScheduler --stop=10
+//   ./lte_cell --ues=10 --distance=1000 --scheduler=ns3::PfFfMacScheduler --stop=10 --traces=0
 #include "ns3/core-module.h"
 #include "ns3/lte-module.h"
 #include "ns3/mobility-module.h"
@@ -34,6 +34,8 @@ main(int argc, char** argv)
     cmd.AddValue("scheduler", "scheduler type", scheduler);
     cmd.AddValue("start", "start of the measurement window (s)", start);
     cmd.AddValue("stop", "end of the simulation (s)", stop);
+    bool traces = true;
+    cmd.AddValue("traces", "write the MAC and PHY statistics files (off for timing)", traces);
     cmd.Parse(argc, argv);
     Config::SetDefault("ns3::LteUePhy::EnableUplinkPowerControl", BooleanValue(false));
     Config::SetDefault("ns3::LteUePhy::TxPower", DoubleValue(23.0));
@@ -60,8 +62,11 @@ main(int argc, char** argv)
     EpsBearer bearer(EpsBearer::GBR_CONV_VOICE);
     lte->ActivateDataRadioBearer(ueDevs, bearer);
     lte->EnableRlcTraces();
-    lte->EnableMacTraces();
-    lte->EnablePhyTraces();
+    if (traces)
+    {
+        lte->EnableMacTraces();
+        lte->EnablePhyTraces();
+    }
     Ptr<RadioBearerStatsCalculator> rlc = lte->GetRlcStats();
     rlc->SetAttribute("StartTime", TimeValue(Seconds(start)));
     rlc->SetAttribute("EpochDuration", TimeValue(Seconds(stop - start)));
