@@ -17,7 +17,7 @@
 
 use super::interference::{LteInterference, RxAverages};
 use super::messages::{ControlMessage, LteFrame, MacPdu};
-use super::mi_error_model::{pcfich_pdcch_error, tb_error, HarqTransmission, TbStats};
+use super::mi_error_model::{pcfich_pdcch_error, tb_error, HarqTransmission};
 use crate::spectrum::channel::SpectrumArrival;
 use crate::spectrum::{SpectrumModel, SpectrumValue};
 use iodsim_core::random::RandomVariable;
@@ -123,19 +123,9 @@ pub struct LteSpectrumPhy {
     harq: BTreeMap<(u16, u8), Vec<HarqTransmission>>,
     dl_reception: TracedCallback<PhyReceptionStats>,
     ul_reception: TracedCallback<PhyReceptionStats>,
-    tb_memo: BTreeMap<u16, TbMemo>,
     ctrl_memo: Option<(Vec<f64>, f64)>,
-}
-
-/// A first transmission's error statistics and what they were computed from.
-#[derive(Debug)]
-struct TbMemo {
-    /// The SINR of its blocks, in block order.
-    sinr: Vec<f64>,
-    rbs: Vec<usize>,
-    size: u16,
-    mcs: u8,
-    stats: TbStats,
+    /// The frame list of the last reception, reused by the next.
+    spare_frames: Vec<Rc<LteFrame>>,
 }
 
 impl Object for LteSpectrumPhy {}
@@ -239,7 +229,6 @@ impl LteSpectrumPhy {
     pub fn remove_ue(&mut self, rnti: u16) {
         self.expected.retain(|t| t.rnti != rnti);
         self.harq.retain(|(r, _), _| *r != rnti);
-        self.tb_memo.remove(&rnti);
     }
 
     fn draw(&mut self) -> f64 {
@@ -257,30 +246,6 @@ impl LteSpectrumPhy {
             (PhySide::EnbUplink, LteFrame::UlSrs { .. }) => Some(RxKind::UlSrs),
             _ => None,
         }
-    }
-
-    /// The error statistics of a first transmission, remembered per UE: a static channel gives
-    /// each UE the same SINR, blocks and MCS subframe after subframe.
-    fn first_transmission_error(&mut self, sinr: &[f64], tb: &ExpectedTb) -> Option<TbStats> {
-        let same = |m: &TbMemo| {
-            m.size == tb.size
-                && m.mcs == tb.mcs
-                && m.rbs == tb.rbs
-                && m.sinr.iter().zip(&tb.rbs).all(|(s, &rb)| sinr.get(rb) == Some(s))
-        };
-        if let Some(m) = self.tb_memo.get(&tb.rnti).filter(|m| same(m)) {
-            return Some(m.stats);
-        }
-        let stats = tb_error(sinr, &tb.rbs, tb.size, tb.mcs, &[]).ok()?;
-        let memo = TbMemo {
-            sinr: tb.rbs.iter().filter_map(|&rb| sinr.get(rb).copied()).collect(),
-            rbs: tb.rbs.clone(),
-            size: tb.size,
-            mcs: tb.mcs,
-            stats,
-        };
-        self.tb_memo.insert(tb.rnti, memo);
-        Some(stats)
     }
 
     /// The PCFICH/PDCCH error rate over `sinr`, remembered for the next control region.
@@ -305,11 +270,7 @@ impl LteSpectrumPhy {
                 // The uplink's redundancy version is its process's failed attempts (ns-3).
                 tb.rv = history.len() as u8;
             }
-            let stats = if history.is_empty() {
-                self.first_transmission_error(sinr.values(), &tb)
-            } else {
-                tb_error(sinr.values(), &tb.rbs, tb.size, tb.mcs, history).ok()
-            };
+            let stats = tb_error(sinr.values(), &tb.rbs, tb.size, tb.mcs, history).ok();
             let ok = match (&stats, self.data_error_model) {
                 (_, false) => true,
                 (Some(s), true) => self.draw() > s.tbler,
@@ -382,7 +343,9 @@ pub(crate) fn arrival(sim: &mut Simulation, phy: ObjectId, a: SpectrumArrival) {
     match &mut p.rx {
         Some(rx) => rx.frames.push(frame),
         None => {
-            p.rx = Some(Reception { kind, start: now, frames: vec![frame] });
+            let mut frames = std::mem::take(&mut p.spare_frames);
+            frames.push(frame);
+            p.rx = Some(Reception { kind, start: now, frames });
             let _ = sim.schedule_call(a.duration, end_rx, phy, 0);
         }
     }
@@ -394,19 +357,19 @@ fn end_rx(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let Some(rx) = p.rx.take() else { return };
     let (Some(interference), Some(mut avg)) = (p.interference.as_mut(), p.averages.take()) else { return };
     let received = interference.end_rx_into(now, &mut avg);
-    if received {
-        handle(sim, phy, rx, &avg);
-    }
+    let mut frames = if received { handle(sim, phy, rx, &avg) } else { rx.frames };
+    frames.clear();
     if let Ok(p) = sim.get_mut::<LteSpectrumPhy>(phy) {
         p.averages = Some(avg);
+        p.spare_frames = frames;
     }
 }
 
-/// Hands a finished reception to the owner.
-fn handle(sim: &mut Simulation, phy: ObjectId, rx: Reception, avg: &RxAverages) {
+/// Hands a finished reception to the owner; gives its frame list back for reuse.
+fn handle(sim: &mut Simulation, phy: ObjectId, mut rx: Reception, avg: &RxAverages) -> Vec<Rc<LteFrame>> {
     let now = sim.now();
-    let Ok(p) = sim.get_mut::<LteSpectrumPhy>(phy) else { return };
-    let Some(owner) = p.owner else { return };
+    let Ok(p) = sim.get_mut::<LteSpectrumPhy>(phy) else { return rx.frames };
+    let Some(owner) = p.owner else { return rx.frames };
     let handlers = match p.side {
         PhySide::UeDownlink => super::ue::HANDLERS,
         _ => super::enb::HANDLERS,
@@ -428,9 +391,16 @@ fn handle(sim: &mut Simulation, phy: ObjectId, rx: Reception, avg: &RxAverages) 
         RxKind::UlData => {
             let outcomes = p.decode(now, &avg.sinr, &rx.frames);
             let mut messages = Vec::new();
-            for f in &rx.frames {
-                if let LteFrame::UlData { messages: m, .. } = &**f {
-                    messages.extend(m.iter().cloned());
+            // The reception usually holds the only reference: the messages move out.
+            for f in rx.frames.drain(..) {
+                match Rc::try_unwrap(f) {
+                    Ok(LteFrame::UlData { messages: m, .. }) => messages.extend(m),
+                    Ok(_) => {}
+                    Err(f) => {
+                        if let LteFrame::UlData { messages: m, .. } = &*f {
+                            messages.extend(m.iter().cloned());
+                        }
+                    }
                 }
             }
             (handlers.ul_data)(sim, owner, outcomes, messages, avg);
@@ -443,6 +413,7 @@ fn handle(sim: &mut Simulation, phy: ObjectId, rx: Reception, avg: &RxAverages) 
             }
         }
     }
+    rx.frames
 }
 
 /// Puts `frame` on `channel` from spectrum PHY `sphy`.

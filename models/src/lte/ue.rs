@@ -779,8 +779,8 @@ fn mac_subframe(sim: &mut Simulation, mac: ObjectId) {
     }
     m.fresh_bsr = false;
     let (rnti, phy) = (m.rnti, m.phy);
-    let rlcs: Vec<(u8, ObjectId)> = m.rlcs.iter().map(|(&l, &r)| (l, r)).collect();
-    let bytes = rlcs.into_iter().map(|(lcid, r)| (lcid, rlc::buffer_status(sim, r).total())).collect();
+    let Ok(m) = sim.get::<LteUeMac>(mac) else { return };
+    let bytes = m.rlcs.iter().map(|(&lcid, &r)| (lcid, rlc::buffer_status(sim, r).total())).collect();
     if let Some(p) = phy.and_then(|p| sim.get_mut::<LteUePhy>(p).ok()) {
         p.ctrl_queue.push(ControlMessage::Bsr { rnti, bytes });
     }
@@ -792,10 +792,14 @@ fn ul_grant(sim: &mut Simulation, mac: ObjectId, dci: UlDci) {
     let Ok(m) = sim.get::<LteUeMac>(mac) else { return };
     let harq = usize::from(dci.harq) % HARQ_PROCESSES;
     let pdus = if dci.ndi {
-        let rlcs: Vec<ObjectId> = m.rlcs.values().copied().collect();
-        let share = u32::from(dci.tb_size) / rlcs.len().max(1) as u32;
-        let mut pdus = Vec::with_capacity(rlcs.len());
-        for r in rlcs {
+        let channels = m.rlcs.len();
+        let share = u32::from(dci.tb_size) / channels.max(1) as u32;
+        let mut pdus = Vec::with_capacity(channels);
+        // By position: the RLC needs the simulation while the MAC's map is looked at.
+        for k in 0..channels {
+            let Some(r) = sim.get::<LteUeMac>(mac).ok().and_then(|m| m.rlcs.values().nth(k).copied()) else {
+                break;
+            };
             if share > 0 && rlc::buffer_status(sim, r).total() > 0 {
                 pdus.extend(rlc::tx_opportunity(sim, r, share));
             }
