@@ -202,7 +202,7 @@ fn subframe(sim: &mut Simulation, phy: ObjectId, _: u64) {
     for m in &messages {
         match m {
             ControlMessage::DlDci(d) => {
-                data_rbs.extend(d.rbs(rbg));
+                data_rbs.extend(d.rb_iter(rbg));
                 let row = (now.as_millis(), p.cell, d.rnti, d.mcs, d.tb_size, d.rv, d.ndi);
                 p.dl_phy_transmission.fire(now, &row);
                 if let Some(s) = &p.phy_stats {

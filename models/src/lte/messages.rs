@@ -81,10 +81,16 @@ pub struct DlDci {
 impl DlDci {
     /// The resource blocks of the assignment for groups of `rbg_size` blocks.
     pub fn rbs(&self, rbg_size: usize) -> Vec<usize> {
+        let mut rbs = Vec::with_capacity(self.rbg_bitmap.count_ones() as usize * rbg_size);
+        rbs.extend(self.rb_iter(rbg_size));
+        rbs
+    }
+
+    /// [`DlDci::rbs`] without a list.
+    pub fn rb_iter(&self, rbg_size: usize) -> impl Iterator<Item = usize> + '_ {
         (0..32)
             .filter(|g| self.rbg_bitmap & (1 << g) != 0)
-            .flat_map(|g| g * rbg_size..(g + 1) * rbg_size)
-            .collect()
+            .flat_map(move |g| g * rbg_size..(g + 1) * rbg_size)
     }
 }
 

@@ -49,8 +49,12 @@ pub(crate) fn allocate_per_group(
     candidates: &[u16],
     metric: impl Fn(usize, usize) -> f64,
 ) -> BTreeMap<u16, u16> {
-    let mut groups: BTreeMap<u16, Vec<usize>> = BTreeMap::new();
-    for g in (0..free.len()).filter(|&g| free[g]).collect::<Vec<_>>() {
+    // The groups each UE wins, as a bitmap (a DCI's allocation type 0 has at most 25).
+    let mut groups: BTreeMap<u16, u32> = BTreeMap::new();
+    for g in 0..free.len() {
+        if !free[g] {
+            continue;
+        }
         let mut best: Option<(usize, f64)> = None;
         for k in 0..candidates.len() {
             let m = metric(k, g);
@@ -60,17 +64,23 @@ pub(crate) fn allocate_per_group(
         }
         if let Some((k, _)) = best {
             free[g] = false;
-            groups.entry(candidates[k]).or_default().push(g);
+            *groups.entry(candidates[k]).or_default() |= 1 << g;
         }
     }
     let mut booked = BTreeMap::new();
-    for (rnti, gs) in groups {
-        let cqis = subband_cqis(core, rnti, free.len());
-        let worst = gs.iter().map(|&g| cqis[g]).min().unwrap_or(1);
+    for (rnti, bitmap) in groups {
+        let reported = core.ues.get(&rnti).and_then(|u| u.subband_cqi());
+        let cqi = |g: usize| reported.and_then(|c| c.get(g).copied()).unwrap_or(1).min(15);
+        let worst = groups_of(bitmap).map(cqi).min().unwrap_or(1);
         let mcs = mcs_from_cqi(worst).unwrap_or(0);
-        book(core, free, out, &mut booked, rnti, &gs, mcs);
+        book(core, free, out, &mut booked, rnti, bitmap, mcs);
     }
     booked
+}
+
+/// The groups of `bitmap`, in order.
+fn groups_of(bitmap: u32) -> impl Iterator<Item = usize> {
+    (0..32).filter(move |g| bitmap & (1 << g) != 0)
 }
 
 /// Gives every free group to the candidate with the highest positive `metric(candidate)`, at
@@ -92,10 +102,13 @@ pub(crate) fn allocate_whole_band(
     }
     if let Some((k, _)) = best {
         let rnti = candidates[k];
-        let gs: Vec<usize> = (0..free.len()).filter(|&g| free[g]).collect();
-        gs.iter().for_each(|&g| free[g] = false);
+        let mut bitmap = 0u32;
+        for (g, f) in free.iter_mut().enumerate().filter(|(_, f)| **f) {
+            *f = false;
+            bitmap |= 1 << g;
+        }
         let mcs = core.dl_mcs(rnti);
-        book(core, free, out, &mut booked, rnti, &gs, mcs);
+        book(core, free, out, &mut booked, rnti, bitmap, mcs);
     }
     booked
 }
@@ -106,19 +119,18 @@ fn book(
     out: &mut Vec<DlAllocation>,
     booked: &mut BTreeMap<u16, u16>,
     rnti: u16,
-    gs: &[usize],
+    bitmap: u32,
     mcs: u8,
 ) {
-    if gs.is_empty() {
+    if bitmap == 0 {
         return;
     }
-    let bitmap = gs.iter().fold(0u32, |m, &g| m | 1 << g);
-    match core.new_dl_block(rnti, bitmap, gs.len(), mcs) {
+    match core.new_dl_block(rnti, bitmap, bitmap.count_ones() as usize, mcs) {
         Some(a) => {
             booked.insert(rnti, a.dci.tb_size);
             out.push(a);
         }
-        None => gs.iter().for_each(|&g| free[g] = true),
+        None => groups_of(bitmap).for_each(|g| free[g] = true),
     }
 }
 
