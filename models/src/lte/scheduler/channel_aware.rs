@@ -51,8 +51,8 @@ pub(crate) fn allocate_per_group(
 ) -> BTreeMap<u16, u16> {
     // The groups each UE wins, as a bitmap (a DCI's allocation type 0 has at most 25).
     let mut groups: BTreeMap<u16, u32> = BTreeMap::new();
-    for g in 0..free.len() {
-        if !free[g] {
+    for (g, f) in free.iter_mut().enumerate() {
+        if !*f {
             continue;
         }
         let mut best: Option<(usize, f64)> = None;
@@ -63,7 +63,7 @@ pub(crate) fn allocate_per_group(
             }
         }
         if let Some((k, _)) = best {
-            free[g] = false;
+            *f = false;
             *groups.entry(candidates[k]).or_default() |= 1 << g;
         }
     }
