@@ -874,13 +874,12 @@ fn mac_stats_files_equal_ns3() {
     }
 }
 
-/// The PHY statistics files against ns-3.37's (the same run as the MAC files': `lte_cell.cc
-/// --ues=1 --distance=1000 --stop=0.7`, `EnablePhyTraces`; its output in `tests/data/ns3/`):
-/// the serving cell's RSRP and SINR every subframe from the first control region (before the
-/// UE has an RNTI too), the SRS SINR, the uplink interference per block, every block sent and
-/// received each way. Line for line; integers equal, real numbers within 1e-4 relative (ns-3
-/// prints six digits; its downlink SINR from the second subframe on is 8.8e-5 above the
-/// closed form, which ours and its first subframe's give).
+/// The PHY statistics files against ns-3.37's, byte for byte (the same run as the MAC files':
+/// `lte_cell.cc --ues=1 --distance=1000 --stop=0.7`, `EnablePhyTraces`; its output in
+/// `tests/data/ns3/`): the serving cell's RSRP and the mixed (PDSCH-based) SINR every subframe
+/// from the first control region, received on six blocks until the MIB and before the UE has
+/// an RNTI; the SRS SINR; the uplink interference per block; every block sent and received each
+/// way; times as ns-3's fixed-point seconds print.
 #[test]
 fn phy_stats_files_equal_ns3() {
     use iodsim_models::lte::stats::enable_phy_stats;
@@ -890,33 +889,13 @@ fn phy_stats_files_equal_ns3() {
     let _counts = cell.build(&mut sim).expect("the cell builds");
     sim.run().expect("run");
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/data/ns3/");
-    let stats = stats.borrow();
-    if let Ok(d) = std::env::var("IODSIM_DUMP") {
-        for (file, got) in stats.files() {
-            std::fs::write(format!("{d}/{file}"), got).expect("dump");
-        }
-    }
-    for (file, got) in stats.files() {
+    for (file, got) in stats.borrow().files() {
         let want = std::fs::read_to_string(format!("{dir}lte_cell_1ue_1000m_{file}")).expect("ns-3's file");
         for (k, (g, w)) in got.lines().zip(want.lines()).enumerate() {
-            assert!(same_fields(g, w), "{file}, line {}:\n ours  {g}\n ns-3  {w}", k + 1);
+            assert_eq!(g, w, "{file}, line {}", k + 1);
         }
         assert_eq!(got.lines().count(), want.lines().count(), "{file}");
     }
-}
-
-/// Two lines of a statistics file agree: the same fields, integers and words equal, real
-/// numbers within 1e-4 relative.
-fn same_fields(a: &str, b: &str) -> bool {
-    let (fa, fb): (Vec<&str>, Vec<&str>) = (a.split_whitespace().collect(), b.split_whitespace().collect());
-    fa.len() == fb.len()
-        && fa.iter().zip(&fb).all(|(x, y)| {
-            match (x.parse::<i64>(), y.parse::<i64>(), x.parse::<f64>(), y.parse::<f64>()) {
-                (Ok(i), Ok(j), _, _) => i == j,
-                (_, _, Ok(u), Ok(v)) => (u - v).abs() <= 1e-4 * u.abs().max(v.abs()),
-                _ => x == y,
-            }
-        })
 }
 
 /// Wrong model names for the helper are typed errors naming the value and what was expected,
@@ -938,4 +917,64 @@ fn helper_refuses_wrong_model_names() {
     lte.scheduler_type = "ns3::FriisPropagationLossModel".into();
     let e = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap_err().to_string();
     assert!(e.contains("is not a MAC scheduler"), "{e}");
+}
+
+/// ns-3's `UsePdschForCqiGeneration`: a UE 1 km from its eNB, a second eNB 2 km from it
+/// serving no one. The neighbour sends its control region every subframe but no PDSCH, so the
+/// PDSCH-based (mixed) SINR the UE reports is its signal over the noise alone, while the
+/// control region's own SINR counts the neighbour's control as interference: both against the
+/// closed form (Friis per block, 30 dBm over 25 blocks, noise figure 9 dB), to 1e-9.
+#[test]
+fn pdsch_based_cqi_ignores_a_neighbour_without_data() {
+    use iodsim_core::attribute::Vector;
+    use iodsim_core::Time;
+    use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::mobility::MobilityModel;
+    use iodsim_models::node::NodeContainer;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    let (d1, d2) = (1000.0, 2000.0);
+    // The closed form, over the 25 blocks of EARFCN 100 (2120 MHz).
+    let noise = 10f64.powf((-174.0 - 30.0 + 9.0) / 10.0);
+    let tx = 1.0 / (25.0 * 180e3);
+    let received = |d: f64, k: usize| {
+        let f = 2120e6 - 12.5 * 180e3 + 90e3 + k as f64 * 180e3;
+        tx / (4.0 * std::f64::consts::PI * f * d / 3e8).powi(2)
+    };
+    let over_noise: Vec<f64> = (0..25).map(|k| received(d1, k) / noise).collect();
+    // ns-3's fix-up of the block past the last whole group: the mean of the first 23.
+    let fixed = over_noise[..23].iter().sum::<f64>() / 23.0;
+    let mixed = (over_noise[..24].iter().sum::<f64>() + fixed) / 25.0;
+    let ctrl = (0..25).map(|k| received(d1, k) / (noise + received(d2, k))).sum::<f64>() / 25.0;
+    for (use_pdsch, want) in [(true, mixed), (false, ctrl)] {
+        let mut sim = Simulation::with_seed(1, 1);
+        let nodes = NodeContainer::create(&mut sim, 3).unwrap();
+        for (&n, x) in nodes.ids().iter().zip([0.0, d1 + d2, d1]) {
+            let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+            sim.get_as_mut::<dyn MobilityModel>(m)
+                .unwrap()
+                .set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
+            sim.aggregate(n, m).unwrap();
+        }
+        let mut lte = LteHelper::with_pathloss(&mut sim, "ns3::FriisSpectrumPropagationLossModel").unwrap();
+        lte.use_pdsch_for_cqi = use_pdsch;
+        let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
+        let _idle = lte.install_enb(&mut sim, nodes.ids()[1]).unwrap();
+        let ue = lte.install_ue(&mut sim, nodes.ids()[2]).unwrap();
+        lte.attach(&mut sim, ue, enb).unwrap();
+        lte.activate_data_radio_bearer(&mut sim, ue, &voice()).unwrap();
+        let seen = Rc::new(RefCell::new(0.0));
+        let s = Rc::clone(&seen);
+        sim.config()
+            .connect_without_context(
+                "/NodeList/2/DeviceList/0/$ns3::LteUeNetDevice/ComponentCarrierMapUe/0/LteUePhy/ReportCurrentCellRsrpSinr",
+                move |_, &(_, _, _, sinr, _): &(u16, u16, f64, f64, u8)| *s.borrow_mut() = sinr,
+            )
+            .unwrap();
+        sim.stop_at(Time::from_millis(100)).unwrap();
+        sim.run().unwrap();
+        let got = *seen.borrow();
+        assert!((got / want - 1.0).abs() < 1e-9, "UsePdschForCqiGeneration {use_pdsch}: {got} vs {want}");
+    }
+    assert!(mixed > 1.5 * ctrl, "the neighbour's control matters: {mixed} vs {ctrl}");
 }

@@ -175,6 +175,10 @@ pub struct LteHelper {
     pub ul_channel: ObjectId,
     /// The scheduler type of new eNBs (`Scheduler`; ns-3's default, proportional fair).
     pub scheduler_type: String,
+    /// ns-3's `UsePdschForCqiGeneration` (true): UEs installed afterwards report CQIs from the
+    /// control region's reference-signal power over the interference measured on the PDSCH;
+    /// false: from the control region's own SINR.
+    pub use_pdsch_for_cqi: bool,
     cells: u16,
     imsis: u64,
     carrier_set: bool,
@@ -208,6 +212,7 @@ impl LteHelper {
             dl_channel: channel(sim)?,
             ul_channel: channel(sim)?,
             scheduler_type: "ns3::PfFfMacScheduler".into(),
+            use_pdsch_for_cqi: true,
             cells: 0,
             imsis: 0,
             carrier_set: false,
@@ -339,6 +344,7 @@ impl LteHelper {
             (Some(dl_sphy), Some(ul_sphy), Some(mac), Some(self.ul_channel), Some(rrc));
         p.amc = amc_settings;
         p.imsi = imsi;
+        p.use_pdsch_for_cqi = self.use_pdsch_for_cqi;
         let phy_stats = sim.extension_mut::<super::stats::LteStats>().phy.clone();
         sim.get_mut::<LteUePhy>(phy)?.phy_stats = phy_stats;
         let power_control = sim.create::<LteUePowerControl>()?.id();
@@ -363,7 +369,9 @@ impl LteHelper {
         let p = sim.get_mut::<LteUePhy>(phy)?;
         (p.dl_channel, p.device) = (Some(self.dl_channel), Some(device));
         let nf = p.noise_figure_db();
-        sim.get_mut::<LteSpectrumPhy>(dl_sphy)?.configure(PhySide::UeDownlink, phy, &search, nf);
+        let s = sim.get_mut::<LteSpectrumPhy>(dl_sphy)?;
+        s.configure(PhySide::UeDownlink, phy, &search, nf);
+        s.measure_every_pdsch = self.use_pdsch_for_cqi;
         let endpoint = SpectrumEndpoint {
             phy: dl_sphy,
             mobility,
@@ -388,8 +396,7 @@ impl LteHelper {
         enb: ObjectId,
     ) -> Result<(), LteInstallError> {
         let e = sim.get::<LteEnbNetDevice>(enb)?;
-        let (cell, dl_bw, ul_bw, dl_earfcn, ul_earfcn, enb_rrc) =
-            (e.cell_id, e.dl_bandwidth, e.ul_bandwidth, e.dl_earfcn, e.ul_earfcn, e.rrc);
+        let (cell, dl_earfcn, enb_rrc) = (e.cell_id, e.dl_earfcn, e.rrc);
         let enb_rrc = enb_rrc.ok_or(LteInstallError::NotWired(enb))?;
         let r = sim.get::<LteEnbRrc>(enb_rrc)?;
         let periodicity = r.srs_periodicity();
@@ -400,11 +407,9 @@ impl LteHelper {
         let ue_rrc = u.rrc.ok_or(LteInstallError::NotWired(ue))?;
         let uc = sim.get::<ComponentCarrierUe>(u.carrier().ok_or(LteInstallError::NotWired(ue))?)?;
         let phy = uc.phy.ok_or(LteInstallError::NotWired(ue))?;
-        let (dl_model, ul_model) = (
-            shared_rb_spectrum_model(sim, dl_earfcn, dl_bw)?,
-            shared_rb_spectrum_model(sim, ul_earfcn, ul_bw)?,
-        );
-        super::ue::tune(sim, phy, &dl_model, &ul_model)?;
+        // Synchronised on the cell's six central blocks; its MIB gives the bandwidth (ns-3).
+        let search = shared_rb_spectrum_model(sim, dl_earfcn, 6)?;
+        super::ue::tune_downlink(sim, phy, &search)?;
         sim.get_mut::<LteUeNetDevice>(ue)?.enb = Some(enb);
         super::rrc::attach(sim, ue_rrc, enb_rrc);
         Ok(())

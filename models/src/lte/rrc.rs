@@ -502,10 +502,6 @@ pub(crate) fn measurements(sim: &mut Simulation, ue: ObjectId, report: &[(u16, f
     u.enb_rrc = Some(info.rrc);
     let phy = u.phy;
     let Some(phy) = phy else { return };
-    if let Err(e) = super::ue::tune(sim, phy, &info.dl_model, &info.ul_model) {
-        tracing::warn!(target: "iodsim::lte", "the UE could not tune to cell {cell}: {e}");
-        return;
-    }
     super::ue::synchronise(sim, phy, cell);
     super::ue::set_serving_device(sim, phy, info.device);
 }
@@ -537,6 +533,7 @@ pub(crate) fn sib1_received(sim: &mut Simulation, ue: ObjectId, cell: u16, q_rx_
 /// The MIB of the serving cell arrived.
 pub(crate) fn mib_received(sim: &mut Simulation, ue: ObjectId) {
     let now = sim.now();
+    tune_to_serving_cell(sim, ue);
     let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
     match u.state {
         UeRrcState::IdleWaitMib => {
@@ -546,6 +543,22 @@ pub(crate) fn mib_received(sim: &mut Simulation, ue: ObjectId) {
         }
         UeRrcState::IdleWaitMibSib1 => u.switch(now, UeRrcState::IdleWaitSib1),
         _ => {}
+    }
+}
+
+/// The MIB's bandwidth (ns-3 `SetDlBandwidth`): the UE leaves the six central blocks for the
+/// cell's carriers, once.
+fn tune_to_serving_cell(sim: &mut Simulation, ue: ObjectId) {
+    let Ok(u) = sim.get::<LteUeRrc>(ue) else { return };
+    let (Some(phy), Some(enb)) = (u.phy, u.enb_rrc) else { return };
+    let Some(cell) = sim.get::<LteEnbRrc>(enb).ok().map(|e| e.cell) else { return };
+    let Some(info) = sim.extension_mut::<LteCells>().cells.get(&cell).cloned() else { return };
+    let tuned = sim.get::<super::ue::LteUePhy>(phy).ok().and_then(|p| p.dl_model.clone());
+    if tuned.is_some_and(|m| std::rc::Rc::ptr_eq(&m, &info.dl_model)) {
+        return;
+    }
+    if let Err(e) = super::ue::tune(sim, phy, &info.dl_model, &info.ul_model) {
+        tracing::warn!(target: "iodsim::lte", "the UE could not tune to cell {cell}: {e}");
     }
 }
 

@@ -124,6 +124,9 @@ pub struct LteSpectrumPhy {
     dl_reception: TracedCallback<PhyReceptionStats>,
     ul_reception: TracedCallback<PhyReceptionStats>,
     ctrl_memo: Option<(Vec<f64>, f64)>,
+    /// Receive every PDSCH of the cell, for its interference (the UE's mixed CQI), not only
+    /// those that carry a block for this UE.
+    pub(crate) measure_every_pdsch: bool,
     /// The frame list of the last reception, reused by the next.
     spare_frames: Vec<Rc<LteFrame>>,
 }
@@ -248,6 +251,11 @@ impl LteSpectrumPhy {
         }
     }
 
+    /// The receiver's noise PSD (W/Hz per block; empty before it is configured).
+    pub fn noise(&self) -> &[f64] {
+        self.interference.as_ref().map_or(&[], |i| i.noise().values())
+    }
+
     /// The PCFICH/PDCCH error rate over `sinr`, remembered for the next control region.
     fn ctrl_error(&mut self, sinr: &[f64]) -> f64 {
         match &self.ctrl_memo {
@@ -332,9 +340,9 @@ pub(crate) fn arrival(sim: &mut Simulation, phy: ObjectId, a: SpectrumArrival) {
     let kind = p.listens_to(&frame);
     let joins = |rx: &Reception, kind| rx.kind == kind && rx.start == now;
     // A frame of the cell starts (or joins) a reception unless another is in progress; every
-    // signal interferes. A PDSCH that carries no block for this UE is only interference: ns-3
-    // receives it and decodes nothing, with the same outcome.
-    let wanted = |k: RxKind| k != RxKind::DlData || !p.expected.is_empty();
+    // signal interferes. A PDSCH that carries no block for this UE is received (as ns-3) when
+    // its interference makes the CQI, else it is only interference.
+    let wanted = |k: RxKind| k != RxKind::DlData || p.measure_every_pdsch || !p.expected.is_empty();
     let receives = kind.filter(|&k| wanted(k) && p.rx.as_ref().is_none_or(|rx| joins(rx, k)));
     let Some(interference) = &mut p.interference else { return };
     let started = receives.is_some() && interference.start_rx(now, &a.psd).is_ok();
@@ -360,7 +368,10 @@ fn end_rx(sim: &mut Simulation, phy: ObjectId, _: u64) {
     let mut frames = if received { handle(sim, phy, rx, &avg) } else { rx.frames };
     frames.clear();
     if let Ok(p) = sim.get_mut::<LteSpectrumPhy>(phy) {
-        p.averages = Some(avg);
+        // Unless the owner retuned the PHY meanwhile (new buffers for the new band).
+        if p.averages.is_none() {
+            p.averages = Some(avg);
+        }
         p.spare_frames = frames;
     }
 }

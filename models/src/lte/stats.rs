@@ -17,6 +17,38 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::rc::Rc;
 
+/// A time in seconds exactly as ns-3's `Time::GetSeconds` gives it: nanoseconds times ns-3's
+/// 64.64 fixed-point inverse of 1e9 (rounded up, as `int64x64_t::Invert` leaves it), then the
+/// fixed-point value through x87 extended precision to a double. It differs from `ns / 1e9`
+/// in the last bits, which shows in six-digit columns (0.00121428 where `ns / 1e9` prints
+/// 0.00121429).
+pub(crate) fn ns3_seconds(t: Time) -> f64 {
+    const INVERSE: u128 = u128::MAX / 1_000_000_000 + 1;
+    let ns = t.as_nanos();
+    let n = u128::from(ns.unsigned_abs());
+    let (high, low) = (INVERSE >> 64, INVERSE & u128::from(u64::MAX));
+    let fixed = n * high + ((n * low) >> 64);
+    // The long double holds 64 significant bits; the double then takes 53.
+    let seconds = round_to_bits(round_to_bits(fixed, 64), 53) as f64 / 2f64.powi(64);
+    if ns < 0 {
+        -seconds
+    } else {
+        seconds
+    }
+}
+
+/// `v` rounded to `bits` significant bits, to nearest, ties to even.
+fn round_to_bits(v: u128, bits: u32) -> u128 {
+    let width = 128 - v.leading_zeros();
+    if width <= bits {
+        return v;
+    }
+    let drop = width - bits;
+    let (kept, rest, half) = (v >> drop, v & ((1 << drop) - 1), 1u128 << (drop - 1));
+    let up = rest > half || (rest == half && kept & 1 == 1);
+    (kept + u128::from(up)) << drop
+}
+
 /// The calculators a simulation's LTE helper enabled: the bearers set up afterwards report to
 /// them (a per-simulation extension, as ns-3's helper keeps them).
 #[derive(Debug, Default)]
@@ -102,7 +134,7 @@ impl PhyStatsCalculator {
         let _ = writeln!(
             self.files[0].0,
             "{}\t{cell}\t{imsi}\t{rnti}\t{}\t{}\t0",
-            g(now.as_secs_f64()),
+            g(ns3_seconds(now)),
             g(rsrp),
             g(sinr)
         );
@@ -111,13 +143,13 @@ impl PhyStatsCalculator {
     /// A UE's SRS SINR (linear) at its eNB.
     pub fn ul_sinr(&mut self, now: Time, cell: u16, imsi: u64, rnti: u16, sinr: f64) {
         let g = ostream_f64;
-        let _ = writeln!(self.files[1].0, "{}\t{cell}\t{imsi}\t{rnti}\t{}\t0", g(now.as_secs_f64()), g(sinr));
+        let _ = writeln!(self.files[1].0, "{}\t{cell}\t{imsi}\t{rnti}\t{}\t0", g(ns3_seconds(now)), g(sinr));
     }
 
     /// The interference and noise (W/Hz) per block of an uplink reception.
     pub fn ul_interference(&mut self, now: Time, cell: u16, per_block: &[f64]) {
         let t = &mut self.files[2].0;
-        let _ = write!(t, "{}\t{cell}\t", ostream_f64(now.as_secs_f64()));
+        let _ = write!(t, "{}\t{cell}\t", ostream_f64(ns3_seconds(now)));
         for v in per_block {
             let _ = write!(t, "{} ", ostream_f64(*v));
         }
@@ -249,7 +281,7 @@ impl MacStatsCalculator {
         let _ = writeln!(
             self.dl_text,
             "{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t0\t0\t0",
-            ostream_f64(s.now.as_secs_f64()),
+            ostream_f64(ns3_seconds(s.now)),
             s.cell,
             s.imsi,
             s.frame,
@@ -265,7 +297,7 @@ impl MacStatsCalculator {
         let _ = writeln!(
             self.ul_text,
             "{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t0",
-            ostream_f64(s.now.as_secs_f64()),
+            ostream_f64(ns3_seconds(s.now)),
             s.cell,
             s.imsi,
             s.frame,
@@ -512,8 +544,8 @@ impl RadioBearerStatsCalculator {
                 let _ = write!(
                     text,
                     "{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t",
-                    g(start.as_secs_f64()),
-                    g(end.as_secs_f64()),
+                    g(ns3_seconds(start)),
+                    g(ns3_seconds(end)),
                     d.cell.get(&key).copied().unwrap_or(0),
                     key.0,
                     flow.get(&key).copied().unwrap_or(0),
@@ -552,6 +584,25 @@ impl RadioBearerStatsCalculator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// ns-3's seconds, printed as its statistics print them (values from ns-3.37's files).
+    #[test]
+    fn ns3_seconds_as_ns3_prints_them() {
+        for (ns, printed) in [
+            (214_285, "0.000214285"),
+            (1_214_285, "0.00121428"),
+            (2_214_285, "0.00221428"),
+            (10_214_285, "0.0102143"),
+            (32_928_571, "0.0329286"),
+            (300_000_000, "0.3"),
+            (700_000_000, "0.7"),
+            (2_700_214_285, "2.70021"),
+        ] {
+            assert_eq!(ostream_f64(ns3_seconds(Time::from_nanos(ns))), printed, "{ns} ns");
+        }
+        assert_eq!(ns3_seconds(Time::from_nanos(-300_000_000)), -ns3_seconds(Time::from_nanos(300_000_000)));
+        assert!((ns3_seconds(Time::from_secs_f64(1234.5)) - 1234.5).abs() < 1e-9);
+    }
 
     #[test]
     fn cpp_formatting() {

@@ -84,6 +84,15 @@ pub struct LteUePhy {
     rlf: RlfDetection,
     pub(crate) imsi: u64,
     pub(crate) phy_stats: Option<Rc<RefCell<PhyStatsCalculator>>>,
+    pub(crate) use_pdsch_for_cqi: bool,
+    /// Interference and noise (W/Hz per block) of the last PDSCH, and whether a CQI has used
+    /// it yet.
+    data_interference: Vec<f64>,
+    data_interference_fresh: bool,
+    /// The receiver's noise (W/Hz per block), copied from its spectrum PHY.
+    noise_psd: Vec<f64>,
+    /// Scratch: the mixed SINR per block.
+    mixed_sinr: Vec<f64>,
 }
 
 /// Radio link monitoring (TS 36.133 §7.6, ns-3's `RlfDetection`): the control region's SINR
@@ -220,6 +229,11 @@ impl Default for LteUePhy {
             rlf: RlfDetection::default(),
             imsi: 0,
             phy_stats: None,
+            use_pdsch_for_cqi: true,
+            data_interference: Vec::new(),
+            data_interference_fresh: false,
+            noise_psd: Vec::new(),
+            mixed_sinr: Vec::new(),
         }
     }
 }
@@ -594,12 +608,28 @@ fn ctrl_received(sim: &mut Simulation, phy: ObjectId, messages: Option<&[Control
     let now = sim.now();
     let Some(rrc) = sim.get::<LteUePhy>(phy).ok().and_then(|p| p.rrc) else { return };
     let connected = super::rrc::ue_state(sim, rrc) == Some(super::rrc::UeRrcState::ConnectedNormally);
+    let blocks = avg.rx_power.values().len();
+    let stale = sim.get::<LteUePhy>(phy).is_ok_and(|p| p.use_pdsch_for_cqi && p.noise_psd.len() != blocks);
+    if let (true, Some(s)) = (stale, sim.get::<LteUePhy>(phy).ok().and_then(|p| p.dl_sphy)) {
+        let noise = sim.get::<LteSpectrumPhy>(s).map(|s| s.noise().to_vec()).unwrap_or_default();
+        if let Ok(p) = sim.get_mut::<LteUePhy>(phy) {
+            p.noise_psd = noise;
+        }
+    }
     let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
     measure_rsrq(p, avg);
-    if p.rnti != 0 {
-        report_cqi(p, now, avg.sinr.values());
+    let mut sinr = std::mem::take(&mut p.mixed_sinr);
+    if p.use_pdsch_for_cqi {
+        mixed_sinr(p, avg, &mut sinr);
+    } else {
+        sinr.clear();
+        sinr.extend_from_slice(avg.sinr.values());
     }
-    report_rsrp_sinr(p, now, avg);
+    if p.rnti != 0 {
+        report_cqi(p, now, &sinr);
+    }
+    report_rsrp_sinr(p, now, avg, &sinr);
+    p.mixed_sinr = sinr;
     let indication = if p.rlf.enabled && connected {
         let n = avg.sinr.values().len().max(1) as f64;
         p.rlf.sample(10.0 * (avg.sinr.values().iter().sum::<f64>() / n).log10())
@@ -718,7 +748,29 @@ fn average_cqi(cqis: &[Option<u8>], n: usize) -> u8 {
     (known.iter().sum::<u32>() / divisor as u32) as u8
 }
 
-fn report_rsrp_sinr(p: &mut LteUePhy, now: Time, avg: &RxAverages) {
+/// ns-3's mixed SINR (`UsePdschForCqiGeneration`): the control region's reference-signal
+/// power over the interference and noise of the last PDSCH (the noise alone when none was
+/// measured since the last report). The blocks past the last whole resource block group take
+/// the mean of the others, as ns-3 does (its mean stops one block early).
+fn mixed_sinr(p: &mut LteUePhy, avg: &RxAverages, out: &mut Vec<f64>) {
+    let n = avg.rx_power.values().len();
+    let measured = std::mem::take(&mut p.data_interference_fresh) && p.data_interference.len() == n;
+    let below = if measured { &p.data_interference } else { &p.noise_psd };
+    out.clear();
+    if below.len() != n {
+        out.extend_from_slice(avg.sinr.values());
+        return;
+    }
+    out.extend(avg.rx_power.values().iter().zip(below).map(|(s, i)| s / i));
+    let modulo = n % rbg_size(n as u16);
+    let used = n.saturating_sub(1 + modulo);
+    if used > 0 {
+        let mean = out[..used].iter().sum::<f64>() / used as f64;
+        out[n - modulo..].iter_mut().for_each(|v| *v = mean);
+    }
+}
+
+fn report_rsrp_sinr(p: &mut LteUePhy, now: Time, avg: &RxAverages, sinr: &[f64]) {
     p.rsrp_sinr_samples += 1;
     if p.rsrp_sinr_samples < p.rsrp_sinr_sample_period {
         return;
@@ -728,16 +780,21 @@ fn report_rsrp_sinr(p: &mut LteUePhy, now: Time, avg: &RxAverages) {
     // Per resource element: the channel is flat within a block of 12 subcarriers (ns-3).
     let rsrp_w =
         avg.rx_power.values().iter().map(|v| v * super::spectrum::RB_WIDTH_HZ / 12.0).sum::<f64>() / n;
-    let sinr = avg.sinr.values().iter().sum::<f64>() / n;
+    let sinr = sinr.iter().sum::<f64>() / sinr.len().max(1) as f64;
     p.report_rsrp_sinr.fire(now, &(p.cell, p.rnti, rsrp_w, sinr, 0));
     if let Some(s) = &p.phy_stats {
         s.borrow_mut().dl_rsrp_sinr(now, p.cell, p.imsi, p.rnti, rsrp_w, sinr);
     }
 }
 
-fn data_received(sim: &mut Simulation, phy: ObjectId, outcomes: Vec<TbOutcome>, _: &RxAverages) {
+fn data_received(sim: &mut Simulation, phy: ObjectId, outcomes: Vec<TbOutcome>, avg: &RxAverages) {
     let now = sim.now();
     let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
+    if p.use_pdsch_for_cqi {
+        p.data_interference.clear();
+        p.data_interference.extend_from_slice(avg.interference.values());
+        p.data_interference_fresh = true;
+    }
     let rnti = p.rnti;
     let mut delivered = Vec::new();
     for o in outcomes.into_iter().filter(|o| o.tb.rnti == rnti) {
@@ -1166,39 +1223,61 @@ pub(crate) fn leave_cell(sim: &mut Simulation, phy: ObjectId) {
     }
 }
 
-/// Tunes the UE to a cell's carriers (`dl`, `ul`: its resource-block models): the downlink
-/// receiver leaves cell search's six central blocks for the cell's band (its interference
-/// starts over), the uplink joins the channel.
+/// Tunes the UE to a carrier: the downlink on `dl`'s blocks, the uplink on `ul`'s.
 pub(crate) fn tune(
     sim: &mut Simulation,
     phy: ObjectId,
     dl: &Rc<SpectrumModel>,
     ul: &Rc<SpectrumModel>,
 ) -> Result<(), crate::spectrum::channel::SpectrumChannelError> {
-    use crate::spectrum::channel::{attach, set_rx_model, SpectrumEndpoint};
+    tune_downlink(sim, phy, dl)?;
+    tune_uplink(sim, phy, ul)
+}
+
+/// Receives the downlink on `dl`'s blocks (ns-3 `SetDlBandwidth`: six blocks from the
+/// synchronisation to the MIB, then the cell's).
+pub(crate) fn tune_downlink(
+    sim: &mut Simulation,
+    phy: ObjectId,
+    dl: &Rc<SpectrumModel>,
+) -> Result<(), crate::spectrum::channel::SpectrumChannelError> {
     let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return Ok(()) };
     p.dl_bandwidth = dl.len() as u16;
-    (p.dl_model, p.ul_model) = (Some(Rc::clone(dl)), Some(Rc::clone(ul)));
+    p.dl_model = Some(Rc::clone(dl));
+    p.data_interference_fresh = false;
+    let (Some(dl_sphy), Some(dl_ch), nf) = (p.dl_sphy, p.dl_channel, p.noise_figure_db) else {
+        return Ok(());
+    };
+    if let Ok(s) = sim.get_mut::<LteSpectrumPhy>(dl_sphy) {
+        s.configure(super::spectrum_phy::PhySide::UeDownlink, phy, dl, nf);
+    }
+    crate::spectrum::channel::set_rx_model(sim, dl_ch, dl_sphy, Rc::clone(dl))
+}
+
+/// Sends the uplink on `ul`'s blocks (its endpoint on the uplink channel from the first time).
+fn tune_uplink(
+    sim: &mut Simulation,
+    phy: ObjectId,
+    ul: &Rc<SpectrumModel>,
+) -> Result<(), crate::spectrum::channel::SpectrumChannelError> {
+    use crate::spectrum::channel::{attach, endpoint_of, set_rx_model};
+    let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return Ok(()) };
+    p.ul_model = Some(Rc::clone(ul));
     let (dl_sphy, ul_sphy, dl_ch, ul_ch, nf, ul_attached) =
         (p.dl_sphy, p.ul_sphy, p.dl_channel, p.ul_channel, p.noise_figure_db, p.ul_attached);
     p.ul_attached = true;
     let (Some(dl_sphy), Some(ul_sphy), Some(dl_ch), Some(ul_ch)) = (dl_sphy, ul_sphy, dl_ch, ul_ch) else {
         return Ok(());
     };
-    if let Ok(s) = sim.get_mut::<LteSpectrumPhy>(dl_sphy) {
-        s.configure(super::spectrum_phy::PhySide::UeDownlink, phy, dl, nf);
-    }
     if let Ok(s) = sim.get_mut::<LteSpectrumPhy>(ul_sphy) {
         s.configure(super::spectrum_phy::PhySide::UeUplink, phy, ul, nf);
     }
-    set_rx_model(sim, dl_ch, dl_sphy, Rc::clone(dl))?;
     if ul_attached {
         return set_rx_model(sim, ul_ch, ul_sphy, Rc::clone(ul));
     }
     // The uplink endpoint is the downlink one's twin (same mobility, node, device).
-    let Some(mut e) = crate::spectrum::channel::endpoint_of(sim, dl_ch, dl_sphy) else { return Ok(()) };
+    let Some(mut e) = endpoint_of(sim, dl_ch, dl_sphy) else { return Ok(()) };
     (e.phy, e.rx_model, e.deliver) = (ul_sphy, Rc::clone(ul), None);
-    let _: &SpectrumEndpoint = &e;
     attach(sim, ul_ch, e)
 }
 
