@@ -10,6 +10,7 @@
 //       -lns3-buildings -lns3-point-to-point -lns3-applications -lns3-virtual-net-device \
 //       -lns3-fd-net-device -lns3-stats -lns3-config-store
 //   ./lte_cell --ues=10 --distance=1000 --scheduler=ns3::PfFfMacScheduler --stop=10 --traces=0
+//   ./lte_cell --distances=0,4800,6000,10000,20000 --scheduler=ns3::FdBetFfMacScheduler
 #include "ns3/core-module.h"
 #include "ns3/lte-module.h"
 #include "ns3/mobility-module.h"
@@ -31,12 +32,25 @@ main(int argc, char** argv)
     CommandLine cmd;
     cmd.AddValue("ues", "number of UEs", ues);
     cmd.AddValue("distance", "UE distance (m)", distance);
+    std::string distances;
+    cmd.AddValue("distances", "each UE's distance (m), comma-separated (overrides ues and distance)", distances);
     cmd.AddValue("scheduler", "scheduler type", scheduler);
     cmd.AddValue("start", "start of the measurement window (s)", start);
     cmd.AddValue("stop", "end of the simulation (s)", stop);
     bool traces = true;
     cmd.AddValue("traces", "write the MAC and PHY statistics files (off for timing)", traces);
     cmd.Parse(argc, argv);
+    std::vector<double> at;
+    for (size_t k = 0; !distances.empty() && k != std::string::npos;)
+    {
+        size_t comma = distances.find(',', k);
+        at.push_back(std::stod(distances.substr(k, comma == std::string::npos ? comma : comma - k)));
+        k = comma == std::string::npos ? comma : comma + 1;
+    }
+    if (!at.empty())
+    {
+        ues = at.size();
+    }
     Config::SetDefault("ns3::LteUePhy::EnableUplinkPowerControl", BooleanValue(false));
     Config::SetDefault("ns3::LteUePhy::TxPower", DoubleValue(23.0));
     Config::SetDefault("ns3::LteHelper::UseIdealRrc", BooleanValue(true));
@@ -54,7 +68,8 @@ main(int argc, char** argv)
     mobility.Install(ueNodes);
     for (uint32_t i = 0; i < ues; i++)
     {
-        ueNodes.Get(i)->GetObject<MobilityModel>()->SetPosition(Vector(distance, 0, 0));
+        double x = at.empty() ? distance : at[i];
+        ueNodes.Get(i)->GetObject<MobilityModel>()->SetPosition(Vector(x, 0, 0));
     }
     NetDeviceContainer enbDevs = lte->InstallEnbDevice(enbNodes);
     NetDeviceContainer ueDevs = lte->InstallUeDevice(ueNodes);

@@ -688,6 +688,46 @@ fn blind_equal_throughput_shares_time() {
     }
 }
 
+/// ns-3's `lte-fdbet-ff-mac-scheduler` suite. Test case 1: equal UEs share the downlink
+/// (each its share of the band every subframe) and the uplink, the suite's figures within its
+/// 10 %. Test case 2: UEs at 0, 4.8, 6, 10 and 20 km get equal downlink throughput and the
+/// uplink figures of the suite within 10 %. The suite expects 1 / Σ(1 / rate) each, 138.5 kB/s,
+/// from single-UE rates mislabelled by one distance (its 6 km rate is case 1's 10 km one):
+/// ns-3.37 itself gives 173.8 to 174.8 kB/s (`lte_cell.cc --distances=0,4800,6000,10000,20000
+/// --scheduler=ns3::FdBetFfMacScheduler`), the closed form with case 1's rates 175.9; ours
+/// within 1 % of ns-3.37's, UE by UE.
+#[test]
+fn frequency_domain_blind_equal_throughput_follows_the_ns3_suite() {
+    let scheduler = "ns3::FdBetFfMacScheduler";
+    let near = |t: f64, r: f64, tolerance: f64| (t - r).abs() <= r * tolerance;
+    for (ues, d, dl_ref, ul_ref) in [
+        (1, 0.0, 2_196_000.0, 2_292_000.0),
+        (3, 0.0, 749_000.0, 749_000.0),
+        (6, 4800.0, 233_500.0, 125_000.0),
+        (12, 6000.0, 97_000.0, 48_667.0),
+        (3, 20000.0, 137_000.0, 41_000.0),
+    ] {
+        let (dl, ul) = throughputs(scheduler, ues, d);
+        assert!(dl.iter().all(|&t| near(t, dl_ref, 0.1)), "{ues} UEs at {d} m: {dl:?} vs {dl_ref}");
+        assert!(ul.iter().all(|&t| near(t, ul_ref, 0.1)), "{ues} UEs at {d} m: {ul:?} vs {ul_ref}");
+    }
+    let distances = vec![0.0, 4800.0, 6000.0, 10000.0, 20000.0];
+    // ns-3.37's RLC bytes over the 0.4 s window, per second.
+    let ns3_dl = [69861.0, 69911.0, 69527.0, 69603.0, 69654.0].map(|b| b / 0.4);
+    let ul_ref = [469_000.0, 157_000.0, 125_000.0, 85_000.0, 26_000.0];
+    let cell = LteCell { distances, ..LteCell::uniform(1, 0.0, scheduler) };
+    let mut sim = Simulation::with_seed(1, 1);
+    let counts = cell.build(&mut sim).expect("the cell builds");
+    sim.run().expect("run");
+    let (dl, ul) = counts.borrow().throughput(cell.window);
+    let total: f64 = dl.iter().sum();
+    for (k, (&t, &u)) in dl.iter().zip(&ul).enumerate() {
+        assert!((t / total - 0.2).abs() <= 0.1, "UE {k}: share {:.3} of {dl:?}", t / total);
+        assert!(near(t, ns3_dl[k], 0.01), "UE {k}: {t} vs ns-3's {} ({dl:?})", ns3_dl[k]);
+        assert!(near(u, ul_ref[k], 0.1), "UE {k} uplink: {u} vs {} ({ul:?})", ul_ref[k]);
+    }
+}
+
 /// Radio link failure (TS 36.331 5.3.11, ns-3's defaults): a connected UE thrown out of range
 /// at 0.5 s sees 20 bad frames per out-of-sync indication, so the sixth arrives at 1.7 s and
 /// starts T310 (1 s); at 2.7 s the link has failed, at the instant ns-3.37 says:

@@ -1,8 +1,8 @@
 //! What the channel-aware schedulers share: the candidates for a new downlink block, the rate
 //! of a one-group block at each CQI, and the two allocation shapes of ns-3's schedulers — each
 //! free group to the UE with the best metric there (frequency domain: PF, FdMt, TTA), or the
-//! whole band to the UE with the best metric (time domain: TdMt, TdBet) — plus the exponential
-//! throughput average of the fair ones.
+//! whole band to the UE with the best metric (time domain: TdMt, TdBet), or group by group to
+//! the UE furthest behind (FdBet) — plus the exponential throughput average of the fair ones.
 
 use super::{DlAllocation, SchedulerCore};
 use crate::lte::amc::{dl_tb_size, mcs_from_cqi};
@@ -109,6 +109,50 @@ pub(crate) fn allocate_whole_band(
         }
         let mcs = core.dl_mcs(rnti);
         book(core, free, out, &mut booked, rnti, bitmap, mcs);
+    }
+    booked
+}
+
+/// ns-3's frequency-domain blind equal throughput: the free groups in order, each to the
+/// candidate with the lowest expected average throughput (`past` at first; after each group,
+/// the average it would have with the groups won so far at its wideband MCS), all at the
+/// wideband MCS. Returns the bytes booked per UE.
+pub(crate) fn allocate_equalising(
+    core: &mut SchedulerCore,
+    free: &mut [bool],
+    out: &mut Vec<DlAllocation>,
+    candidates: &[u16],
+    past: &[f64],
+    window: f64,
+) -> BTreeMap<u16, u16> {
+    let mut booked = BTreeMap::new();
+    let rbg_size = core.rbg_size() as u16;
+    let mcs: Vec<u8> = candidates.iter().map(|&r| core.dl_mcs(r)).collect();
+    let mut expected = past.to_vec();
+    let mut won = vec![0u32; candidates.len()];
+    // The lowest expected average (the highest inverse, first in RNTI order on ties); ns-3
+    // keeps its choice when no inverse is positive.
+    let lowest = |expected: &[f64]| {
+        let mut best: Option<(usize, f64)> = None;
+        for (k, &e) in expected.iter().enumerate() {
+            if 1.0 / e > best.map_or(0.0, |b| b.1) {
+                best = Some((k, 1.0 / e));
+            }
+        }
+        best.map(|b| b.0)
+    };
+    let mut current = lowest(&expected);
+    for (g, f) in free.iter_mut().enumerate() {
+        let Some(k) = current.filter(|_| *f) else { continue };
+        *f = false;
+        won[k] |= 1 << g;
+        let groups = won[k].count_ones() as u16;
+        let bytes = dl_tb_size(mcs[k], groups * rbg_size).map_or(0.0, |b| f64::from(b / 8));
+        expected[k] = (1.0 - 1.0 / window) * past[k] + (1.0 / window) * (bytes / 0.001);
+        current = lowest(&expected).or(current);
+    }
+    for (k, &rnti) in candidates.iter().enumerate() {
+        book(core, free, out, &mut booked, rnti, won[k], mcs[k]);
     }
     booked
 }

@@ -7,11 +7,13 @@
 //! - `ns3::TtaFfMacScheduler`, throughput to average: each group to the UE whose rate there is
 //!   highest relative to its wideband rate;
 //! - `ns3::TdBetFfMacScheduler`, time-domain blind equal throughput: the band to the UE with
-//!   the lowest average throughput.
+//!   the lowest average throughput;
+//! - `ns3::FdBetFfMacScheduler`, frequency-domain blind equal throughput: each group in turn to
+//!   the UE whose average, counting the groups it has won in this subframe, is lowest.
 
 use super::channel_aware::{
-    allocate_per_group, allocate_whole_band, averages, dl_candidates, group_rates, subband_cqis,
-    update_averages, wideband_cqi,
+    allocate_equalising, allocate_per_group, allocate_whole_band, averages, dl_candidates, group_rates,
+    subband_cqis, update_averages, wideband_cqi,
 };
 use super::pf::TIME_WINDOW;
 use super::rr::round_robin_ul;
@@ -114,6 +116,19 @@ metric_scheduler!(
             dl_candidates(&s.core, out).into_iter().filter(|&r| wideband_cqi(&s.core, r) > 0).collect();
         let averages = averages(&s.core, &candidates);
         let booked = allocate_whole_band(&mut s.core, free, out, &candidates, |k| 1.0 / averages[k]);
+        update_averages(&mut s.core, &booked, TIME_WINDOW);
+    }
+);
+
+metric_scheduler!(
+    FdBetFfMacScheduler,
+    "ns3::FdBetFfMacScheduler",
+    "Frequency-domain blind equal throughput: each group in turn to the lowest expected average.",
+    |s, free, out| {
+        let candidates: Vec<u16> =
+            dl_candidates(&s.core, out).into_iter().filter(|&r| wideband_cqi(&s.core, r) > 0).collect();
+        let past = averages(&s.core, &candidates);
+        let booked = allocate_equalising(&mut s.core, free, out, &candidates, &past, TIME_WINDOW);
         update_averages(&mut s.core, &booked, TIME_WINDOW);
     }
 );
