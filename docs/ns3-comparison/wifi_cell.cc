@@ -32,6 +32,34 @@ using namespace ns3;
 static double g_start = 2.0;
 static double g_stop = 6.0;
 static uint64_t g_attempts = 0;
+static std::map<std::string, uint64_t> g_diag;
+static uint32_t NodeOfCtx(const std::string& c) { return std::stoul(c.substr(10, c.find('/', 10) - 10)); }
+static std::string FrameType(Ptr<const Packet> p)
+{
+    WifiMacHeader h;
+    p->PeekHeader(h);
+    if (h.IsAck()) return "Ack";
+    if (h.IsData()) return "Data";
+    if (h.IsBeacon()) return "Beacon";
+    return "Other";
+}
+static void DiagDrop(std::string context, Ptr<const Packet> p, WifiPhyRxfailureReason r)
+{
+    if (Simulator::Now() < Seconds(g_start)) return;
+    std::ostringstream k;
+    k << "drop " << (NodeOfCtx(context) == 0 ? "ap " : "sta ") << FrameType(p) << " " << r;
+    g_diag[k.str()]++;
+}
+static void DiagTx(std::string context, Ptr<const Packet> p, uint16_t, WifiTxVector, MpduInfo, uint16_t)
+{
+    if (Simulator::Now() < Seconds(g_start)) return;
+    g_diag[std::string("tx ") + (NodeOfCtx(context) == 0 ? "ap " : "sta ") + FrameType(p)]++;
+}
+static void DiagRx(std::string context, Ptr<const Packet> p, uint16_t, WifiTxVector, MpduInfo, SignalNoiseDbm, uint16_t)
+{
+    if (Simulator::Now() < Seconds(g_start)) return;
+    g_diag[std::string("rx ") + (NodeOfCtx(context) == 0 ? "ap " : "sta ") + FrameType(p)]++;
+}
 static uint64_t g_received = 0;
 static std::map<std::string, uint64_t> g_modes;
 
@@ -120,6 +148,8 @@ main(int argc, char* argv[])
     cmd.AddValue("start", "start of the measuring window (s)", g_start);
     cmd.AddValue("stop", "end of the measuring window (s)", g_stop);
     cmd.AddValue("run", "RngRun", run);
+    bool diag = false;
+    cmd.AddValue("diag", "print the frames sent, received and dropped per side, type and reason", diag);
     cmd.AddValue("maxdelay", "MaxDelay of the Wi-Fi MAC queues (ms)", maxDelayMs);
     cmd.Parse(argc, argv);
     RngSeedManager::SetRun(run);
@@ -247,6 +277,14 @@ main(int argc, char* argv[])
     Config::ConnectWithoutContext(
         "/NodeList/0/DeviceList/0/$ns3::WifiNetDevice/Phy/MonitorSnifferRx",
         MakeCallback(&ApRx));
+    if (diag)
+    {
+        // What each side sent, received and dropped from the window's start (--diag=1).
+        const std::string phys = "/NodeList/*/DeviceList/*/$ns3::WifiNetDevice/Phy/";
+        Config::Connect(phys + "PhyRxDrop", MakeCallback(&DiagDrop));
+        Config::Connect(phys + "MonitorSnifferTx", MakeCallback(&DiagTx));
+        Config::Connect(phys + "MonitorSnifferRx", MakeCallback(&DiagRx));
+    }
     Simulator::Schedule(Seconds(g_start), [udpServer]() {
         g_bytes_at_start = udpServer->GetReceived();
     });
@@ -257,6 +295,7 @@ main(int argc, char* argv[])
     Simulator::Stop(Seconds(g_stop + 0.01));
     Simulator::Run();
     double goodput = packets * size * 8.0 / (g_stop - g_start) / 1e6;
+    for (auto& kv : g_diag) std::cout << kv.first << ": " << kv.second << "\n";
     std::cout << "goodput_mbps " << goodput << "\n";
     std::cout << "attempts " << g_attempts << "\n";
     std::cout << "received " << g_received << "\n";
