@@ -938,8 +938,9 @@ fn phy_stats_files_equal_ns3() {
     }
 }
 
-/// Wrong model names for the helper are typed errors naming the value and what was expected,
-/// with a suggestion for a misspelling.
+/// Bad LTE input is a typed error naming the value and what was expected, never a panic: a
+/// path loss or scheduler of the wrong kind, misspelt model, scheduler, bearer and antenna names
+/// (with the suggestion), an EARFCN outside every band, a bandwidth E-UTRA does not define.
 #[test]
 fn helper_refuses_wrong_model_names() {
     use iodsim_models::lte::helper::LteHelper;
@@ -957,6 +958,25 @@ fn helper_refuses_wrong_model_names() {
     lte.scheduler_type = "ns3::FriisPropagationLossModel".into();
     let e = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap_err().to_string();
     assert!(e.contains("is not a MAC scheduler"), "{e}");
+    lte.scheduler_type = "ns3::PfFfMacSchedular".into();
+    let e = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap_err().to_string();
+    assert!(e.contains("ns3::PfFfMacScheduler"), "a suggestion: {e}");
+    lte.scheduler_type = "ns3::PfFfMacScheduler".into();
+    // An EARFCN outside every band, a bandwidth E-UTRA does not define: refused, named.
+    sim.set_default("ns3::LteEnbNetDevice::DlEarfcn", 70000u32).unwrap();
+    let e = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap_err().to_string();
+    assert!(e.contains("70000"), "{e}");
+    sim.set_default("ns3::LteEnbNetDevice::DlEarfcn", 100u32).unwrap();
+    sim.set_default("ns3::LteEnbNetDevice::DlBandwidth", "20").unwrap();
+    let e = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap_err().to_string();
+    assert!(e.contains("20") && e.contains("25"), "{e}");
+    sim.set_default("ns3::LteEnbNetDevice::DlBandwidth", "25").unwrap();
+    // Bearer and antenna names.
+    let e = "GBR_CONV_VOICEE".parse::<iodsim_models::lte::bearer::Qci>().unwrap_err().to_string();
+    assert!(e.contains("GBR_CONV_VOICE"), "{e}");
+    let e = sim.create_by_name("ns3::CosineAntenaModel", &[]).unwrap_err().to_string();
+    assert!(e.contains("ns3::CosineAntennaModel"), "{e}");
+    assert!(lte.install_enb(&mut sim, nodes.ids()[0]).is_ok());
 }
 
 /// ns-3's `UsePdschForCqiGeneration`: a UE 1 km from its eNB, a second eNB 2 km from it
