@@ -1,7 +1,9 @@
 // ns-3 side of iodsim's LTE attachment check: N UEs, one or two eNBs, manual
 // (Attach(ue, enb)) or automatic (Attach(ue)) attachment, ideal or real RRC. Prints every UE
 // RRC state transition, random access success and connection establishment with its time, and
-// the UE PHY's RSRP/RSRQ reports.
+// the UE PHY's RSRP/RSRQ reports; with --bearer=1 (a data radio bearer per UE, so the eNB
+// reconfigures the connection with its measurement configuration) every measurement report
+// the eNBs receive: measId, the serving cell's RSRP and RSRQ ranges, each neighbour's.
 //   g++ -O2 -std=c++17 lte_attach.cc -o lte_attach -I/usr/include -lns3-lte -lns3-spectrum \
 //       -lns3-mobility -lns3-network -lns3-core -lns3-propagation -lns3-antenna -lns3-internet \
 //       -lns3-buildings -lns3-point-to-point -lns3-applications -lns3-virtual-net-device \
@@ -56,6 +58,26 @@ Meas(std::string, uint16_t rnti, uint16_t cell, double rsrp, double rsrq, bool s
                 Simulator::Now().GetSeconds(), rnti, cell, rsrp, rsrq, serving);
 }
 
+static void
+MeasReport(std::string, uint64_t imsi, uint16_t cell, uint16_t rnti, LteRrcSap::MeasurementReport r)
+{
+    const auto& m = r.measResults;
+    std::printf("%.6f measrep imsi %lu cell %u rnti %u measId %u pcell %u %u",
+                Simulator::Now().GetSeconds(), (unsigned long)imsi, cell, rnti, m.measId,
+                m.measResultPCell.rsrpResult, m.measResultPCell.rsrqResult);
+    for (const auto& n : m.measResultListEutra)
+    {
+        std::printf(" | %u %u %u", n.physCellId, n.rsrpResult, n.rsrqResult);
+    }
+    std::printf("\n");
+}
+
+static void
+Reconf(std::string, uint64_t imsi, uint16_t cell, uint16_t rnti)
+{
+    std::printf("%.6f reconf imsi %lu cell %u rnti %u\n", Simulator::Now().GetSeconds(), (unsigned long)imsi, cell, rnti);
+}
+
 int
 main(int argc, char** argv)
 {
@@ -76,6 +98,8 @@ main(int argc, char** argv)
     cmd.AddValue("stop", "end (s)", stop);
     cmd.AddValue("epc", "with a point-to-point EPC (needed for --auto)", epc);
     cmd.AddValue("away", "when UE 0 jumps 200 km away (s; negative: never)", away);
+    bool bearer = false;
+    cmd.AddValue("bearer", "a data radio bearer per UE (no EPC)", bearer);
     cmd.Parse(argc, argv);
     Config::SetDefault("ns3::LteHelper::UseIdealRrc", BooleanValue(ideal));
     Ptr<LteHelper> lte = CreateObject<LteHelper>();
@@ -109,6 +133,12 @@ main(int argc, char** argv)
     {
         lte->Attach(ueDevs, enbDevs.Get(0));
     }
+    if (bearer)
+    {
+        lte->ActivateDataRadioBearer(ueDevs, EpsBearer(EpsBearer::GBR_CONV_VOICE));
+    }
+    Config::Connect("/NodeList/*/DeviceList/*/LteEnbRrc/RecvMeasurementReport", MakeCallback(&MeasReport));
+    Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/ConnectionReconfiguration", MakeCallback(&Reconf));
     Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/StateTransition", MakeCallback(&State));
     Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/RandomAccessSuccessful", MakeCallback(&Ra));
     Config::Connect("/NodeList/*/DeviceList/*/LteUeRrc/ConnectionEstablished", MakeCallback(&Conn));

@@ -1038,3 +1038,76 @@ fn pdsch_based_cqi_ignores_a_neighbour_without_data() {
     }
     assert!(mixed > 1.5 * ctrl, "the neighbour's control matters: {mixed} vs {ctrl}");
 }
+
+/// UE measurement reporting with ns-3's default configuration (the ANR's event A4 on RSRQ,
+/// every 480 ms): a UE 300 m from its eNB and 700 m from another, with a data radio bearer (so
+/// the eNB reconfigures the connection with its measurement configuration at 20.214 ms).
+/// ns-3.37 (`lte_attach.cc --enbs=2 --distance=300 --bearer=1 --stop=2`): reports at
+/// 0.200001, 0.680001, 1.160001 and 1.640001 s, measId 1, the serving cell at RSRP range 57 and
+/// RSRQ range 32, cell 2 at 50 and 17; the ANR then lists cell 2, detected, without handover or
+/// X2. The same here.
+#[test]
+fn measurement_reports_match_ns3() {
+    use iodsim_core::attribute::Vector;
+    use iodsim_core::Time;
+    use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::lte::measurement::{CellResult, MeasurementReport};
+    use iodsim_models::lte::rrc::LteAnr;
+    use iodsim_models::mobility::MobilityModel;
+    use iodsim_models::node::NodeContainer;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    let mut sim = Simulation::with_seed(1, 1);
+    let nodes = NodeContainer::create(&mut sim, 3).unwrap();
+    for (&n, x) in nodes.ids().iter().zip([0.0, 1000.0, 300.0]) {
+        let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+        sim.get_as_mut::<dyn MobilityModel>(m).unwrap().set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
+        sim.aggregate(n, m).unwrap();
+    }
+    let mut lte = LteHelper::new(&mut sim).unwrap();
+    let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
+    let _other = lte.install_enb(&mut sim, nodes.ids()[1]).unwrap();
+    let ue = lte.install_ue(&mut sim, nodes.ids()[2]).unwrap();
+    lte.attach(&mut sim, ue, enb).unwrap();
+    lte.activate_data_radio_bearer(&mut sim, ue, &voice()).unwrap();
+    type Seen = Rc<RefCell<Vec<(i64, u64, u16, u16, MeasurementReport)>>>;
+    let seen: Seen = Rc::default();
+    let s = Rc::clone(&seen);
+    let reconfigured = Rc::new(RefCell::new(Vec::new()));
+    let r = Rc::clone(&reconfigured);
+    let mut config = sim.config();
+    config
+        .connect_without_context(
+            "/NodeList/*/DeviceList/*/$ns3::LteEnbNetDevice/LteEnbRrc/RecvMeasurementReport",
+            move |t, (imsi, cell, rnti, report): &(u64, u16, u16, MeasurementReport)| {
+                s.borrow_mut().push((t.as_nanos(), *imsi, *cell, *rnti, report.clone()))
+            },
+        )
+        .unwrap();
+    config
+        .connect_without_context(
+            "/NodeList/*/DeviceList/*/$ns3::LteUeNetDevice/LteUeRrc/ConnectionReconfiguration",
+            move |t, _: &(u64, u16, u16)| r.borrow_mut().push(t.as_nanos()),
+        )
+        .unwrap();
+    sim.stop_at(Time::from_secs(2)).unwrap();
+    sim.run().unwrap();
+    assert_eq!(*reconfigured.borrow(), vec![20_214_285]);
+    let want = MeasurementReport {
+        meas_id: 1,
+        pcell_rsrp: 57,
+        pcell_rsrq: 32,
+        neighbours: vec![CellResult { cell: 2, rsrp: 50, rsrq: 17 }],
+    };
+    let times: Vec<i64> = seen.borrow().iter().map(|s| s.0).collect();
+    assert_eq!(times, vec![200_001_000, 680_001_000, 1_160_001_000, 1_640_001_000]);
+    for (_, imsi, cell, rnti, report) in seen.borrow().iter() {
+        assert_eq!((*imsi, *cell, *rnti, report), (1, 1, 1, &want));
+    }
+    let anr = sim.attribute(enb, "LteAnr").unwrap();
+    let iodsim_core::AttrValue::Pointer(Some(anr)) = anr else { panic!("an ANR: {anr:?}") };
+    let table = sim.get::<LteAnr>(anr).unwrap().neighbours().clone();
+    assert_eq!(table.len(), 1);
+    let n = table[&2];
+    assert!(n.detected && n.no_handover && n.no_x2 && !n.no_remove, "{n:?}");
+}

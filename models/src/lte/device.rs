@@ -69,6 +69,7 @@ pub struct LteEnbNetDevice {
     pub(crate) dl_earfcn: u32,
     pub(crate) ul_earfcn: u32,
     pub(crate) rrc: Option<ObjectId>,
+    pub(crate) anr: Option<ObjectId>,
 }
 
 impl Default for LteEnbNetDevice {
@@ -82,6 +83,7 @@ impl Default for LteEnbNetDevice {
             dl_earfcn: 100,
             ul_earfcn: 18100,
             rrc: None,
+            anr: None,
         }
     }
 }
@@ -139,6 +141,13 @@ impl ObjectType for LteEnbNetDevice {
                 d.cell_id
             })
             .pointer("LteEnbRrc", "The RRC.", "ns3::LteEnbRrc", |d| d.rrc, |d, v| d.rrc = v)
+            .pointer(
+                "LteAnr",
+                "The automatic neighbour relation (none when disabled).",
+                "ns3::LteAnr",
+                |d| d.anr,
+                |d, v| d.anr = v,
+            )
             .object_vec("ComponentCarrierMap", "The component carriers.", "ns3::ComponentCarrierEnb", |d| {
                 &d.carriers
             })

@@ -38,7 +38,7 @@ use super::device::{ComponentCarrierEnb, ComponentCarrierUe, LteEnbNetDevice, Lt
 use super::enb::{LteEnbMac, LteEnbPhy};
 use super::nas::EpcUeNas;
 use super::pdcp::LtePdcp;
-use super::rrc::{BearerEntities, LteEnbRrc, LteUeRrc};
+use super::rrc::{BearerEntities, LteAnr, LteEnbRrc, LteUeRrc};
 use super::scheduler::FfMacScheduler;
 use super::spectrum::{carrier_frequency, shared_rb_spectrum_model, LteSpectrumError};
 use super::spectrum_phy::{LteSpectrumPhy, PhySide};
@@ -179,6 +179,9 @@ pub struct LteHelper {
     /// control region's reference-signal power over the interference measured on the PDSCH;
     /// false: from the control region's own SINR.
     pub use_pdsch_for_cqi: bool,
+    /// ns-3's `AnrEnabled` (true): eNBs installed afterwards have an ANR, and so configure
+    /// their UEs' event-A4 reports on neighbour cells.
+    pub anr_enabled: bool,
     cells: u16,
     imsis: u64,
     carrier_set: bool,
@@ -213,6 +216,7 @@ impl LteHelper {
             ul_channel: channel(sim)?,
             scheduler_type: "ns3::PfFfMacScheduler".into(),
             use_pdsch_for_cqi: true,
+            anr_enabled: true,
             cells: 0,
             imsis: 0,
             carrier_set: false,
@@ -302,8 +306,16 @@ impl LteHelper {
         let carrier = sim.create::<ComponentCarrierEnb>()?.id();
         let c = sim.get_mut::<ComponentCarrierEnb>(carrier)?;
         (c.phy, c.mac, c.scheduler) = (Some(phy), Some(mac), Some(scheduler));
+        let anr = if self.anr_enabled {
+            let anr = sim.create::<LteAnr>()?.id();
+            let threshold = sim.get::<LteAnr>(anr)?.threshold();
+            sim.get_mut::<LteEnbRrc>(rrc)?.add_anr(anr, threshold);
+            Some(anr)
+        } else {
+            None
+        };
         let d = sim.get_mut::<LteEnbNetDevice>(device)?;
-        (d.carriers, d.cell_id, d.rrc) = (vec![carrier], cell, Some(rrc));
+        (d.carriers, d.cell_id, d.rrc, d.anr) = (vec![carrier], cell, Some(rrc), anr);
         // ns-3 gives LTE devices 64-bit addresses from their own counter: the 48-bit one that
         // Wi-Fi and CSMA devices draw from is left alone.
         add_device_with_address(sim, node, device, Mac48Address::from_u64(0))?;

@@ -14,6 +14,7 @@ pub mod device;
 pub mod enb;
 pub mod helper;
 pub mod interference;
+pub mod measurement;
 pub mod messages;
 pub mod mi_error_model;
 mod mi_tables;

@@ -16,6 +16,7 @@
 
 use super::bearer::EpsBearer;
 use super::enb::LteEnbMac;
+use super::measurement::{Event, MeasurementReport, Quantity, ReportConfig, TimerKind, UeMeasurements};
 use super::nas::{EpcUeNas, NasState};
 use super::pdcp::LtePdcp;
 use super::rlc::{self, RlcSide};
@@ -174,9 +175,10 @@ pub struct LteUeRrc {
     n311: u8,
     sync_indications: u8,
     t310_event: Option<iodsim_core::sim::EventId>,
-    /// The last RSRP (dBm) measured of each cell.
-    stored_rsrp: std::collections::BTreeMap<u16, f64>,
+    /// Stored measurements, the eNB's reporting configuration and the reports it triggers.
+    measurements: UeMeasurements,
     state_transition: TracedCallback<(u64, u16, u16, UeRrcState, UeRrcState)>,
+    connection_reconfiguration: TracedCallback<(u64, u16, u16)>,
     random_access_successful: TracedCallback<(u64, u16, u16)>,
     connection_established: TracedCallback<(u64, u16, u16)>,
     radio_link_failure: TracedCallback<(u64, u16, u16)>,
@@ -201,8 +203,9 @@ impl Default for LteUeRrc {
             n311: 2,
             sync_indications: 0,
             t310_event: None,
-            stored_rsrp: std::collections::BTreeMap::new(),
+            measurements: UeMeasurements::default(),
             state_transition: TracedCallback::default(),
+            connection_reconfiguration: TracedCallback::default(),
             random_access_successful: TracedCallback::default(),
             connection_established: TracedCallback::default(),
             radio_link_failure: TracedCallback::default(),
@@ -270,6 +273,11 @@ impl ObjectType for LteUeRrc {
             .trace("RandomAccessSuccessful", "Random access succeeded (IMSI, cell, RNTI).", |r| {
                 &mut r.random_access_successful
             })
+            .trace(
+                "ConnectionReconfiguration",
+                "The eNB reconfigured the connection: bearers, measurements (IMSI, cell, RNTI).",
+                |r| &mut r.connection_reconfiguration,
+            )
             .trace("ConnectionEstablished", "The RRC connection is set up (IMSI, cell, RNTI).", |r| {
                 &mut r.connection_established
             })
@@ -342,8 +350,15 @@ pub struct LteEnbRrc {
     /// UE contexts by RNTI.
     ue_map: Vec<(u64, ObjectId)>,
     last_rnti: u16,
+    rsrp_filter_k: u8,
+    rsrq_filter_k: u8,
+    /// The reporting configurations every UE gets, measurement identity = position + 1.
+    meas_configs: Vec<ReportConfig>,
+    pub(crate) anr: Option<ObjectId>,
+    anr_meas_id: u8,
     connection_established: TracedCallback<(u64, u16, u16)>,
     new_ue_context: TracedCallback<(u16, u16)>,
+    recv_measurement_report: TracedCallback<(u64, u16, u16, MeasurementReport)>,
 }
 
 impl Default for LteEnbRrc {
@@ -359,8 +374,14 @@ impl Default for LteEnbRrc {
             listeners: Vec::new(),
             ue_map: Vec::new(),
             last_rnti: 0,
+            rsrp_filter_k: 4,
+            rsrq_filter_k: 4,
+            meas_configs: Vec::new(),
+            anr: None,
+            anr_meas_id: 0,
             connection_established: TracedCallback::default(),
             new_ue_context: TracedCallback::default(),
+            recv_measurement_report: TracedCallback::default(),
         }
     }
 }
@@ -396,7 +417,28 @@ impl ObjectType for LteEnbRrc {
                 |r| r.rlc_mode,
                 |r, v| r.rlc_mode = v,
             )
+            .attr(
+                "RsrpFilterCoefficient",
+                "Layer-3 filtering of RSRP in the UEs: k of TS 36.331 5.5.3.2 (0: none).",
+                AttrKind::uint8(Unit::Dimensionless),
+                4u8,
+                |r| r.rsrp_filter_k,
+                |r, v| r.rsrp_filter_k = v,
+            )
+            .attr(
+                "RsrqFilterCoefficient",
+                "Layer-3 filtering of RSRQ in the UEs: k of TS 36.331 5.5.3.2 (0: none).",
+                AttrKind::uint8(Unit::Dimensionless),
+                4u8,
+                |r| r.rsrq_filter_k,
+                |r, v| r.rsrq_filter_k = v,
+            )
             .object_map("UeMap", "The UE contexts, by RNTI.", "ns3::UeManager", |r| &r.ue_map)
+            .trace(
+                "RecvMeasurementReport",
+                "A UE's measurement report arrived (IMSI, cell, RNTI, report).",
+                |r| &mut r.recv_measurement_report,
+            )
             .trace("ConnectionEstablished", "A UE's RRC connection is set up (IMSI, cell, RNTI).", |r| {
                 &mut r.connection_established
             })
@@ -419,6 +461,97 @@ impl LteEnbRrc {
     /// UEs attached (synchronised) to the cell.
     pub fn attached_ues(&self) -> usize {
         self.listeners.len()
+    }
+
+    /// Adds a reporting configuration for every UE connected from now on (ns-3's
+    /// `AddUeMeasReportConfig`, as a handover algorithm asks); returns its measurement identity.
+    pub fn add_ue_meas_report_config(&mut self, config: ReportConfig) -> u8 {
+        self.meas_configs.push(config);
+        self.meas_configs.len() as u8
+    }
+
+    /// The ANR's configuration (ns-3's `LteAnr`: event A4 on RSRQ above `threshold`, every
+    /// 480 ms), reported to `anr`.
+    pub(crate) fn add_anr(&mut self, anr: ObjectId, threshold: u8) {
+        let a4 = ReportConfig {
+            event: Event::A4,
+            threshold1: threshold,
+            quantity: Quantity::Rsrq,
+            ..ReportConfig::default()
+        };
+        self.anr_meas_id = self.add_ue_meas_report_config(a4);
+        self.anr = Some(anr);
+    }
+}
+
+/// Automatic neighbour relation (ns-3 `ns3::LteAnr`): the neighbours the UEs' event-A4 reports
+/// reveal, in the cell's neighbour relation table.
+#[derive(Debug, Default)]
+pub struct LteAnr {
+    threshold: u8,
+    /// By cell: no removal, no handover, no X2, detected as a neighbour.
+    table: std::collections::BTreeMap<u16, NeighbourRelation>,
+}
+
+/// One entry of the neighbour relation table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NeighbourRelation {
+    /// The entry may not be removed.
+    pub no_remove: bool,
+    /// Handover to the cell is not allowed.
+    pub no_handover: bool,
+    /// No X2 interface to the cell.
+    pub no_x2: bool,
+    /// A UE reported it.
+    pub detected: bool,
+}
+
+impl Object for LteAnr {}
+
+impl ObjectType for LteAnr {
+    const NAME: &'static str = "ns3::LteAnr";
+    fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+        t.help("Automatic neighbour relation: the neighbour cells UEs report.").group("Lte").attr(
+            "Threshold",
+            "Minimum RSRQ range (0 to 34) of a neighbour cell to be detected.",
+            AttrKind::uint8(Unit::Dimensionless).max(34.0),
+            0u8,
+            |a| a.threshold,
+            |a, v| a.threshold = v,
+        )
+    }
+}
+register_type!(LteAnr);
+
+impl LteAnr {
+    /// The RSRQ range threshold.
+    pub fn threshold(&self) -> u8 {
+        self.threshold
+    }
+
+    /// The neighbour relation table.
+    pub fn neighbours(&self) -> &std::collections::BTreeMap<u16, NeighbourRelation> {
+        &self.table
+    }
+
+    /// Adds a neighbour (ns-3's `AddNeighbourRelation`: by configuration, handover allowed).
+    pub fn add_neighbour(&mut self, cell: u16) {
+        let r = NeighbourRelation { no_remove: true, no_handover: false, no_x2: false, detected: false };
+        self.table.insert(cell, r);
+    }
+
+    /// A report of the ANR's measurement: a new neighbour enters the table without handover or
+    /// X2; a known one is marked detected (and may be handed over to if it has X2).
+    fn report(&mut self, report: &MeasurementReport) {
+        for n in &report.neighbours {
+            let fresh =
+                NeighbourRelation { no_remove: false, no_handover: true, no_x2: true, detected: true };
+            let e = self.table.entry(n.cell).or_insert(fresh);
+            if !e.no_x2 {
+                e.no_handover = false;
+            }
+            e.detected = true;
+        }
     }
 }
 
@@ -489,10 +622,18 @@ pub(crate) fn attach_auto(sim: &mut Simulation, ue: ObjectId) {
 pub(crate) fn measurements(sim: &mut Simulation, ue: ObjectId, report: &[(u16, f64, f64)]) {
     let now = sim.now();
     let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
-    for &(cell, rsrp, _) in report {
-        u.stored_rsrp.insert(cell, rsrp);
+    // Layer-3 filtering applies in connected mode only.
+    let filtered = u.state == UeRrcState::ConnectedNormally;
+    for &(cell, rsrp, rsrq) in report {
+        u.measurements.save(cell, rsrp, rsrq, filtered);
     }
     if u.state != UeRrcState::IdleCellSearch {
+        let serving = u.cell;
+        let mut reports = Vec::new();
+        for id in u.measurements.meas_ids() {
+            reports.extend(u.measurements.evaluate(id, serving));
+        }
+        measurement_follow_up(sim, ue, reports);
         return;
     }
     let Some(&(cell, _, _)) = report.iter().max_by(|a, b| a.1.total_cmp(&b.1)) else { return };
@@ -515,7 +656,7 @@ pub(crate) fn sib1_received(sim: &mut Simulation, ue: ObjectId, cell: u16, q_rx_
         return;
     }
     u.cell = cell;
-    let rsrp = u.stored_rsrp.get(&cell).copied().unwrap_or(f64::NEG_INFINITY);
+    let rsrp = u.measurements.rsrp(cell).unwrap_or(f64::NEG_INFINITY);
     if rsrp - 2.0 * f64::from(q_rx_lev_min) <= 0.0 {
         u.switch(now, UeRrcState::IdleCellSearch);
         return;
@@ -664,8 +805,71 @@ fn ue_manager(sim: &Simulation, enb: ObjectId, rnti: u16) -> Option<ObjectId> {
 fn setup_pending_bearers(sim: &mut Simulation, ue: ObjectId, enb: ObjectId, manager: ObjectId) {
     let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
     let pending = std::mem::take(&mut u.pending_bearers);
+    if pending.is_empty() {
+        return;
+    }
     for b in pending {
         let _ = setup_bearer(sim, ue, enb, manager, b);
+    }
+    reconfigure(sim, ue, enb);
+}
+
+/// An RRC connection reconfiguration (ns-3's ideal one, at once): the bearers just set up and
+/// the cell's measurement configuration, which the UE applies whole.
+fn reconfigure(sim: &mut Simulation, ue: ObjectId, enb: ObjectId) {
+    let now = sim.now();
+    let Ok(e) = sim.get::<LteEnbRrc>(enb) else { return };
+    let (k_rsrp, k_rsrq) = (e.rsrp_filter_k, e.rsrq_filter_k);
+    let ids: Vec<(u8, ReportConfig)> =
+        e.meas_configs.iter().enumerate().map(|(k, &c)| (k as u8 + 1, c)).collect();
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    u.measurements.configure(k_rsrp, k_rsrq, ids);
+    u.connection_reconfiguration.fire(now, &(u.imsi, u.cell, u.rnti));
+}
+
+/// Schedules the timers the measurements asked for and sends `reports` to the eNB.
+fn measurement_follow_up(sim: &mut Simulation, ue: ObjectId, reports: Vec<MeasurementReport>) {
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    let (timers, rnti, enb) = (u.measurements.take_timers(), u.rnti, u.enb_rrc);
+    for t in timers {
+        let kind = match t.kind {
+            TimerKind::Enter => 0,
+            TimerKind::Leave => 1,
+            TimerKind::Report => 2,
+        };
+        let packed = t.seq << 10 | u64::from(t.meas_id) << 2 | kind;
+        let _ = sim.schedule_call(t.delay, measurement_timer, ue, packed);
+    }
+    let Some(enb) = enb else { return };
+    for r in reports {
+        receive_measurement_report(sim, enb, rnti, r);
+    }
+}
+
+fn measurement_timer(sim: &mut Simulation, ue: ObjectId, packed: u64) {
+    let kind = match packed & 3 {
+        0 => TimerKind::Enter,
+        1 => TimerKind::Leave,
+        _ => TimerKind::Report,
+    };
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    let serving = u.cell;
+    let reports = u.measurements.fire(kind, (packed >> 2 & 0xff) as u8, packed >> 10, serving);
+    measurement_follow_up(sim, ue, reports);
+}
+
+/// A measurement report reaches the eNB (ns-3's ideal protocol: at once): the
+/// `RecvMeasurementReport` trace, then the ANR when the report is its own.
+fn receive_measurement_report(sim: &mut Simulation, enb: ObjectId, rnti: u16, report: MeasurementReport) {
+    let now = sim.now();
+    let imsi = ue_manager(sim, enb, rnti).and_then(|m| sim.get::<UeManager>(m).ok()).map_or(0, |m| m.imsi);
+    let Ok(e) = sim.get_mut::<LteEnbRrc>(enb) else { return };
+    e.recv_measurement_report.fire(now, &(imsi, e.cell, rnti, report.clone()));
+    let (anr, anr_id) = (e.anr, e.anr_meas_id);
+    if let (Some(anr), true) = (anr, report.meas_id == anr_id) {
+        if let Ok(a) = sim.get_mut::<LteAnr>(anr) {
+            a.report(&report);
+        }
     }
 }
 
@@ -724,6 +928,7 @@ pub(crate) fn request_bearer(sim: &mut Simulation, ue: ObjectId, b: BearerEntiti
     let Some(enb) = enb else { return };
     if let Some(manager) = ue_manager(sim, enb, rnti) {
         let _ = setup_bearer(sim, ue, enb, manager, b);
+        reconfigure(sim, ue, enb);
     }
 }
 
@@ -786,6 +991,7 @@ fn radio_link_failure(sim: &mut Simulation, ue: ObjectId, _: u64) {
     u.switch(now, UeRrcState::ConnectedPhyProblem);
     let (phy, nas, enb) = (u.phy, u.nas, u.enb_rrc);
     u.drbs.clear();
+    u.measurements.clear();
     if let Some(enb) = enb {
         remove_ue_context(sim, enb, rnti);
     }
