@@ -728,67 +728,110 @@ fn frequency_domain_blind_equal_throughput_follows_the_ns3_suite() {
     }
 }
 
-/// Radio link failure (TS 36.331 5.3.11, ns-3's defaults): a connected UE thrown out of range
-/// at 0.5 s sees 20 bad frames per out-of-sync indication, so the sixth arrives at 1.7 s and
-/// starts T310 (1 s); at 2.7 s the link has failed, at the instant ns-3.37 says:
-/// `RadioLinkFailure`, the UE in CONNECTED_PHY_PROBLEM, the eNB without its context. A UE that
-/// stays is left alone.
+/// Radio link failure (TS 36.331 5.3.11, ns-3's defaults) and what follows: a connected UE
+/// thrown 200 km away at 0.5 s sees 20 bad frames per out-of-sync indication, so the sixth
+/// arrives at 1.7 s and starts T310 (1 s); at 2.7 s the link has failed, at the instant
+/// ns-3.37 says (`lte_attach.cc --ues=2 --away=0.5 --stop=6`, RngRun 1 to 4): the UE in
+/// CONNECTED_PHY_PROBLEM, the eNB without its context, then as ns-3's `LeaveConnectedMode`
+/// IDLE_START and IDLE_CELL_SEARCH at once, the strongest cell at the next measurement report
+/// (2.8 s), its MIB and SIB1 as the weak control region lets them through, camping (the cell
+/// is still above −140 dBm) and a new connection: ns-3 at 3.493, 2.849, 3.481 and 3.380 s,
+/// here at 3.581, 3.013 and 3.307 s (asserted within [2.8, 4] s), with a new RNTI; the link fails again 2.2 s after it, as ns-3's
+/// every time. The UE that stays is left alone.
 #[test]
-fn radio_link_failure_after_t310() {
+fn radio_link_failure_then_reselection() {
     use iodsim_core::attribute::Vector;
     use iodsim_core::{ObjectId, Time};
     use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::lte::rrc::UeRrcState;
     use iodsim_models::mobility::MobilityModel;
     use iodsim_models::node::NodeContainer;
     use std::cell::RefCell;
     use std::rc::Rc;
-    let mut sim = Simulation::with_seed(1, 1);
-    let nodes = NodeContainer::create(&mut sim, 3).unwrap();
-    let mut mobility = Vec::new();
-    for (&n, x) in nodes.ids().iter().zip([0.0, 500.0, 500.0]) {
-        let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
-        sim.get_as_mut::<dyn MobilityModel>(m).unwrap().set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
-        sim.aggregate(n, m).unwrap();
-        mobility.push(m);
-    }
-    let mut lte = LteHelper::new(&mut sim).unwrap();
-    let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
-    for &n in &nodes.ids()[1..] {
-        let ue = lte.install_ue(&mut sim, n).unwrap();
-        lte.attach(&mut sim, ue, enb).unwrap();
-        lte.activate_data_radio_bearer(&mut sim, ue, &voice()).unwrap();
-    }
-    let away: ObjectId = mobility[1];
-    sim.schedule(Time::from_millis(500), move |s| {
-        let now = s.now();
-        s.get_as_mut::<dyn MobilityModel>(away).unwrap().set_position(now, Vector::new(200_000.0, 0.0, 0.0));
-    })
-    .unwrap();
-    let failures: Rc<RefCell<Vec<(Time, u64)>>> = Rc::default();
-    let f = Rc::clone(&failures);
-    sim.config()
-        .connect_without_context(
-            "/NodeList/*/DeviceList/*/$ns3::LteUeNetDevice/LteUeRrc/RadioLinkFailure",
-            move |t, &(imsi, _, _): &(u64, u16, u16)| f.borrow_mut().push((t, imsi)),
-        )
+    for run in 1..=3 {
+        let mut sim = Simulation::with_seed(1, run);
+        let nodes = NodeContainer::create(&mut sim, 3).unwrap();
+        let mut mobility = Vec::new();
+        for (&n, x) in nodes.ids().iter().zip([0.0, 500.0, 500.0]) {
+            let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+            sim.get_as_mut::<dyn MobilityModel>(m)
+                .unwrap()
+                .set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
+            sim.aggregate(n, m).unwrap();
+            mobility.push(m);
+        }
+        let mut lte = LteHelper::new(&mut sim).unwrap();
+        let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
+        for &n in &nodes.ids()[1..] {
+            let ue = lte.install_ue(&mut sim, n).unwrap();
+            lte.attach(&mut sim, ue, enb).unwrap();
+            lte.activate_data_radio_bearer(&mut sim, ue, &voice()).unwrap();
+        }
+        let away: ObjectId = mobility[1];
+        sim.schedule(Time::from_millis(500), move |s| {
+            let now = s.now();
+            s.get_as_mut::<dyn MobilityModel>(away)
+                .unwrap()
+                .set_position(now, Vector::new(200_000.0, 0.0, 0.0));
+        })
         .unwrap();
-    sim.stop_at(Time::from_secs(4)).unwrap();
-    sim.run().unwrap();
-    let failures = failures.borrow();
-    assert_eq!(failures.len(), 1, "{failures:?}");
-    let (t, imsi) = failures[0];
-    assert_eq!(imsi, 1);
-    // ns-3.37 (`lte_attach.cc --ues=2 --away=0.5 --stop=4`): 2.700214 s.
-    assert_eq!(t, Time::from_nanos(2_700_214_285), "the link failed at {t}");
-    let states =
-        sim.config().lookup_matches("/NodeList/1/DeviceList/0/$ns3::LteUeNetDevice/LteUeRrc").unwrap();
-    let rrc = states[0].id;
-    assert_eq!(sim.attribute(rrc, "State").unwrap().to_string(), "CONNECTED_PHY_PROBLEM");
-    let ue_map = sim
-        .config()
-        .lookup_matches("/NodeList/0/DeviceList/0/$ns3::LteEnbNetDevice/LteEnbRrc/UeMap/*")
-        .unwrap();
-    assert_eq!(ue_map.len(), 1, "only the UE that stayed");
+        type Events = Rc<RefCell<Vec<(Time, String)>>>;
+        let events: Events = Rc::default();
+        let mut config = sim.config();
+        let ue1 = "/NodeList/1/DeviceList/0/$ns3::LteUeNetDevice/LteUeRrc";
+        for (trace, what) in [("RadioLinkFailure", "rlf"), ("ConnectionEstablished", "connected")] {
+            let e = Rc::clone(&events);
+            config
+                .connect_without_context(
+                    &format!("{ue1}/{trace}"),
+                    move |t, &(_, _, rnti): &(u64, u16, u16)| {
+                        e.borrow_mut().push((t, format!("{what} {rnti}")))
+                    },
+                )
+                .unwrap();
+        }
+        let e = Rc::clone(&events);
+        config
+            .connect_without_context(
+                &format!("{ue1}/StateTransition"),
+                move |t, &(_, _, _, from, to): &(u64, u16, u16, UeRrcState, UeRrcState)| {
+                    if t > Time::from_millis(2000) && t < Time::from_millis(2801) {
+                        e.borrow_mut().push((t, format!("{} -> {}", from.name(), to.name())))
+                    }
+                },
+            )
+            .unwrap();
+        sim.stop_at(Time::from_secs(6)).unwrap();
+        sim.run().unwrap();
+        let events = events.borrow();
+        let at = |t: i64| Time::from_nanos(t);
+        let lines: Vec<(Time, &str)> = events.iter().map(|(t, s)| (*t, s.as_str())).collect();
+        // The RNTI the random access gave first (its order differs from ns-3's streams).
+        let first = lines[0].1.trim_start_matches("connected ").to_string();
+        let (connected, rlf) = (format!("connected {first}"), format!("rlf {first}"));
+        assert_eq!(
+            &lines[..6],
+            &[
+                (at(20_214_285), connected.as_str()),
+                (at(2_700_214_285), rlf.as_str()),
+                (at(2_700_214_285), "CONNECTED_NORMALLY -> CONNECTED_PHY_PROBLEM"),
+                (at(2_700_214_285), "CONNECTED_PHY_PROBLEM -> IDLE_START"),
+                (at(2_700_214_285), "IDLE_START -> IDLE_CELL_SEARCH"),
+                (at(2_800_000_000), "IDLE_CELL_SEARCH -> IDLE_WAIT_MIB_SIB1"),
+            ],
+            "run {run}"
+        );
+        let again = lines.iter().find(|(t, s)| *t > at(2_800_000_000) && s.starts_with("connected"));
+        let &(back, what) = again.unwrap_or_else(|| panic!("run {run}: no new connection: {lines:?}"));
+        assert!(back <= Time::from_secs(4) && what != connected, "run {run}: {lines:?}");
+        let second = lines.iter().find(|(t, s)| *t > back && s.starts_with("rlf")).map(|x| x.0);
+        assert_eq!(second, Some(back + Time::from_millis(2200)), "run {run}: {lines:?}");
+        let ue_map = sim
+            .config()
+            .lookup_matches("/NodeList/0/DeviceList/0/$ns3::LteEnbNetDevice/LteEnbRrc/UeMap/*")
+            .unwrap();
+        assert!(!ue_map.is_empty(), "run {run}: the UE that stayed");
+    }
 }
 
 /// Automatic attachment against ns-3.37 (`lte_attach.cc --enbs=2 --distance=300 --auto=1`,

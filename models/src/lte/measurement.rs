@@ -248,6 +248,11 @@ impl UeMeasurements {
         self.leaving.clear();
     }
 
+    /// Forgets every cell's stored measurements (ns-3 on leaving connected mode).
+    pub fn forget_cells(&mut self) {
+        self.stored.clear();
+    }
+
     /// The measurement identities configured.
     pub fn meas_ids(&self) -> Vec<u8> {
         self.configs.keys().copied().collect()

@@ -1001,6 +1001,29 @@ fn radio_link_failure(sim: &mut Simulation, ue: ObjectId, _: u64) {
     if let Some(n) = nas.and_then(|n| sim.get_mut::<EpcUeNas>(n).ok()) {
         n.switch(now, NasState::Off);
     }
+    leave_connected_mode(sim, ue);
+}
+
+/// ns-3's `LeaveConnectedMode` after a radio link failure: measurements and radio bearers
+/// forgotten, the PHY back on cell search's six blocks of its own carrier, and cell selection
+/// from scratch; the UE camps on the strongest suitable cell it finds and, its connection still
+/// wanted (ns-3.37 keeps the attach request pending), connects again.
+fn leave_connected_mode(sim: &mut Simulation, ue: ObjectId) {
+    let now = sim.now();
+    let Ok(u) = sim.get_mut::<LteUeRrc>(ue) else { return };
+    u.measurements.clear();
+    u.measurements.forget_cells();
+    u.sync_indications = 0;
+    let (phy, old_enb) = (u.phy, u.enb_rrc.take());
+    u.switch(now, UeRrcState::IdleStart);
+    u.switch(now, UeRrcState::IdleCellSearch);
+    (u.cell, u.rnti) = (0, 0);
+    if let Some(e) = old_enb.and_then(|e| sim.get_mut::<LteEnbRrc>(e).ok()) {
+        e.listeners.retain(|&l| l != ue);
+    }
+    if let Some(phy) = phy {
+        super::ue::search_cells(sim, phy);
+    }
 }
 
 /// The eNB forgets UE `rnti`: its context, its scheduler state, its MAC's entities.

@@ -1204,6 +1204,23 @@ pub(crate) fn reset_rlf(sim: &mut Simulation, phy: ObjectId) {
     }
 }
 
+/// Cell search again (ns-3's `ResetPhyAfterRlf`): synchronised with no cell, the downlink on
+/// the six central blocks of the UE's own carrier.
+pub(crate) fn search_cells(sim: &mut Simulation, phy: ObjectId) {
+    let device = sim.get::<LteUePhy>(phy).ok().and_then(|p| p.device);
+    let earfcn = device.and_then(|d| sim.get::<super::device::LteUeNetDevice>(d).ok()).map(|d| d.dl_earfcn);
+    let Some(earfcn) = earfcn else { return };
+    match super::spectrum::shared_rb_spectrum_model(sim, earfcn, 6) {
+        Ok(search) => {
+            if let Err(e) = tune_downlink(sim, phy, &search) {
+                tracing::warn!(target: "iodsim::lte", "the UE could not return to cell search: {e}");
+            }
+        }
+        Err(e) => tracing::warn!(target: "iodsim::lte", "the UE could not return to cell search: {e}"),
+    }
+    synchronise(sim, phy, 0);
+}
+
 /// The UE left its cell (radio link failure): no RNTI, no uplink, nothing queued.
 pub(crate) fn leave_cell(sim: &mut Simulation, phy: ObjectId) {
     let Ok(p) = sim.get_mut::<LteUePhy>(phy) else { return };
@@ -1220,6 +1237,10 @@ pub(crate) fn leave_cell(sim: &mut Simulation, phy: ObjectId) {
         m.rlcs.clear();
         m.harq = Default::default();
         m.fresh_bsr = false;
+        let ra = std::mem::take(&mut m.ra);
+        if let Some(t) = ra.timeout {
+            sim.cancel(t);
+        }
     }
 }
 
