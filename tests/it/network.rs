@@ -372,3 +372,80 @@ fn trace_files_are_the_same_bytes_on_every_run() {
         assert!(a == b, "{name} differs between runs");
     }
 }
+
+/// A user's UDP datagram tunnelled as the EPC sends it over S1-U (IPv4, UDP port 2152, GTP-U
+/// G-PDU with its TEID, the user's IPv4 packet inside) in a PPP capture, as a point-to-point
+/// S1-U device writes it: tshark decodes the GTP header and the inner packet, checksums good.
+#[test]
+fn gtpu_tunnel_decodes_in_tshark() {
+    use iodsim_models::network::headers::{
+        ip_protocol, GtpuHeader, Ipv4Header, PppHeader, UdpHeader, GTPU_PORT,
+    };
+    use iodsim_models::network::{LinkType, PcapWriter};
+    if !crate::tshark::available("the GTP-U check") {
+        return;
+    }
+    let mut uids = PacketUids::default();
+    let udp_ip = |p: &mut Packet, src: Ipv4Address, dst: Ipv4Address, ports: (u16, u16), id: u16| {
+        let len = p.len() + UdpHeader::SIZE;
+        let mut udp =
+            UdpHeader { source_port: ports.0, destination_port: ports.1, length: len as u16, checksum: 0 };
+        udp.compute_checksum(src, dst, p);
+        p.push_header(&udp);
+        let mut ip = Ipv4Header::default();
+        (ip.payload_size, ip.protocol, ip.source, ip.destination, ip.identification) =
+            (len as u16, ip_protocol::UDP, src, dst, id);
+        p.push_header(&ip);
+    };
+    let (ue, remote) = (Ipv4Address::new(7, 0, 0, 2), Ipv4Address::new(1, 0, 0, 2));
+    let (enb, sgw) = (Ipv4Address::new(10, 0, 0, 6), Ipv4Address::new(10, 0, 0, 5));
+    let mut p = Packet::zeros(&mut uids, 100);
+    udp_ip(&mut p, ue, remote, (49153, 9), 1);
+    let inner = p.len();
+    p.push_header(&GtpuHeader::g_pdu(3, inner));
+    udp_ip(&mut p, enb, sgw, (GTPU_PORT, GTPU_PORT), 7);
+    p.push_header(&PppHeader { protocol: iodsim_models::network::headers::ppp_protocol::IPV4 });
+    let dir = out_dir("gtpu");
+    let file = dir.join("s1u.pcap");
+    let mut w = PcapWriter::create(&file, LinkType::Ppp).unwrap();
+    w.write_packet(Time::from_millis(5), &p).unwrap();
+    w.close().unwrap();
+    let out = std::process::Command::new("tshark")
+        .arg("-r")
+        .arg(&file)
+        .args([
+            "-n",
+            "-o",
+            "udp.check_checksum:TRUE",
+            "-T",
+            "fields",
+            "-E",
+            "separator=|",
+            "-E",
+            "occurrence=a",
+        ])
+        .args([
+            "-e",
+            "gtp.teid",
+            "-e",
+            "gtp.message",
+            "-e",
+            "ip.src",
+            "-e",
+            "ip.dst",
+            "-e",
+            "udp.dstport",
+            "-e",
+            "udp.checksum.status",
+        ])
+        .output()
+        .expect("tshark runs");
+    let line = String::from_utf8(out.stdout).unwrap();
+    let f: Vec<&str> = line.trim().split('|').collect();
+    assert_eq!(f[0], "0x00000003", "TEID: {line}");
+    assert_eq!(f[1], "0xff", "G-PDU: {line}");
+    assert_eq!(f[2], "10.0.0.6,7.0.0.2", "outer and inner sources: {line}");
+    assert_eq!(f[3], "10.0.0.5,1.0.0.2", "outer and inner destinations: {line}");
+    assert_eq!(f[4], "2152,9", "{line}");
+    assert!(f[5].split(',').all(good), "checksums: {line}");
+}

@@ -27,4 +27,5 @@ pub mod spectrum;
 pub mod spectrum_phy;
 pub mod stats;
 mod tbs_table;
+pub mod tft;
 pub mod ue;

@@ -1,5 +1,5 @@
 //! Protocol headers with real wire formats: Ethernet II (and 802.3 LLC/SNAP), PPP, ARP, IPv4,
-//! ICMPv4, UDP and TCP.
+//! ICMPv4, UDP, TCP and GTP-U.
 //!
 //! Every header implements [`Header`]: it serialises into exactly `serialized_size()` bytes and
 //! parses from the front of a byte slice, returning how many bytes it used. Parsing never panics:
@@ -14,6 +14,7 @@
 
 mod arp;
 mod ethernet;
+mod gtpu;
 mod icmpv4;
 mod ipv4;
 mod ppp;
@@ -22,6 +23,7 @@ mod udp;
 
 pub use arp::{ArpHeader, ArpOp};
 pub use ethernet::{ether_type, EthernetHeader, EthernetTrailer, LlcSnapHeader};
+pub use gtpu::{GtpuHeader, GTPU_PORT};
 pub use icmpv4::{Icmpv4DestinationUnreachable, Icmpv4Echo, Icmpv4Header, Icmpv4TimeExceeded};
 pub use ipv4::{ip_protocol, Ipv4Header};
 pub use ppp::{ppp_protocol, PppHeader};
