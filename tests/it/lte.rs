@@ -27,6 +27,26 @@ fn check(scheduler: &str, ues: usize, distance: f64, dl_ref: f64, ul_ref: f64) {
 const RR: &str = "ns3::RrFfMacScheduler";
 
 /// ns-3's suites' bearer.
+/// Nodes at `xs` on the x axis (constant positions); their mobility models.
+fn nodes_on_x(
+    sim: &mut Simulation,
+    xs: &[f64],
+) -> (iodsim_models::node::NodeContainer, Vec<iodsim_core::ObjectId>) {
+    use iodsim_core::attribute::Vector;
+    use iodsim_models::mobility::MobilityModel;
+    let nodes = iodsim_models::node::NodeContainer::create(sim, xs.len()).unwrap();
+    let mut mobility = Vec::new();
+    for (&n, &x) in nodes.ids().iter().zip(xs) {
+        let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
+        sim.get_as_mut::<dyn MobilityModel>(m)
+            .unwrap()
+            .set_position(iodsim_core::Time::ZERO, Vector::new(x, 0.0, 0.0));
+        sim.aggregate(n, m).unwrap();
+        mobility.push(m);
+    }
+    (nodes, mobility)
+}
+
 fn voice() -> iodsim_models::lte::bearer::EpsBearer {
     iodsim_models::lte::bearer::EpsBearer::new(iodsim_models::lte::bearer::Qci::GBR_CONV_VOICE).unwrap()
 }
@@ -518,24 +538,15 @@ fn two_cells_interfere_as_in_the_ns3_suite() {
 /// eNB's SINR of the SRS then follows from the 1930 MHz uplink loss and a 5 dB noise figure.
 #[test]
 fn uplink_power_control_follows_the_closed_form() {
-    use iodsim_core::attribute::Vector;
     use iodsim_core::Time;
     use iodsim_models::lte::helper::LteHelper;
-    use iodsim_models::mobility::MobilityModel;
-    use iodsim_models::node::NodeContainer;
+
     use std::cell::RefCell;
     use std::rc::Rc;
     let friis = |d: f64, f: f64| 20.0 * (4.0 * std::f64::consts::PI * d * f / 299_792_458.0).log10();
     for d in [100.0, 300.0, 1000.0] {
         let mut sim = Simulation::with_seed(1, 1);
-        let nodes = NodeContainer::create(&mut sim, 2).unwrap();
-        for (&n, x) in nodes.ids().iter().zip([0.0, d]) {
-            let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
-            sim.get_as_mut::<dyn MobilityModel>(m)
-                .unwrap()
-                .set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
-            sim.aggregate(n, m).unwrap();
-        }
+        let (nodes, _) = nodes_on_x(&mut sim, &[0.0, d]);
         let mut lte = LteHelper::new(&mut sim).unwrap();
         let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
         let ue = lte.install_ue(&mut sim, nodes.ids()[1]).unwrap();
@@ -586,20 +597,13 @@ fn uplink_power_control_follows_the_closed_form() {
 /// −90.647674 dBm / −11.102526 dB the other) within 0.01 dB.
 #[test]
 fn ue_measurements_match_ns3() {
-    use iodsim_core::attribute::Vector;
     use iodsim_core::Time;
     use iodsim_models::lte::helper::LteHelper;
-    use iodsim_models::mobility::MobilityModel;
-    use iodsim_models::node::NodeContainer;
+
     use std::cell::RefCell;
     use std::rc::Rc;
     let mut sim = Simulation::with_seed(1, 1);
-    let nodes = NodeContainer::create(&mut sim, 3).unwrap();
-    for (&n, x) in nodes.ids().iter().zip([0.0, 1000.0, 300.0]) {
-        let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
-        sim.get_as_mut::<dyn MobilityModel>(m).unwrap().set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
-        sim.aggregate(n, m).unwrap();
-    }
+    let (nodes, _) = nodes_on_x(&mut sim, &[0.0, 1000.0, 300.0]);
     let mut lte = LteHelper::new(&mut sim).unwrap();
     let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
     lte.install_enb(&mut sim, nodes.ids()[1]).unwrap();
@@ -745,21 +749,12 @@ fn radio_link_failure_then_reselection() {
     use iodsim_models::lte::helper::LteHelper;
     use iodsim_models::lte::rrc::UeRrcState;
     use iodsim_models::mobility::MobilityModel;
-    use iodsim_models::node::NodeContainer;
+
     use std::cell::RefCell;
     use std::rc::Rc;
     for run in 1..=3 {
         let mut sim = Simulation::with_seed(1, run);
-        let nodes = NodeContainer::create(&mut sim, 3).unwrap();
-        let mut mobility = Vec::new();
-        for (&n, x) in nodes.ids().iter().zip([0.0, 500.0, 500.0]) {
-            let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
-            sim.get_as_mut::<dyn MobilityModel>(m)
-                .unwrap()
-                .set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
-            sim.aggregate(n, m).unwrap();
-            mobility.push(m);
-        }
+        let (nodes, mobility) = nodes_on_x(&mut sim, &[0.0, 500.0, 500.0]);
         let mut lte = LteHelper::new(&mut sim).unwrap();
         let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
         for &n in &nodes.ids()[1..] {
@@ -841,21 +836,14 @@ fn radio_link_failure_then_reselection() {
 /// cell yet), as ns-3's.
 #[test]
 fn automatic_attach_follows_ns3_timeline() {
-    use iodsim_core::attribute::Vector;
     use iodsim_core::Time;
     use iodsim_models::lte::helper::LteHelper;
     use iodsim_models::lte::rrc::UeRrcState;
-    use iodsim_models::mobility::MobilityModel;
-    use iodsim_models::node::NodeContainer;
+
     use std::cell::RefCell;
     use std::rc::Rc;
     let mut sim = Simulation::with_seed(1, 1);
-    let nodes = NodeContainer::create(&mut sim, 3).unwrap();
-    for (&n, x) in nodes.ids().iter().zip([0.0, 1000.0, 300.0]) {
-        let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
-        sim.get_as_mut::<dyn MobilityModel>(m).unwrap().set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
-        sim.aggregate(n, m).unwrap();
-    }
+    let (nodes, _) = nodes_on_x(&mut sim, &[0.0, 1000.0, 300.0]);
     let mut lte = LteHelper::new(&mut sim).unwrap();
     lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
     lte.install_enb(&mut sim, nodes.ids()[1]).unwrap();
@@ -1029,11 +1017,9 @@ fn helper_refuses_wrong_model_names() {
 /// closed form (Friis per block, 30 dBm over 25 blocks, noise figure 9 dB), to 1e-9.
 #[test]
 fn pdsch_based_cqi_ignores_a_neighbour_without_data() {
-    use iodsim_core::attribute::Vector;
     use iodsim_core::Time;
     use iodsim_models::lte::helper::LteHelper;
-    use iodsim_models::mobility::MobilityModel;
-    use iodsim_models::node::NodeContainer;
+
     use std::cell::RefCell;
     use std::rc::Rc;
     let (d1, d2) = (1000.0, 2000.0);
@@ -1051,14 +1037,7 @@ fn pdsch_based_cqi_ignores_a_neighbour_without_data() {
     let ctrl = (0..25).map(|k| received(d1, k) / (noise + received(d2, k))).sum::<f64>() / 25.0;
     for (use_pdsch, want) in [(true, mixed), (false, ctrl)] {
         let mut sim = Simulation::with_seed(1, 1);
-        let nodes = NodeContainer::create(&mut sim, 3).unwrap();
-        for (&n, x) in nodes.ids().iter().zip([0.0, d1 + d2, d1]) {
-            let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
-            sim.get_as_mut::<dyn MobilityModel>(m)
-                .unwrap()
-                .set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
-            sim.aggregate(n, m).unwrap();
-        }
+        let (nodes, _) = nodes_on_x(&mut sim, &[0.0, d1 + d2, d1]);
         let mut lte = LteHelper::with_pathloss(&mut sim, "ns3::FriisSpectrumPropagationLossModel").unwrap();
         lte.use_pdsch_for_cqi = use_pdsch;
         let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
@@ -1091,22 +1070,15 @@ fn pdsch_based_cqi_ignores_a_neighbour_without_data() {
 /// X2. The same here.
 #[test]
 fn measurement_reports_match_ns3() {
-    use iodsim_core::attribute::Vector;
     use iodsim_core::Time;
     use iodsim_models::lte::helper::LteHelper;
     use iodsim_models::lte::measurement::{CellResult, MeasurementReport};
     use iodsim_models::lte::rrc::LteAnr;
-    use iodsim_models::mobility::MobilityModel;
-    use iodsim_models::node::NodeContainer;
+
     use std::cell::RefCell;
     use std::rc::Rc;
     let mut sim = Simulation::with_seed(1, 1);
-    let nodes = NodeContainer::create(&mut sim, 3).unwrap();
-    for (&n, x) in nodes.ids().iter().zip([0.0, 1000.0, 300.0]) {
-        let m = sim.create_by_name("ns3::ConstantPositionMobilityModel", &[]).unwrap();
-        sim.get_as_mut::<dyn MobilityModel>(m).unwrap().set_position(Time::ZERO, Vector::new(x, 0.0, 0.0));
-        sim.aggregate(n, m).unwrap();
-    }
+    let (nodes, _) = nodes_on_x(&mut sim, &[0.0, 1000.0, 300.0]);
     let mut lte = LteHelper::new(&mut sim).unwrap();
     let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
     let _other = lte.install_enb(&mut sim, nodes.ids()[1]).unwrap();

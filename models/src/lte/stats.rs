@@ -158,68 +158,37 @@ impl PhyStatsCalculator {
 
     /// A downlink block sent.
     pub fn dl_tx(&mut self, b: PhyBlock) {
-        let _ = writeln!(
-            self.files[3].0,
-            "{}\t{}\t{}\t{}\t0\t{}\t{}\t{}\t{}\t0",
-            b.ms,
-            b.cell,
-            b.imsi,
-            b.rnti,
-            b.mcs,
-            b.size,
-            b.rv,
-            u8::from(b.ndi)
-        );
+        self.block(3, b, false, None);
     }
 
     /// A downlink block received (or not).
     pub fn dl_rx(&mut self, b: PhyBlock, correct: bool) {
-        let _ = writeln!(
-            self.files[4].0,
-            "{}\t{}\t{}\t{}\t0\t0\t{}\t{}\t{}\t{}\t{}\t0",
-            b.ms,
-            b.cell,
-            b.imsi,
-            b.rnti,
-            b.mcs,
-            b.size,
-            b.rv,
-            u8::from(b.ndi),
-            u8::from(correct)
-        );
+        self.block(4, b, true, Some(correct));
     }
 
     /// An uplink block sent.
     pub fn ul_tx(&mut self, b: PhyBlock) {
-        let _ = writeln!(
-            self.files[5].0,
-            "{}\t{}\t{}\t{}\t0\t{}\t{}\t{}\t{}\t0",
-            b.ms,
-            b.cell,
-            b.imsi,
-            b.rnti,
-            b.mcs,
-            b.size,
-            b.rv,
-            u8::from(b.ndi)
-        );
+        self.block(5, b, false, None);
     }
 
     /// An uplink block received (or not).
     pub fn ul_rx(&mut self, b: PhyBlock, correct: bool) {
-        let _ = writeln!(
-            self.files[6].0,
-            "{}\t{}\t{}\t{}\t0\t{}\t{}\t{}\t{}\t{}\t0",
-            b.ms,
-            b.cell,
-            b.imsi,
-            b.rnti,
-            b.mcs,
-            b.size,
-            b.rv,
-            u8::from(b.ndi),
-            u8::from(correct)
-        );
+        self.block(6, b, false, Some(correct));
+    }
+
+    /// One line of a block file: time, cell, IMSI, RNTI, [transmission mode,] layer, MCS,
+    /// size, RV, NDI, [correct,] component carrier (mode, layer and carrier always 0 here).
+    fn block(&mut self, file: usize, b: PhyBlock, tx_mode: bool, correct: Option<bool>) {
+        let t = &mut self.files[file].0;
+        let _ = write!(t, "{}\t{}\t{}\t{}\t", b.ms, b.cell, b.imsi, b.rnti);
+        if tx_mode {
+            t.push_str("0\t");
+        }
+        let _ = write!(t, "0\t{}\t{}\t{}\t{}\t", b.mcs, b.size, b.rv, u8::from(b.ndi));
+        if let Some(c) = correct {
+            let _ = write!(t, "{}\t", u8::from(c));
+        }
+        t.push_str("0\n");
     }
 
     /// Each file's name and text so far.
