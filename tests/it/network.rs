@@ -449,3 +449,60 @@ fn gtpu_tunnel_decodes_in_tshark() {
     assert_eq!(f[4], "2152,9", "{line}");
     assert!(f[5].split(',').all(good), "checksums: {line}");
 }
+
+/// `ns3::VirtualNetDevice` as the EPC's TUN: a node with 7.0.0.1/8 on one sends a datagram to
+/// 7.0.0.2, which leaves through the device's send handler as an IPv4 packet (no ARP, the MTU
+/// enforced); a packet the handler injects comes up the stack to a bound socket. Its traces fire.
+#[test]
+fn virtual_device_hands_ip_packets_to_its_handler() {
+    use iodsim_models::link::virtual_device::{receive, set_send_handler, VirtualNetDevice};
+    use iodsim_models::link::{add_device, NetDevice};
+    use iodsim_models::network::headers::{Ipv4Header, UdpHeader};
+    /// What the handler and the socket saw, kept in the simulation.
+    #[derive(Default)]
+    struct Seen(Vec<(Ipv4Address, u16, usize)>);
+    fn tunnel(sim: &mut Simulation, _: ObjectId, mut p: Packet, protocol: u16) -> bool {
+        let ip = p.pop_header::<Ipv4Header>().unwrap();
+        let udp = p.peek_header::<UdpHeader>().unwrap();
+        assert_eq!(protocol, 0x0800);
+        sim.extension_mut::<Seen>().0.push((ip.destination, udp.destination_port, p.len()));
+        true
+    }
+    fn got(sim: &mut Simulation, _: ObjectId, d: Datagram) {
+        let now = sim.now();
+        sim.extension_mut::<Seen>().0.push((d.from.ip, d.to.port, d.packet.len()));
+        assert_eq!(now, Time::from_millis(2));
+    }
+    let mut sim = Simulation::with_seed(1, 1);
+    let node = Node::create(&mut sim).unwrap().id();
+    install_internet_stack(&mut sim, node).unwrap();
+    let tun = sim.create::<VirtualNetDevice>().unwrap().id();
+    add_device(&mut sim, node, tun).unwrap();
+    assign_addresses(&mut sim, &[tun], Ipv4Address::new(7, 0, 0, 0), "/8".parse().unwrap()).unwrap();
+    set_send_handler(&mut sim, tun, tun, tunnel).unwrap();
+    let sock = UdpSocket::create(&mut sim, node).unwrap();
+    UdpSocket::bind(&mut sim, sock, InetSocketAddress::new(Ipv4Address::ANY, 9)).unwrap();
+    UdpSocket::set_recv_callback(&mut sim, sock, sock, got).unwrap();
+    let mut uids = PacketUids::default();
+    let out = Packet::zeros(&mut uids, 100);
+    let to = InetSocketAddress::new(Ipv4Address::new(7, 0, 0, 2), 1234);
+    UdpSocket::send_to(&mut sim, sock, out, to).unwrap();
+    // The reply, as a PGW would inject it from its S5 tunnel at 2 ms.
+    let mut reply = Packet::zeros(&mut uids, 60);
+    let mut udp = UdpHeader { source_port: 1234, destination_port: 9, length: 68, checksum: 0 };
+    let (src, dst) = (Ipv4Address::new(7, 0, 0, 2), Ipv4Address::new(7, 0, 0, 1));
+    udp.compute_checksum(src, dst, &reply);
+    reply.push_header(&udp);
+    let mut ip = Ipv4Header::default();
+    (ip.payload_size, ip.protocol, ip.source, ip.destination) = (68, 17, src, dst);
+    reply.push_header(&ip);
+    sim.schedule(Time::from_millis(2), move |s| receive(s, tun, reply, 0x0800)).unwrap();
+    let big = Packet::zeros(&mut uids, 2000);
+    let dropped = sim.with_as::<dyn NetDevice, _>(tun, |d, s| {
+        d.send(tun, s, big, iodsim_models::network::Mac48Address::BROADCAST, 0x0800)
+    });
+    assert_eq!(dropped, Ok(false), "above the 1500-byte MTU");
+    sim.run().unwrap();
+    let seen = std::mem::take(&mut sim.extension_mut::<Seen>().0);
+    assert_eq!(seen, vec![(Ipv4Address::new(7, 0, 0, 2), 1234, 108), (src, 9, 60)]);
+}

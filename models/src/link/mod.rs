@@ -1,6 +1,6 @@
 //! The link layer: the `ns3::NetDevice` and `ns3::Channel` interfaces, drop-tail queues, error
-//! models, and the wired devices IoD-Sim uses: point-to-point (EPC links) and CSMA (the
-//! "Internet" backbone).
+//! models, the wired devices IoD-Sim uses: point-to-point (EPC links) and CSMA (the "Internet"
+//! backbone), and the virtual device of the EPC's TUN ([`virtual_device`]).
 //!
 //! A device belongs to a node (`DeviceList`) and to a channel (`ChannelList`). Sending goes
 //! through the device's transmit queue; the channel delivers to the other end after the
@@ -13,6 +13,7 @@ mod point_to_point;
 mod queue;
 #[cfg(test)]
 mod tests;
+pub mod virtual_device;
 
 pub use csma::{install_csma, CsmaChannel, CsmaNetDevice};
 pub use error_model::{ErrorModel, ErrorUnit, ListErrorModel, RateErrorModel};
