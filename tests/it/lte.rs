@@ -1126,3 +1126,126 @@ fn measurement_reports_match_ns3() {
     let n = table[&2];
     assert!(n.detected && n.no_handover && n.no_x2 && !n.no_remove, "{n:?}");
 }
+
+/// The EPC's user plane (`lte::epc`, ns-3's `PointToPointEpcHelper` topology): a remote host
+/// behind the PGW sends a datagram to the UE address 7.0.0.2; it enters the PGW's TUN, is
+/// classified to the UE's bearer and tunnelled over S5 to the SGW and over S1-U to the eNB,
+/// which hands it to RNTI 1's bearer; the bearer's reply goes back up the tunnels, out of the
+/// TUN and to the remote. The S1-U capture decodes in tshark as GTP with the user's packets
+/// inside (TEID 1 both ways).
+#[test]
+fn epc_tunnels_user_packets_both_ways() {
+    use iodsim_core::{ObjectId, Time};
+    use iodsim_helpers::{close_traces, enable_pcap_all};
+    use iodsim_models::internet::{
+        add_route, assign_addresses, install_internet_stack, ipv4_of, Datagram, Route, UdpSocket,
+    };
+    use iodsim_models::link::install_point_to_point;
+    use iodsim_models::lte::epc::{enb_send_uplink, EpcHelper};
+    use iodsim_models::lte::tft::Tft;
+    use iodsim_models::network::headers::{Ipv4Header, UdpHeader};
+    use iodsim_models::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
+    use iodsim_models::Node;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    #[derive(Default)]
+    struct Got(Vec<(Ipv4Address, u16, usize)>);
+    fn remote_got(sim: &mut Simulation, _: ObjectId, d: Datagram) {
+        sim.extension_mut::<Got>().0.push((d.from.ip, d.from.port, d.packet.len()));
+    }
+    let mut sim = Simulation::with_seed(1, 1);
+    let mut epc = EpcHelper::new(&mut sim).unwrap();
+    let enb = Node::create(&mut sim).unwrap().id();
+    let enb_app = epc.add_enb(&mut sim, enb).unwrap();
+    let ue = epc.assign_ue_address();
+    assert_eq!(ue, Ipv4Address::new(7, 0, 0, 2));
+    let teid = epc.add_bearer(&mut sim, ue, enb_app, 1, 1, Tft::match_all()).unwrap();
+    assert_eq!(teid, 1);
+    // A remote host on a link to the PGW, with a route to the UEs through it.
+    let remote = Node::create(&mut sim).unwrap().id();
+    install_internet_stack(&mut sim, remote).unwrap();
+    let (at_pgw, at_remote, _) =
+        install_point_to_point(&mut sim, epc.pgw, remote, &[("DataRate", "100Gb/s".into())], &[]).unwrap();
+    let mask = "/8".parse().unwrap();
+    let backbone =
+        assign_addresses(&mut sim, &[at_pgw, at_remote], Ipv4Address::new(1, 0, 0, 0), mask).unwrap();
+    let ip = ipv4_of(&sim, remote).unwrap();
+    let to_ues = Route {
+        destination: Ipv4Address::new(7, 0, 0, 0),
+        mask,
+        gateway: backbone[0],
+        interface: 1,
+        metric: 0,
+    };
+    add_route(&mut sim, ip, to_ues).unwrap();
+    let dir = iodsim_tests::ScratchDir::new("lte-epc");
+    let files = enable_pcap_all(&mut sim, dir.join("epc")).unwrap();
+    let sock = UdpSocket::create(&mut sim, remote).unwrap();
+    UdpSocket::bind(&mut sim, sock, InetSocketAddress::new(Ipv4Address::ANY, 9)).unwrap();
+    UdpSocket::set_recv_callback(&mut sim, sock, sock, remote_got).unwrap();
+    let down: Rc<RefCell<Vec<(u16, u8, Ipv4Address, usize)>>> = Rc::default();
+    let d = Rc::clone(&down);
+    sim.connect_trace::<iodsim_models::lte::epc::EpcEnbApplication, _>(
+        enb_app,
+        |a| a.rx_from_s1u_trace(),
+        move |_, (rnti, bearer, p): &(u16, u8, Packet)| {
+            let ip = p.peek_header::<Ipv4Header>().unwrap();
+            d.borrow_mut().push((*rnti, *bearer, ip.destination, p.len()));
+        },
+    )
+    .unwrap();
+    let mut uids = PacketUids::default();
+    let payload = Packet::zeros(&mut uids, 100);
+    UdpSocket::send_to(&mut sim, sock, payload, InetSocketAddress::new(ue, 5000)).unwrap();
+    // The UE's answer, from its bearer at 1 ms.
+    let mut reply = Packet::zeros(&mut uids, 50);
+    let mut udp = UdpHeader { source_port: 5000, destination_port: 9, length: 58, checksum: 0 };
+    udp.compute_checksum(ue, backbone[1], &reply);
+    reply.push_header(&udp);
+    let mut h = Ipv4Header::default();
+    (h.payload_size, h.protocol, h.source, h.destination) = (58, 17, ue, backbone[1]);
+    reply.push_header(&h);
+    sim.schedule(Time::from_millis(1), move |s| assert!(enb_send_uplink(s, enb_app, 1, 1, reply))).unwrap();
+    sim.stop_at(Time::from_millis(10)).unwrap();
+    sim.run().unwrap();
+    close_traces(&mut sim).unwrap();
+    assert_eq!(
+        *down.borrow(),
+        vec![(1, 1, ue, 128)],
+        "the datagram at RNTI 1's bearer, IPv4 and UDP headers on"
+    );
+    assert_eq!(sim.extension_mut::<Got>().0, vec![(ue, 5000, 50)], "the reply at the remote");
+    if !crate::tshark::available("the S1-U capture") {
+        return;
+    }
+    // The eNB's S1-U device: its node's first point-to-point device.
+    let enb_id = sim.get::<Node>(enb).unwrap().id();
+    let s1u = files.iter().find(|f| f.to_string_lossy().contains(&format!("epc-{enb_id}-"))).unwrap();
+    let out = std::process::Command::new("tshark")
+        .arg("-r")
+        .arg(s1u)
+        .args([
+            "-n",
+            "-T",
+            "fields",
+            "-E",
+            "separator=|",
+            "-E",
+            "occurrence=a",
+            "-e",
+            "gtp.teid",
+            "-e",
+            "ip.src",
+            "-e",
+            "ip.dst",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        lines,
+        vec!["0x00000001|10.0.0.2,1.0.0.2|10.0.0.1,7.0.0.2", "0x00000001|10.0.0.1,7.0.0.2|10.0.0.2,1.0.0.2"],
+        "{text}"
+    );
+}

@@ -12,6 +12,7 @@ pub mod amc;
 pub mod bearer;
 pub mod device;
 pub mod enb;
+pub mod epc;
 pub mod helper;
 pub mod interference;
 pub mod measurement;

@@ -1,0 +1,329 @@
+//! The EPC's user plane as ns-3's `PointToPointEpcHelper` builds it: PGW, SGW and MME nodes,
+//! the S5 link (SGW–PGW, 14.0.0.0/30) and S11 link (MME–SGW, 13.0.0.0/30), one S1-U link per
+//! eNB (10.0.0.0/30 onwards, MTU 2000), all 10 Gb/s without delay; the PGW's TUN device
+//! (`ns3::VirtualNetDevice`, 7.0.0.1/8, MTU 30000) and the UEs' addresses from 7.0.0.2 on.
+//!
+//! User packets travel in GTP-U over UDP port 2152: the PGW classifies a downlink packet by its
+//! UE's TFTs and tunnels it to the SGW, the SGW relays it to the UE's eNB, the eNB hands it to
+//! the bearer; the uplink the other way, the PGW putting the user's packet back on its TUN for
+//! the IPv4 stack to route. One TEID names a bearer on every leg, as in ns-3.
+//!
+//! This is the data plane; bearers are set up with [`EpcHelper::add_bearer`]. The control plane
+//! (MME, S11, S1-AP, the NAS attach) comes next and will set them up the same way.
+
+use super::tft::{Direction, Tft, TftClassifier};
+use crate::internet::{assign_addresses, install_internet_stack, Datagram, UdpSocket};
+use crate::link::virtual_device::{self, VirtualNetDevice};
+use crate::link::{add_device, install_point_to_point};
+use crate::network::headers::{GtpuHeader, Ipv4Header, GTPU_PORT};
+use crate::network::{InetSocketAddress, Ipv4Address, Ipv4Mask, Packet};
+use crate::node::Node;
+use iodsim_core::registry::TypeBuilder;
+use iodsim_core::{register_type, Object, ObjectId, ObjectType, Simulation, TracedCallback};
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// Why the EPC could not be built or a bearer set up.
+#[derive(Debug)]
+pub enum EpcError {
+    /// A node, device, link or socket could not be made.
+    Build(String),
+    /// The eNB application is not one this helper made.
+    UnknownEnb(ObjectId),
+}
+
+impl fmt::Display for EpcError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            EpcError::Build(e) => write!(f, "the EPC could not be built: {e}"),
+            EpcError::UnknownEnb(a) => write!(f, "{a:?} is not an eNB application of this EPC"),
+        }
+    }
+}
+
+impl std::error::Error for EpcError {}
+
+fn build<E: fmt::Display>(e: E) -> EpcError {
+    EpcError::Build(e.to_string())
+}
+
+/// The PGW: the TUN device's packets out through S5, S5's packets back onto the TUN.
+#[derive(Debug, Default)]
+pub struct EpcPgwApplication {
+    tun: Option<ObjectId>,
+    socket: Option<ObjectId>,
+    sgw: Ipv4Address,
+    /// Each UE's bearers (TFTs) and their TEIDs.
+    ues: BTreeMap<Ipv4Address, (TftClassifier, BTreeMap<u8, u32>)>,
+    rx_from_tun: TracedCallback<Packet>,
+    rx_from_s5: TracedCallback<Packet>,
+}
+
+/// The SGW: relays tunnels between the eNBs' S1-U and the PGW's S5.
+#[derive(Debug, Default)]
+pub struct EpcSgwApplication {
+    socket: Option<ObjectId>,
+    pgw: Ipv4Address,
+    /// Each bearer's eNB (its S1-U address).
+    enbs: BTreeMap<u32, Ipv4Address>,
+}
+
+/// An eNB's S1-U end: tunnels from the SGW to its bearers and back.
+#[derive(Debug, Default)]
+pub struct EpcEnbApplication {
+    socket: Option<ObjectId>,
+    sgw: Ipv4Address,
+    /// Each TEID's UE (RNTI) and bearer.
+    bearers: BTreeMap<u32, (u16, u8)>,
+    rx_from_s1u: TracedCallback<(u16, u8, Packet)>,
+    rx_from_radio: TracedCallback<Packet>,
+}
+
+macro_rules! epc_object {
+    ($t:ident, $name:literal, $help:literal, $($trace:literal, $traced:literal, $field:ident),*) => {
+        impl Object for $t {}
+        impl ObjectType for $t {
+            const NAME: &'static str = $name;
+            fn describe(t: TypeBuilder<Self>) -> TypeBuilder<Self> {
+                t.help($help).group("Lte")$(.trace($trace, $traced, |a| &mut a.$field))*
+            }
+        }
+        register_type!($t);
+    };
+}
+epc_object!(
+    EpcPgwApplication,
+    "ns3::EpcPgwApplication",
+    "The PGW's user plane: TUN to S5 and back.",
+    "RxFromTun",
+    "A packet from the TUN device (to a UE).",
+    rx_from_tun,
+    "RxFromS1u",
+    "A packet out of an S5 tunnel (from a UE; ns-3's name).",
+    rx_from_s5
+);
+epc_object!(EpcSgwApplication, "ns3::EpcSgwApplication", "The SGW's user plane: S1-U to S5 and back.",);
+epc_object!(
+    EpcEnbApplication,
+    "ns3::EpcEnbApplication",
+    "An eNB's S1-U end.",
+    "RxFromS1u",
+    "A packet out of an S1-U tunnel for a bearer (RNTI, bearer, packet).",
+    rx_from_s1u,
+    "RxFromEnb",
+    "A packet from a bearer, into its S1-U tunnel.",
+    rx_from_radio
+);
+
+/// The PGW's TUN device took a packet for a UE: classify it and tunnel it to the SGW.
+fn pgw_from_tun(sim: &mut Simulation, app: ObjectId, packet: Packet, _protocol: u16) -> bool {
+    let now = sim.now();
+    let Ok(ue) = packet.peek_header::<Ipv4Header>().map(|ip| ip.destination) else { return false };
+    let Ok(a) = sim.get_mut::<EpcPgwApplication>(app) else { return false };
+    a.rx_from_tun.fire(now, &packet);
+    let Some((tft, teids)) = a.ues.get_mut(&ue) else { return false };
+    let Some(teid) = tft.classify(&packet, Direction::Downlink).and_then(|b| teids.get(&b).copied()) else {
+        return false;
+    };
+    let (socket, sgw) = (a.socket, a.sgw);
+    socket.is_some_and(|s| tunnel(sim, s, packet, teid, sgw))
+}
+
+/// `packet` in GTP-U with `teid`, to `to`'s port 2152 from `socket`.
+fn tunnel(sim: &mut Simulation, socket: ObjectId, mut packet: Packet, teid: u32, to: Ipv4Address) -> bool {
+    packet.push_header(&GtpuHeader::g_pdu(teid, packet.len()));
+    UdpSocket::send_to(sim, socket, packet, InetSocketAddress::new(to, GTPU_PORT)).is_ok()
+}
+
+/// A datagram's GTP-U header and the user packet inside.
+fn untunnel(d: Datagram) -> Option<(u32, Packet)> {
+    let mut p = d.packet;
+    let h = p.pop_header::<GtpuHeader>().ok()?;
+    (h.message_type == GtpuHeader::G_PDU).then_some((h.teid, p))
+}
+
+fn pgw_from_s5(sim: &mut Simulation, app: ObjectId, d: Datagram) {
+    let now = sim.now();
+    let Some((_, packet)) = untunnel(d) else { return };
+    let Ok(a) = sim.get_mut::<EpcPgwApplication>(app) else { return };
+    a.rx_from_s5.fire(now, &packet);
+    if let Some(tun) = a.tun {
+        virtual_device::receive(sim, tun, packet, crate::network::headers::ether_type::IPV4);
+    }
+}
+
+fn sgw_received(sim: &mut Simulation, app: ObjectId, d: Datagram) {
+    let Ok(a) = sim.get::<EpcSgwApplication>(app) else { return };
+    let from_pgw = d.from.ip == a.pgw;
+    let Some((teid, packet)) = untunnel(d) else { return };
+    let Ok(a) = sim.get::<EpcSgwApplication>(app) else { return };
+    let to = if from_pgw {
+        let Some(&enb) = a.enbs.get(&teid) else { return };
+        enb
+    } else {
+        a.pgw
+    };
+    if let Some(s) = a.socket {
+        tunnel(sim, s, packet, teid, to);
+    }
+}
+
+fn enb_from_s1u(sim: &mut Simulation, app: ObjectId, d: Datagram) {
+    let now = sim.now();
+    let Some((teid, packet)) = untunnel(d) else { return };
+    let Ok(a) = sim.get_mut::<EpcEnbApplication>(app) else { return };
+    if let Some(&(rnti, bearer)) = a.bearers.get(&teid) {
+        a.rx_from_s1u.fire(now, &(rnti, bearer, packet));
+    }
+}
+
+impl EpcEnbApplication {
+    /// The `RxFromS1u` trace (RNTI, bearer, the user's packet).
+    pub fn rx_from_s1u_trace(&mut self) -> &mut TracedCallback<(u16, u8, Packet)> {
+        &mut self.rx_from_s1u
+    }
+}
+
+/// A bearer's uplink packet (from its PDCP) into its S1-U tunnel; false if the bearer has no
+/// tunnel here.
+pub fn enb_send_uplink(sim: &mut Simulation, app: ObjectId, rnti: u16, bearer: u8, packet: Packet) -> bool {
+    let now = sim.now();
+    let Ok(a) = sim.get_mut::<EpcEnbApplication>(app) else { return false };
+    a.rx_from_radio.fire(now, &packet);
+    let Some(teid) = a.bearers.iter().find(|(_, &v)| v == (rnti, bearer)).map(|(&t, _)| t) else {
+        return false;
+    };
+    let (socket, sgw) = (a.socket, a.sgw);
+    socket.is_some_and(|s| tunnel(sim, s, packet, teid, sgw))
+}
+
+/// A UDP socket of `node` bound to `address`:2152 handing its datagrams to `f(app)`.
+fn gtpu_socket(
+    sim: &mut Simulation,
+    node: ObjectId,
+    address: Ipv4Address,
+    app: ObjectId,
+    f: fn(&mut Simulation, ObjectId, Datagram),
+) -> Result<ObjectId, EpcError> {
+    let s = UdpSocket::create(sim, node).map_err(build)?;
+    UdpSocket::bind(sim, s, InetSocketAddress::new(address, GTPU_PORT)).map_err(build)?;
+    UdpSocket::set_recv_callback(sim, s, app, f).map_err(build)?;
+    Ok(s)
+}
+
+/// The EPC of one LTE network (ns-3 `PointToPointEpcHelper`).
+#[derive(Debug)]
+pub struct EpcHelper {
+    /// The PGW node.
+    pub pgw: ObjectId,
+    /// The SGW node.
+    pub sgw: ObjectId,
+    /// The MME node.
+    pub mme: ObjectId,
+    /// The PGW's TUN device (7.0.0.1).
+    pub tun: ObjectId,
+    pgw_app: ObjectId,
+    sgw_app: ObjectId,
+    enbs: Vec<ObjectId>,
+    next_ue: u32,
+    next_teid: u32,
+}
+
+/// A point-to-point link of the EPC: 10 Gb/s, no delay, `mtu`.
+fn epc_link(
+    sim: &mut Simulation,
+    a: ObjectId,
+    b: ObjectId,
+    mtu: u16,
+) -> Result<(ObjectId, ObjectId), EpcError> {
+    let devices = [("DataRate", "10Gb/s".into()), ("Mtu", u64::from(mtu).into())];
+    let (da, db, _) =
+        install_point_to_point(sim, a, b, &devices, &[("Delay", "0s".into())]).map_err(build)?;
+    Ok((da, db))
+}
+
+impl EpcHelper {
+    /// The PGW, SGW and MME with their links, the TUN device and the S5 user plane.
+    pub fn new(sim: &mut Simulation) -> Result<EpcHelper, EpcError> {
+        let node = |sim: &mut Simulation| -> Result<ObjectId, EpcError> {
+            let n = Node::create(sim).map_err(build)?.id();
+            install_internet_stack(sim, n).map_err(build)?;
+            Ok(n)
+        };
+        let (pgw, sgw, mme) = (node(sim)?, node(sim)?, node(sim)?);
+        let tun = sim.create_with::<VirtualNetDevice>(&[("Mtu", 30000u64.into())]).map_err(build)?.id();
+        add_device(sim, pgw, tun).map_err(build)?;
+        let slash = |p: u8| Ipv4Mask::from_prefix(p).expect("a prefix");
+        assign_addresses(sim, &[tun], Ipv4Address::new(7, 0, 0, 0), slash(8)).map_err(build)?;
+        let (s5_sgw, s5_pgw) = epc_link(sim, sgw, pgw, 3000)?;
+        let s5 = assign_addresses(sim, &[s5_sgw, s5_pgw], Ipv4Address::new(14, 0, 0, 0), slash(30))
+            .map_err(build)?;
+        let (s11_mme, s11_sgw) = epc_link(sim, mme, sgw, 3000)?;
+        assign_addresses(sim, &[s11_mme, s11_sgw], Ipv4Address::new(13, 0, 0, 0), slash(30))
+            .map_err(build)?;
+        let pgw_app = sim.create::<EpcPgwApplication>().map_err(build)?.id();
+        let sgw_app = sim.create::<EpcSgwApplication>().map_err(build)?.id();
+        let pgw_socket = gtpu_socket(sim, pgw, s5[1], pgw_app, pgw_from_s5)?;
+        // One socket for both sides: what comes from the PGW goes to an eNB, the rest to the PGW.
+        let sgw_socket = gtpu_socket(sim, sgw, Ipv4Address::ANY, sgw_app, sgw_received)?;
+        virtual_device::set_send_handler(sim, tun, pgw_app, pgw_from_tun).map_err(build)?;
+        let p = sim.get_mut::<EpcPgwApplication>(pgw_app).map_err(build)?;
+        (p.tun, p.socket, p.sgw) = (Some(tun), Some(pgw_socket), s5[0]);
+        let s = sim.get_mut::<EpcSgwApplication>(sgw_app).map_err(build)?;
+        (s.socket, s.pgw) = (Some(sgw_socket), s5[1]);
+        Ok(EpcHelper { pgw, sgw, mme, tun, pgw_app, sgw_app, enbs: Vec::new(), next_ue: 2, next_teid: 1 })
+    }
+
+    /// An eNB joins: its S1-U link to the SGW (10.0.0.0/30 for the first, then the next /30)
+    /// and its S1-U application; returns the application.
+    pub fn add_enb(&mut self, sim: &mut Simulation, enb: ObjectId) -> Result<ObjectId, EpcError> {
+        if crate::internet::ipv4_of(sim, enb).is_err() {
+            install_internet_stack(sim, enb).map_err(build)?;
+        }
+        let (on_enb, on_sgw) = epc_link(sim, enb, self.sgw, 2000)?;
+        let subnet = Ipv4Address::new(10, 0, 0, 0).0 + 4 * self.enbs.len() as u32;
+        let mask = Ipv4Mask::from_prefix(30).expect("a prefix");
+        let s1u = assign_addresses(sim, &[on_enb, on_sgw], Ipv4Address(subnet), mask).map_err(build)?;
+        let app = sim.create::<EpcEnbApplication>().map_err(build)?.id();
+        let socket = gtpu_socket(sim, enb, s1u[0], app, enb_from_s1u)?;
+        let a = sim.get_mut::<EpcEnbApplication>(app).map_err(build)?;
+        (a.socket, a.sgw) = (Some(socket), s1u[1]);
+        self.enbs.push(app);
+        Ok(app)
+    }
+
+    /// The next UE address (7.0.0.2 onwards, in attach order as ns-3 gives them).
+    pub fn assign_ue_address(&mut self) -> Ipv4Address {
+        self.next_ue += 1;
+        Ipv4Address(Ipv4Address::new(7, 0, 0, 0).0 + self.next_ue - 1)
+    }
+
+    /// Sets up the tunnels of bearer `bearer` of the UE at `ue` (RNTI `rnti` at the eNB of
+    /// application `enb_app`) with `tft`; returns its TEID.
+    pub fn add_bearer(
+        &mut self,
+        sim: &mut Simulation,
+        ue: Ipv4Address,
+        enb_app: ObjectId,
+        rnti: u16,
+        bearer: u8,
+        tft: Tft,
+    ) -> Result<u32, EpcError> {
+        if !self.enbs.contains(&enb_app) {
+            return Err(EpcError::UnknownEnb(enb_app));
+        }
+        let teid = self.next_teid;
+        self.next_teid += 1;
+        let enb = sim.get::<EpcEnbApplication>(enb_app).map_err(build)?;
+        let enb_address =
+            enb.socket.and_then(|s| sim.get::<UdpSocket>(s).ok()).and_then(|s| s.local()).map(|l| l.ip);
+        let enb_address = enb_address.ok_or(EpcError::UnknownEnb(enb_app))?;
+        sim.get_mut::<EpcEnbApplication>(enb_app).map_err(build)?.bearers.insert(teid, (rnti, bearer));
+        sim.get_mut::<EpcSgwApplication>(self.sgw_app).map_err(build)?.enbs.insert(teid, enb_address);
+        let p = sim.get_mut::<EpcPgwApplication>(self.pgw_app).map_err(build)?;
+        let (tfts, teids) = p.ues.entry(ue).or_default();
+        tfts.add(bearer, tft);
+        teids.insert(bearer, teid);
+        Ok(teid)
+    }
+}
