@@ -1249,3 +1249,92 @@ fn epc_tunnels_user_packets_both_ways() {
         "{text}"
     );
 }
+
+/// IP over LTE through the EPC: a remote host behind the PGW sends a datagram to the UE at
+/// 7.0.0.2, 100 m from its eNB; the PGW tunnels it, the eNB's bearer (RLC UM) carries it over
+/// the air, the UE's IPv4 stack delivers it to a socket, which answers; the answer goes up the
+/// bearer, the S1-U and S5 tunnels and out of the PGW's TUN to the remote. 4 ms down (the next
+/// subframe's assignment, the MAC-to-channel delay, the PDSCH), 12 ms up (the buffer report,
+/// the grant, four subframes to the PUSCH).
+#[test]
+fn ip_over_lte_through_the_epc() {
+    use iodsim_core::{ObjectId, Time};
+    use iodsim_models::internet::{
+        add_address, add_interface, add_route, assign_addresses, install_internet_stack, ipv4_of,
+        set_default_route, Datagram, Route, UdpSocket,
+    };
+    use iodsim_models::link::install_point_to_point;
+    use iodsim_models::lte::epc::EpcHelper;
+    use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::lte::tft::Tft;
+    use iodsim_models::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
+    use iodsim_models::Node;
+    #[derive(Default)]
+    struct Got(Vec<(&'static str, Time, Ipv4Address, usize)>);
+    fn ue_got(sim: &mut Simulation, sock: ObjectId, d: Datagram) {
+        let now = sim.now();
+        sim.extension_mut::<Got>().0.push(("ue", now, d.from.ip, d.packet.len()));
+        let answer = Packet::zeros(&mut PacketUids::default(), 40);
+        UdpSocket::send_to(sim, sock, answer, d.from).unwrap();
+    }
+    fn remote_got(sim: &mut Simulation, _: ObjectId, d: Datagram) {
+        let now = sim.now();
+        sim.extension_mut::<Got>().0.push(("remote", now, d.from.ip, d.packet.len()));
+    }
+    let mut sim = Simulation::with_seed(1, 1);
+    sim.set_default("ns3::LteEnbRrc::EpsBearerToRlcMapping", "RlcUmAlways").unwrap();
+    let mut epc = EpcHelper::new(&mut sim).unwrap();
+    let (nodes, _) = nodes_on_x(&mut sim, &[0.0, 100.0]);
+    let (enb_node, ue_node) = (nodes.ids()[0], nodes.ids()[1]);
+    let mut lte = LteHelper::new(&mut sim).unwrap();
+    let enb = lte.install_enb(&mut sim, enb_node).unwrap();
+    let ue = lte.install_ue(&mut sim, ue_node).unwrap();
+    lte.attach(&mut sim, ue, enb).unwrap();
+    let radio = lte.activate_data_radio_bearer(&mut sim, ue, &voice()).unwrap();
+    let enb_app = epc.add_enb(&mut sim, enb_node).unwrap();
+    // The UE's address on its LTE interface and its default route through the PGW.
+    install_internet_stack(&mut sim, ue_node).unwrap();
+    let ue_address = epc.assign_ue_address();
+    let ip = ipv4_of(&sim, ue_node).unwrap();
+    let interface = add_interface(&mut sim, ip, ue).unwrap();
+    add_address(&mut sim, ip, interface, ue_address, "/8".parse().unwrap()).unwrap();
+    set_default_route(&mut sim, ue_node, Ipv4Address::new(7, 0, 0, 1)).unwrap();
+    epc.activate_bearer(&mut sim, ue, ue_address, enb_app, &radio, Tft::match_all()).unwrap();
+    // The remote, with a route to the UEs through the PGW.
+    let remote = Node::create(&mut sim).unwrap().id();
+    install_internet_stack(&mut sim, remote).unwrap();
+    let fast = [("DataRate", "10Gb/s".into())];
+    let (at_pgw, at_remote, _) = install_point_to_point(&mut sim, epc.pgw, remote, &fast, &[]).unwrap();
+    let mask = "/8".parse().unwrap();
+    let backbone =
+        assign_addresses(&mut sim, &[at_pgw, at_remote], Ipv4Address::new(1, 0, 0, 0), mask).unwrap();
+    let rip = ipv4_of(&sim, remote).unwrap();
+    let to_ues = Route {
+        destination: Ipv4Address::new(7, 0, 0, 0),
+        mask,
+        gateway: backbone[0],
+        interface: 1,
+        metric: 0,
+    };
+    add_route(&mut sim, rip, to_ues).unwrap();
+    let ue_sock = UdpSocket::create(&mut sim, ue_node).unwrap();
+    UdpSocket::bind(&mut sim, ue_sock, InetSocketAddress::new(Ipv4Address::ANY, 9)).unwrap();
+    UdpSocket::set_recv_callback(&mut sim, ue_sock, ue_sock, ue_got).unwrap();
+    let remote_sock = UdpSocket::create(&mut sim, remote).unwrap();
+    UdpSocket::set_recv_callback(&mut sim, remote_sock, remote_sock, remote_got).unwrap();
+    sim.schedule(Time::from_millis(100), move |s| {
+        let p = Packet::zeros(&mut PacketUids::default(), 500);
+        UdpSocket::send_to(s, remote_sock, p, InetSocketAddress::new(ue_address, 9)).unwrap();
+    })
+    .unwrap();
+    sim.stop_at(Time::from_millis(300)).unwrap();
+    sim.run().unwrap();
+    let got = std::mem::take(&mut sim.extension_mut::<Got>().0);
+    assert_eq!(got.len(), 2, "{got:?}");
+    let (who, at, from, len) = got[0];
+    assert_eq!((who, from, len), ("ue", backbone[1], 500));
+    assert!(at > Time::from_millis(100) && at < Time::from_millis(110), "one-way over the air: {at}");
+    let (who, back, from, len) = got[1];
+    assert_eq!((who, from, len), ("remote", ue_address, 40));
+    assert!(back > at && back < at + Time::from_millis(30), "the uplink: scheduling request, grant: {back}");
+}

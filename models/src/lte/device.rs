@@ -5,10 +5,12 @@
 //! `/NodeList/*/DeviceList/*/$ns3::LteEnbNetDevice/ComponentCarrierMap/0/FfMacScheduler/HarqEnabled`.
 //! One carrier per device (no carrier aggregation).
 
-use crate::link::{DeviceCore, NetDevice};
+use super::tft::{Direction, TftClassifier};
+use crate::link::{deliver_up, DeviceCore, NetDevice, PacketType, Received};
 use crate::network::{Mac48Address, Packet};
 use iodsim_core::registry::TypeBuilder;
 use iodsim_core::{register_type, AttrKind, Object, ObjectId, ObjectType, Simulation, Unit};
+use std::collections::BTreeMap;
 
 /// An eNB's carrier: its PHY, MAC and scheduler.
 #[derive(Debug, Default)]
@@ -192,6 +194,9 @@ pub struct LteUeNetDevice {
     pub(crate) enb: Option<ObjectId>,
     pub(crate) rrc: Option<ObjectId>,
     pub(crate) nas: Option<ObjectId>,
+    /// The uplink TFTs of the EPS bearers carried over the EPC, and each bearer's PDCP.
+    pub(crate) tfts: TftClassifier,
+    pub(crate) bearer_pdcps: BTreeMap<u8, ObjectId>,
 }
 
 impl Default for LteUeNetDevice {
@@ -204,6 +209,8 @@ impl Default for LteUeNetDevice {
             enb: None,
             rrc: None,
             nas: None,
+            tfts: TftClassifier::default(),
+            bearer_pdcps: BTreeMap::new(),
         }
     }
 }
@@ -255,13 +262,43 @@ impl NetDevice for LteUeNetDevice {
     fn core_mut(&mut self) -> &mut DeviceCore {
         &mut self.core
     }
-    /// IP packets travel over the EPC's bearers (not yet built): refused.
-    fn send(&mut self, _: ObjectId, _: &mut Simulation, _: Packet, _: Mac48Address, _: u16) -> bool {
-        false
+    /// An IPv4 packet goes on the EPS bearer its uplink TFTs pick (ns-3's `EpcUeNas::Send`),
+    /// into that bearer's PDCP; without a matching bearer it is dropped.
+    fn send(
+        &mut self,
+        _: ObjectId,
+        sim: &mut Simulation,
+        packet: Packet,
+        _: Mac48Address,
+        protocol: u16,
+    ) -> bool {
+        let now = sim.now();
+        let pdcp = (protocol == crate::network::headers::ether_type::IPV4)
+            .then(|| self.tfts.classify(&packet, Direction::Uplink))
+            .flatten()
+            .and_then(|bearer| self.bearer_pdcps.get(&bearer).copied());
+        let Some(pdcp) = pdcp else {
+            self.core.mac_tx_drop.fire(now, &packet);
+            return false;
+        };
+        self.core.mac_tx.fire(now, &packet);
+        super::pdcp::transmit(sim, pdcp, packet)
     }
     fn needs_arp(&self) -> bool {
         false
     }
+}
+
+/// A downlink SDU out of one of the UE's EPC bearers (their PDCPs' upper sink): up the UE
+/// device's IPv4 stack.
+pub(crate) fn ue_ip_up(sim: &mut Simulation, device: ObjectId, packet: Packet) {
+    let now = sim.now();
+    let Ok(d) = sim.get_mut::<LteUeNetDevice>(device) else { return };
+    d.core.mac_rx.fire(now, &packet);
+    let address = d.core.address;
+    let protocol = crate::network::headers::ether_type::IPV4;
+    let rx = Received { device, packet, protocol, from: address, to: address, packet_type: PacketType::Host };
+    deliver_up(sim, rx);
 }
 
 impl LteUeNetDevice {

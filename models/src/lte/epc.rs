@@ -11,6 +11,7 @@
 //! This is the data plane; bearers are set up with [`EpcHelper::add_bearer`]. The control plane
 //! (MME, S11, S1-AP, the NAS attach) comes next and will set them up the same way.
 
+use super::pdcp::LtePdcp;
 use super::tft::{Direction, Tft, TftClassifier};
 use crate::internet::{assign_addresses, install_internet_stack, Datagram, UdpSocket};
 use crate::link::virtual_device::{self, VirtualNetDevice};
@@ -68,13 +69,21 @@ pub struct EpcSgwApplication {
     enbs: BTreeMap<u32, Ipv4Address>,
 }
 
+/// A bearer at an eNB.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct EnbBearer {
+    rnti: u16,
+    bearer: u8,
+    pdcp: Option<ObjectId>,
+}
+
 /// An eNB's S1-U end: tunnels from the SGW to its bearers and back.
 #[derive(Debug, Default)]
 pub struct EpcEnbApplication {
     socket: Option<ObjectId>,
     sgw: Ipv4Address,
-    /// Each TEID's UE (RNTI) and bearer.
-    bearers: BTreeMap<u32, (u16, u8)>,
+    /// Each TEID's UE (RNTI) and bearer, and the bearer's PDCP at the eNB once it has one.
+    bearers: BTreeMap<u32, EnbBearer>,
     rx_from_s1u: TracedCallback<(u16, u8, Packet)>,
     rx_from_radio: TracedCallback<Packet>,
 }
@@ -171,11 +180,34 @@ fn sgw_received(sim: &mut Simulation, app: ObjectId, d: Datagram) {
 fn enb_from_s1u(sim: &mut Simulation, app: ObjectId, d: Datagram) {
     let now = sim.now();
     let Some((teid, packet)) = untunnel(d) else { return };
-    let Ok(a) = sim.get_mut::<EpcEnbApplication>(app) else { return };
-    if let Some(&(rnti, bearer)) = a.bearers.get(&teid) {
-        a.rx_from_s1u.fire(now, &(rnti, bearer, packet));
+    let Ok(a) = sim.get::<EpcEnbApplication>(app) else { return };
+    let Some(b) = a.bearers.get(&teid).copied() else { return };
+    // A radio bearer's RNTI is the one its connection got.
+    let rnti = b.pdcp.and_then(|p| sim.get::<LtePdcp>(p).ok()).map_or(b.rnti, |p| p.rnti);
+    if let Ok(a) = sim.get_mut::<EpcEnbApplication>(app) {
+        a.rx_from_s1u.fire(now, &(rnti, b.bearer, packet.clone()));
+    }
+    if let Some(pdcp) = b.pdcp {
+        super::pdcp::transmit(sim, pdcp, packet);
     }
 }
+
+/// An uplink SDU out of a bearer's PDCP at the eNB (its upper sink): into the bearer's S1-U
+/// tunnel.
+fn enb_from_pdcp(sim: &mut Simulation, pdcp: ObjectId, packet: Packet) {
+    let now = sim.now();
+    let Some(&(app, teid)) = sim.extension_mut::<EpcRadioBearers>().0.get(&pdcp) else { return };
+    let Ok(a) = sim.get_mut::<EpcEnbApplication>(app) else { return };
+    a.rx_from_radio.fire(now, &packet);
+    let (socket, sgw) = (a.socket, a.sgw);
+    if let Some(s) = socket {
+        tunnel(sim, s, packet, teid, sgw);
+    }
+}
+
+/// Each eNB-side PDCP of a bearer carried over the EPC: its eNB application and TEID.
+#[derive(Debug, Default)]
+struct EpcRadioBearers(BTreeMap<ObjectId, (ObjectId, u32)>);
 
 impl EpcEnbApplication {
     /// The `RxFromS1u` trace (RNTI, bearer, the user's packet).
@@ -190,9 +222,8 @@ pub fn enb_send_uplink(sim: &mut Simulation, app: ObjectId, rnti: u16, bearer: u
     let now = sim.now();
     let Ok(a) = sim.get_mut::<EpcEnbApplication>(app) else { return false };
     a.rx_from_radio.fire(now, &packet);
-    let Some(teid) = a.bearers.iter().find(|(_, &v)| v == (rnti, bearer)).map(|(&t, _)| t) else {
-        return false;
-    };
+    let found = a.bearers.iter().find(|(_, b)| (b.rnti, b.bearer) == (rnti, bearer));
+    let Some(teid) = found.map(|(&t, _)| t) else { return false };
     let (socket, sgw) = (a.socket, a.sgw);
     socket.is_some_and(|s| tunnel(sim, s, packet, teid, sgw))
 }
@@ -309,6 +340,45 @@ impl EpcHelper {
         bearer: u8,
         tft: Tft,
     ) -> Result<u32, EpcError> {
+        self.tunnels(sim, ue, enb_app, EnbBearer { rnti, bearer, pdcp: None }, tft)
+    }
+
+    /// Carries data radio bearer `radio` of the UE device `ue_device` (its IPv4 address `ue`)
+    /// over the EPC through the eNB of `enb_app`, with `tft` both ways (ns-3's EPS bearer on a
+    /// DRB; its identity the DRB's): the UE device sends what its TFTs give this bearer into the
+    /// bearer's PDCP and takes what comes out up its IPv4 stack; the eNB's PDCP feeds and is
+    /// fed by the S1-U tunnel. Returns the TEID.
+    pub fn activate_bearer(
+        &mut self,
+        sim: &mut Simulation,
+        ue_device: ObjectId,
+        ue: Ipv4Address,
+        enb_app: ObjectId,
+        radio: &super::helper::RadioBearer,
+        tft: Tft,
+    ) -> Result<u32, EpcError> {
+        let bearer = radio.lcid.saturating_sub(2);
+        let at_enb = EnbBearer { rnti: 0, bearer, pdcp: Some(radio.enb_pdcp) };
+        let teid = self.tunnels(sim, ue, enb_app, at_enb, tft.clone())?;
+        sim.extension_mut::<EpcRadioBearers>().0.insert(radio.enb_pdcp, (enb_app, teid));
+        sim.get_mut::<LtePdcp>(radio.enb_pdcp).map_err(build)?.upper = Some((enb_from_pdcp, radio.enb_pdcp));
+        sim.get_mut::<LtePdcp>(radio.ue_pdcp).map_err(build)?.upper =
+            Some((super::device::ue_ip_up, ue_device));
+        let d = sim.get_mut::<super::device::LteUeNetDevice>(ue_device).map_err(build)?;
+        d.tfts.add(bearer, tft);
+        d.bearer_pdcps.insert(bearer, radio.ue_pdcp);
+        Ok(teid)
+    }
+
+    /// A new TEID for `at_enb`'s bearer: the eNB, the SGW and the PGW learn it.
+    fn tunnels(
+        &mut self,
+        sim: &mut Simulation,
+        ue: Ipv4Address,
+        enb_app: ObjectId,
+        at_enb: EnbBearer,
+        tft: Tft,
+    ) -> Result<u32, EpcError> {
         if !self.enbs.contains(&enb_app) {
             return Err(EpcError::UnknownEnb(enb_app));
         }
@@ -318,12 +388,12 @@ impl EpcHelper {
         let enb_address =
             enb.socket.and_then(|s| sim.get::<UdpSocket>(s).ok()).and_then(|s| s.local()).map(|l| l.ip);
         let enb_address = enb_address.ok_or(EpcError::UnknownEnb(enb_app))?;
-        sim.get_mut::<EpcEnbApplication>(enb_app).map_err(build)?.bearers.insert(teid, (rnti, bearer));
+        sim.get_mut::<EpcEnbApplication>(enb_app).map_err(build)?.bearers.insert(teid, at_enb);
         sim.get_mut::<EpcSgwApplication>(self.sgw_app).map_err(build)?.enbs.insert(teid, enb_address);
         let p = sim.get_mut::<EpcPgwApplication>(self.pgw_app).map_err(build)?;
         let (tfts, teids) = p.ues.entry(ue).or_default();
-        tfts.add(bearer, tft);
-        teids.insert(bearer, teid);
+        tfts.add(at_enb.bearer, tft);
+        teids.insert(at_enb.bearer, teid);
         Ok(teid)
     }
 }
