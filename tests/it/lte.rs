@@ -1338,3 +1338,121 @@ fn ip_over_lte_through_the_epc() {
     assert_eq!((who, from, len), ("remote", ue_address, 40));
     assert!(back > at && back < at + Time::from_millis(30), "the uplink: scheduling request, grant: {back}");
 }
+
+/// The attach with an EPC, as IoD-Sim sets its UEs up: the LTE helper with an EPC, the UE's
+/// address (7.0.0.2) and default route from the EPC, automatic attachment; at the connection
+/// (0.260214 s, ns-3.37's instant: `lte_attach.cc --epc=1 --auto=1 --enbs=2 --distance=300`)
+/// the default bearer and a dedicated one (remote port 5060) are set up with one connection
+/// reconfiguration, RLC UM as ns-3 uses with an EPC. A remote's datagrams reach the UE on the
+/// bearer their TFTs pick (from port 5060: the dedicated one), and the UE's answers come back.
+#[test]
+fn attach_with_epc_sets_up_default_and_dedicated_bearers() {
+    use iodsim_core::{ObjectId, Time};
+    use iodsim_models::internet::{
+        add_route, assign_addresses, install_internet_stack, ipv4_of, Datagram, Route, UdpSocket,
+    };
+    use iodsim_models::link::install_point_to_point;
+    use iodsim_models::lte::bearer::{EpsBearer, Qci};
+    use iodsim_models::lte::epc::{enb_application, EpcEnbApplication, EpcHelper};
+    use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::lte::tft::{PacketFilter, Tft};
+    use iodsim_models::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
+    use iodsim_models::Node;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    #[derive(Default)]
+    struct Got(Vec<(&'static str, u16)>);
+    fn ue_got(sim: &mut Simulation, sock: ObjectId, d: Datagram) {
+        sim.extension_mut::<Got>().0.push(("ue", d.from.port));
+        UdpSocket::send_to(sim, sock, Packet::zeros(&mut PacketUids::default(), 20), d.from).unwrap();
+    }
+    fn remote_got(sim: &mut Simulation, _: ObjectId, d: Datagram) {
+        sim.extension_mut::<Got>().0.push(("remote", d.to.port));
+    }
+    let mut sim = Simulation::with_seed(1, 1);
+    let (nodes, _) = nodes_on_x(&mut sim, &[0.0, 1000.0, 300.0]);
+    let mut lte = LteHelper::new(&mut sim).unwrap();
+    lte.epc = Some(EpcHelper::new(&mut sim).unwrap());
+    lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
+    lte.install_enb(&mut sim, nodes.ids()[1]).unwrap();
+    let ue = lte.install_ue(&mut sim, nodes.ids()[2]).unwrap();
+    let address = lte.epc.as_mut().unwrap().assign_ue_ipv4(&mut sim, ue).unwrap();
+    assert_eq!(address, Ipv4Address::new(7, 0, 0, 2));
+    lte.attach_auto(&mut sim, ue).unwrap();
+    let sip = PacketFilter { remote_ports: 5060..=5060, ..PacketFilter::default() };
+    let voice = EpsBearer::new(Qci::GBR_CONV_VOICE).unwrap();
+    lte.activate_dedicated_eps_bearer(&mut sim, ue, &voice, Tft::new(vec![sip])).unwrap();
+    // The remote behind the PGW, with two sockets: port 5060 and an ephemeral one.
+    let pgw = lte.epc.as_ref().unwrap().pgw;
+    let remote = Node::create(&mut sim).unwrap().id();
+    install_internet_stack(&mut sim, remote).unwrap();
+    let fast = [("DataRate", "10Gb/s".into())];
+    let (at_pgw, at_remote, _) = install_point_to_point(&mut sim, pgw, remote, &fast, &[]).unwrap();
+    let mask = "/8".parse().unwrap();
+    let backbone =
+        assign_addresses(&mut sim, &[at_pgw, at_remote], Ipv4Address::new(1, 0, 0, 0), mask).unwrap();
+    let rip = ipv4_of(&sim, remote).unwrap();
+    let to_ues = Route {
+        destination: Ipv4Address::new(7, 0, 0, 0),
+        mask,
+        gateway: backbone[0],
+        interface: 1,
+        metric: 0,
+    };
+    add_route(&mut sim, rip, to_ues).unwrap();
+    let ue_sock = UdpSocket::create(&mut sim, nodes.ids()[2]).unwrap();
+    UdpSocket::bind(&mut sim, ue_sock, InetSocketAddress::new(Ipv4Address::ANY, 9)).unwrap();
+    UdpSocket::set_recv_callback(&mut sim, ue_sock, ue_sock, ue_got).unwrap();
+    let mut remote_socks = Vec::new();
+    for port in [5060, 0] {
+        let s = UdpSocket::create(&mut sim, remote).unwrap();
+        UdpSocket::bind(&mut sim, s, InetSocketAddress::new(Ipv4Address::ANY, port)).unwrap();
+        UdpSocket::set_recv_callback(&mut sim, s, s, remote_got).unwrap();
+        remote_socks.push(s);
+    }
+    let events: Rc<RefCell<Vec<(Time, String)>>> = Rc::default();
+    let mut config = sim.config();
+    for trace in ["ConnectionEstablished", "ConnectionReconfiguration"] {
+        let e = Rc::clone(&events);
+        config
+            .connect_without_context(
+                &format!("/NodeList/2/DeviceList/*/$ns3::LteUeNetDevice/LteUeRrc/{trace}"),
+                move |t, _: &(u64, u16, u16)| e.borrow_mut().push((t, trace.to_string())),
+            )
+            .unwrap();
+    }
+    // Which bearer each downlink datagram took at the serving eNB (cell 1).
+    let enb_app = enb_application(&sim, 1).unwrap();
+    let bearers: Rc<RefCell<Vec<u8>>> = Rc::default();
+    let b = Rc::clone(&bearers);
+    sim.connect_trace::<EpcEnbApplication, _>(
+        enb_app,
+        |a| a.rx_from_s1u_trace(),
+        move |_, x: &(u16, u8, Packet)| b.borrow_mut().push(x.1),
+    )
+    .unwrap();
+    sim.schedule(Time::from_millis(400), move |s| {
+        for &sock in &remote_socks {
+            let p = Packet::zeros(&mut PacketUids::default(), 200);
+            UdpSocket::send_to(s, sock, p, InetSocketAddress::new(address, 9)).unwrap();
+        }
+    })
+    .unwrap();
+    sim.stop_at(Time::from_millis(600)).unwrap();
+    sim.run().unwrap();
+    let connected = Time::from_nanos(260_214_285);
+    let expected = vec![
+        (connected, "ConnectionEstablished".to_string()),
+        (connected, "ConnectionReconfiguration".to_string()),
+    ];
+    assert_eq!(*events.borrow(), expected);
+    assert_eq!(
+        *bearers.borrow(),
+        vec![2, 1],
+        "from port 5060 on the dedicated bearer, the other on the default"
+    );
+    let got = std::mem::take(&mut sim.extension_mut::<Got>().0);
+    assert_eq!(got.len(), 4, "{got:?}");
+    assert_eq!(got.iter().filter(|g| g.0 == "ue").count(), 2, "{got:?}");
+    assert!(got.contains(&("remote", 5060)), "{got:?}");
+}

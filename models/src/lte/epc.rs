@@ -15,7 +15,7 @@ use super::pdcp::LtePdcp;
 use super::tft::{Direction, Tft, TftClassifier};
 use crate::internet::{assign_addresses, install_internet_stack, Datagram, UdpSocket};
 use crate::link::virtual_device::{self, VirtualNetDevice};
-use crate::link::{add_device, install_point_to_point};
+use crate::link::{add_device, install_point_to_point, NetDevice};
 use crate::network::headers::{GtpuHeader, Ipv4Header, GTPU_PORT};
 use crate::network::{InetSocketAddress, Ipv4Address, Ipv4Mask, Packet};
 use crate::node::Node;
@@ -253,10 +253,19 @@ pub struct EpcHelper {
     pub mme: ObjectId,
     /// The PGW's TUN device (7.0.0.1).
     pub tun: ObjectId,
-    pgw_app: ObjectId,
-    sgw_app: ObjectId,
-    enbs: Vec<ObjectId>,
     next_ue: u32,
+}
+
+/// What the EPC of a simulation keeps at run time (an extension of the `Simulation`, so the
+/// RRC reaches it when a UE connects): its gateways' applications, each eNB's, and the next
+/// TEID.
+#[derive(Debug, Default)]
+pub(crate) struct EpcState {
+    pgw_app: Option<ObjectId>,
+    sgw_app: Option<ObjectId>,
+    enbs: Vec<ObjectId>,
+    /// Each cell's eNB application.
+    pub(crate) cells: BTreeMap<u16, ObjectId>,
     next_teid: u32,
 }
 
@@ -302,7 +311,9 @@ impl EpcHelper {
         (p.tun, p.socket, p.sgw) = (Some(tun), Some(pgw_socket), s5[0]);
         let s = sim.get_mut::<EpcSgwApplication>(sgw_app).map_err(build)?;
         (s.socket, s.pgw) = (Some(sgw_socket), s5[1]);
-        Ok(EpcHelper { pgw, sgw, mme, tun, pgw_app, sgw_app, enbs: Vec::new(), next_ue: 2, next_teid: 1 })
+        *sim.extension_mut::<EpcState>() =
+            EpcState { pgw_app: Some(pgw_app), sgw_app: Some(sgw_app), next_teid: 1, ..EpcState::default() };
+        Ok(EpcHelper { pgw, sgw, mme, tun, next_ue: 2 })
     }
 
     /// An eNB joins: its S1-U link to the SGW (10.0.0.0/30 for the first, then the next /30)
@@ -312,21 +323,44 @@ impl EpcHelper {
             install_internet_stack(sim, enb).map_err(build)?;
         }
         let (on_enb, on_sgw) = epc_link(sim, enb, self.sgw, 2000)?;
-        let subnet = Ipv4Address::new(10, 0, 0, 0).0 + 4 * self.enbs.len() as u32;
+        let subnet = Ipv4Address::new(10, 0, 0, 0).0 + 4 * sim.extension_mut::<EpcState>().enbs.len() as u32;
         let mask = Ipv4Mask::from_prefix(30).expect("a prefix");
         let s1u = assign_addresses(sim, &[on_enb, on_sgw], Ipv4Address(subnet), mask).map_err(build)?;
         let app = sim.create::<EpcEnbApplication>().map_err(build)?.id();
         let socket = gtpu_socket(sim, enb, s1u[0], app, enb_from_s1u)?;
         let a = sim.get_mut::<EpcEnbApplication>(app).map_err(build)?;
         (a.socket, a.sgw) = (Some(socket), s1u[1]);
-        self.enbs.push(app);
+        sim.extension_mut::<EpcState>().enbs.push(app);
         Ok(app)
     }
 
-    /// The next UE address (7.0.0.2 onwards, in attach order as ns-3 gives them).
+    /// The next UE address (7.0.0.2 onwards, in the order asked, as ns-3 gives them).
     pub fn assign_ue_address(&mut self) -> Ipv4Address {
         self.next_ue += 1;
         Ipv4Address(Ipv4Address::new(7, 0, 0, 0).0 + self.next_ue - 1)
+    }
+
+    /// Gives UE device `device` the next UE address on an interface of its node's IPv4 stack
+    /// (installed if missing) and a default route through the PGW (7.0.0.1), as IoD-Sim sets
+    /// its UEs up; returns the address.
+    pub fn assign_ue_ipv4(
+        &mut self,
+        sim: &mut Simulation,
+        device: ObjectId,
+    ) -> Result<Ipv4Address, EpcError> {
+        use crate::internet::{add_address, add_interface, ipv4_of, set_default_route};
+        let node = sim.get::<super::device::LteUeNetDevice>(device).map_err(build)?.core().node;
+        let node = node.ok_or_else(|| EpcError::Build("the UE device is on no node".into()))?;
+        if ipv4_of(sim, node).is_err() {
+            install_internet_stack(sim, node).map_err(build)?;
+        }
+        let address = self.assign_ue_address();
+        let ip = ipv4_of(sim, node).map_err(build)?;
+        let interface = add_interface(sim, ip, device).map_err(build)?;
+        add_address(sim, ip, interface, address, Ipv4Mask::from_prefix(8).expect("a prefix"))
+            .map_err(build)?;
+        set_default_route(sim, node, Ipv4Address::new(7, 0, 0, 1)).map_err(build)?;
+        Ok(address)
     }
 
     /// Sets up the tunnels of bearer `bearer` of the UE at `ue` (RNTI `rnti` at the eNB of
@@ -340,14 +374,12 @@ impl EpcHelper {
         bearer: u8,
         tft: Tft,
     ) -> Result<u32, EpcError> {
-        self.tunnels(sim, ue, enb_app, EnbBearer { rnti, bearer, pdcp: None }, tft)
+        tunnels(sim, ue, enb_app, EnbBearer { rnti, bearer, pdcp: None }, tft)
     }
 
     /// Carries data radio bearer `radio` of the UE device `ue_device` (its IPv4 address `ue`)
-    /// over the EPC through the eNB of `enb_app`, with `tft` both ways (ns-3's EPS bearer on a
-    /// DRB; its identity the DRB's): the UE device sends what its TFTs give this bearer into the
-    /// bearer's PDCP and takes what comes out up its IPv4 stack; the eNB's PDCP feeds and is
-    /// fed by the S1-U tunnel. Returns the TEID.
+    /// over the EPC through the eNB of `enb_app`, with `tft` both ways (see [`activate_bearer`]);
+    /// returns the TEID.
     pub fn activate_bearer(
         &mut self,
         sim: &mut Simulation,
@@ -357,43 +389,75 @@ impl EpcHelper {
         radio: &super::helper::RadioBearer,
         tft: Tft,
     ) -> Result<u32, EpcError> {
-        let bearer = radio.lcid.saturating_sub(2);
-        let at_enb = EnbBearer { rnti: 0, bearer, pdcp: Some(radio.enb_pdcp) };
-        let teid = self.tunnels(sim, ue, enb_app, at_enb, tft.clone())?;
-        sim.extension_mut::<EpcRadioBearers>().0.insert(radio.enb_pdcp, (enb_app, teid));
-        sim.get_mut::<LtePdcp>(radio.enb_pdcp).map_err(build)?.upper = Some((enb_from_pdcp, radio.enb_pdcp));
-        sim.get_mut::<LtePdcp>(radio.ue_pdcp).map_err(build)?.upper =
-            Some((super::device::ue_ip_up, ue_device));
-        let d = sim.get_mut::<super::device::LteUeNetDevice>(ue_device).map_err(build)?;
-        d.tfts.add(bearer, tft);
-        d.bearer_pdcps.insert(bearer, radio.ue_pdcp);
-        Ok(teid)
+        activate_bearer(sim, ue_device, ue, enb_app, radio, tft)
     }
+}
 
-    /// A new TEID for `at_enb`'s bearer: the eNB, the SGW and the PGW learn it.
-    fn tunnels(
-        &mut self,
-        sim: &mut Simulation,
-        ue: Ipv4Address,
-        enb_app: ObjectId,
-        at_enb: EnbBearer,
-        tft: Tft,
-    ) -> Result<u32, EpcError> {
-        if !self.enbs.contains(&enb_app) {
-            return Err(EpcError::UnknownEnb(enb_app));
-        }
-        let teid = self.next_teid;
-        self.next_teid += 1;
-        let enb = sim.get::<EpcEnbApplication>(enb_app).map_err(build)?;
-        let enb_address =
-            enb.socket.and_then(|s| sim.get::<UdpSocket>(s).ok()).and_then(|s| s.local()).map(|l| l.ip);
-        let enb_address = enb_address.ok_or(EpcError::UnknownEnb(enb_app))?;
-        sim.get_mut::<EpcEnbApplication>(enb_app).map_err(build)?.bearers.insert(teid, at_enb);
-        sim.get_mut::<EpcSgwApplication>(self.sgw_app).map_err(build)?.enbs.insert(teid, enb_address);
-        let p = sim.get_mut::<EpcPgwApplication>(self.pgw_app).map_err(build)?;
-        let (tfts, teids) = p.ues.entry(ue).or_default();
-        tfts.add(at_enb.bearer, tft);
-        teids.insert(at_enb.bearer, teid);
-        Ok(teid)
+/// The S1-U application of the eNB of cell `cell`, once it joined an EPC.
+pub fn enb_application(sim: &Simulation, cell: u16) -> Option<ObjectId> {
+    sim.extension::<EpcState>()?.cells.get(&cell).copied()
+}
+
+/// The IPv4 address of UE device `device` (its interface's first), if it has one.
+pub(crate) fn ue_address(sim: &Simulation, device: ObjectId) -> Option<Ipv4Address> {
+    let node = sim.get::<super::device::LteUeNetDevice>(device).ok()?.core().node?;
+    let ip = crate::internet::ipv4_of(sim, node).ok()?;
+    let p = sim.get::<crate::internet::Ipv4L3Protocol>(ip).ok()?;
+    let interface = p.interfaces().iter().find(|i| i.device == device)?;
+    interface.addresses.first().map(|a| a.local)
+}
+
+/// Carries data radio bearer `radio` of the UE device `ue_device` (its IPv4 address `ue`) over
+/// the EPC through the eNB of `enb_app`, with `tft` both ways (ns-3's EPS bearer on a DRB; its
+/// identity the DRB's): the UE device sends what its TFTs give this bearer into the bearer's
+/// PDCP and takes what comes out up its IPv4 stack; the eNB's PDCP feeds and is fed by the
+/// S1-U tunnel. Returns the TEID.
+pub fn activate_bearer(
+    sim: &mut Simulation,
+    ue_device: ObjectId,
+    ue: Ipv4Address,
+    enb_app: ObjectId,
+    radio: &super::helper::RadioBearer,
+    tft: Tft,
+) -> Result<u32, EpcError> {
+    let bearer = radio.lcid.saturating_sub(2);
+    let at_enb = EnbBearer { rnti: 0, bearer, pdcp: Some(radio.enb_pdcp) };
+    let teid = tunnels(sim, ue, enb_app, at_enb, tft.clone())?;
+    sim.extension_mut::<EpcRadioBearers>().0.insert(radio.enb_pdcp, (enb_app, teid));
+    sim.get_mut::<LtePdcp>(radio.enb_pdcp).map_err(build)?.upper = Some((enb_from_pdcp, radio.enb_pdcp));
+    sim.get_mut::<LtePdcp>(radio.ue_pdcp).map_err(build)?.upper = Some((super::device::ue_ip_up, ue_device));
+    let d = sim.get_mut::<super::device::LteUeNetDevice>(ue_device).map_err(build)?;
+    d.tfts.add(bearer, tft);
+    d.bearer_pdcps.insert(bearer, radio.ue_pdcp);
+    Ok(teid)
+}
+
+/// A new TEID for `at_enb`'s bearer: the eNB, the SGW and the PGW learn it.
+fn tunnels(
+    sim: &mut Simulation,
+    ue: Ipv4Address,
+    enb_app: ObjectId,
+    at_enb: EnbBearer,
+    tft: Tft,
+) -> Result<u32, EpcError> {
+    let state = sim.extension_mut::<EpcState>();
+    if !state.enbs.contains(&enb_app) {
+        return Err(EpcError::UnknownEnb(enb_app));
     }
+    let (teid, sgw_app, pgw_app) = (state.next_teid, state.sgw_app, state.pgw_app);
+    state.next_teid += 1;
+    let (Some(sgw_app), Some(pgw_app)) = (sgw_app, pgw_app) else {
+        return Err(EpcError::UnknownEnb(enb_app));
+    };
+    let enb = sim.get::<EpcEnbApplication>(enb_app).map_err(build)?;
+    let enb_address =
+        enb.socket.and_then(|s| sim.get::<UdpSocket>(s).ok()).and_then(|s| s.local()).map(|l| l.ip);
+    let enb_address = enb_address.ok_or(EpcError::UnknownEnb(enb_app))?;
+    sim.get_mut::<EpcEnbApplication>(enb_app).map_err(build)?.bearers.insert(teid, at_enb);
+    sim.get_mut::<EpcSgwApplication>(sgw_app).map_err(build)?.enbs.insert(teid, enb_address);
+    let p = sim.get_mut::<EpcPgwApplication>(pgw_app).map_err(build)?;
+    let (tfts, teids) = p.ues.entry(ue).or_default();
+    tfts.add(at_enb.bearer, tft);
+    teids.insert(at_enb.bearer, teid);
+    Ok(teid)
 }

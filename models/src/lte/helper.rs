@@ -73,6 +73,8 @@ pub enum LteInstallError {
     NotALossModel(String),
     /// A bandwidth that E-UTRA does not define.
     Bandwidth(u16),
+    /// The EPC refused (or there is none for an EPS bearer).
+    Epc(String),
     /// The node has no mobility model (the channel needs positions).
     NoMobility(ObjectId),
     /// A device is missing a part (not installed by this helper) or, for a bearer, not
@@ -104,6 +106,7 @@ impl fmt::Display for LteInstallError {
                 "{t} is not a loss model (expected ns3::FriisPropagationLossModel or another \
                  ns3::PropagationLossModel, or a ns3::SpectrumPropagationLossModel)"
             ),
+            LteInstallError::Epc(e) => write!(f, "EPC: {e}"),
             LteInstallError::Bandwidth(b) => {
                 write!(f, "{b} resource blocks is not an E-UTRA bandwidth (expected one of {BANDWIDTHS:?})")
             }
@@ -182,6 +185,9 @@ pub struct LteHelper {
     /// ns-3's `AnrEnabled` (true): eNBs installed afterwards have an ANR, and so configure
     /// their UEs' event-A4 reports on neighbour cells.
     pub anr_enabled: bool,
+    /// The EPC (ns-3 `SetEpcHelper`): eNBs installed afterwards join it, UEs attached afterwards
+    /// get a default bearer carried over it, and bearers use RLC UM as ns-3 sets them.
+    pub epc: Option<super::epc::EpcHelper>,
     cells: u16,
     imsis: u64,
     carrier_set: bool,
@@ -217,6 +223,7 @@ impl LteHelper {
             scheduler_type: "ns3::PfFfMacScheduler".into(),
             use_pdsch_for_cqi: true,
             anr_enabled: true,
+            epc: None,
             cells: 0,
             imsis: 0,
             carrier_set: false,
@@ -316,6 +323,15 @@ impl LteHelper {
         };
         let d = sim.get_mut::<LteEnbNetDevice>(device)?;
         (d.carriers, d.cell_id, d.rrc, d.anr) = (vec![carrier], cell, Some(rrc), anr);
+        if let Some(epc) = &mut self.epc {
+            // ns-3: with an EPC, saturation-mode RLC gives way to UM.
+            let r = sim.get_mut::<LteEnbRrc>(rrc)?;
+            if r.rlc_mode() == RlcMode::SmAlways {
+                r.set_rlc_mode(RlcMode::UmAlways);
+            }
+            let app = epc.add_enb(sim, node).map_err(|e| LteInstallError::Epc(e.to_string()))?;
+            sim.extension_mut::<super::epc::EpcState>().cells.insert(cell, app);
+        }
         // ns-3 gives LTE devices 64-bit addresses from their own counter: the 48-bit one that
         // Wi-Fi and CSMA devices draw from is left alone.
         add_device_with_address(sim, node, device, Mac48Address::from_u64(0))?;
@@ -366,6 +382,7 @@ impl LteHelper {
         let nas = sim.create::<EpcUeNas>()?.id();
         let r = sim.get_mut::<LteUeRrc>(rrc)?;
         (r.imsi, r.phy, r.mac, r.nas) = (imsi, Some(phy), Some(mac), Some(nas));
+        sim.get_mut::<EpcUeNas>(nas)?.device = Some(device);
         let carrier = sim.create::<ComponentCarrierUe>()?.id();
         let c = sim.get_mut::<ComponentCarrierUe>(carrier)?;
         (c.phy, c.mac) = (Some(phy), Some(mac));
@@ -424,7 +441,7 @@ impl LteHelper {
         super::ue::tune_downlink(sim, phy, &search)?;
         sim.get_mut::<LteUeNetDevice>(ue)?.enb = Some(enb);
         super::rrc::attach(sim, ue_rrc, enb_rrc);
-        Ok(())
+        self.default_eps_bearer(sim, ue)
     }
 
     /// Attaches UE device `ue` automatically (ns-3 `Attach(ue)`): it searches for cells on its
@@ -434,7 +451,7 @@ impl LteHelper {
     pub fn attach_auto(&mut self, sim: &mut Simulation, ue: ObjectId) -> Result<(), LteInstallError> {
         let rrc = sim.get::<LteUeNetDevice>(ue)?.rrc.ok_or(LteInstallError::NotWired(ue))?;
         super::rrc::attach_auto(sim, rrc);
-        Ok(())
+        self.default_eps_bearer(sim, ue)
     }
 
     /// Asks for a data radio bearer (logical channel 3, then 4, ...; the RLC of the eNB's
@@ -446,20 +463,70 @@ impl LteHelper {
         ue: ObjectId,
         bearer: &EpsBearer,
     ) -> Result<RadioBearer, LteInstallError> {
-        let u = sim.get::<LteUeNetDevice>(ue)?;
-        let (enb, ue_rrc, imsi) = (u.enb, u.rrc.ok_or(LteInstallError::NotWired(ue))?, u.imsi);
-        // The serving eNB's RLC mapping; before a cell search found one, the first cell's (the
-        // mapping is the eNB RRCs' default attribute).
-        let enb_rrc = match enb {
-            Some(enb) => sim.get::<LteEnbNetDevice>(enb)?.rrc,
-            None => sim.extension_mut::<super::rrc::LteCells>().cells.values().next().map(|c| c.rrc),
-        }
-        .ok_or(LteInstallError::NotWired(ue))?;
-        let kind = sim.get::<LteEnbRrc>(enb_rrc)?.rlc_mode().type_name(bearer);
-        let lcid = 3 + sim.get::<LteUeRrc>(ue_rrc)?.bearers_asked() as u8;
-        let (ue_rlc, enb_rlc) = (sim.create_by_name(kind, &[])?, sim.create_by_name(kind, &[])?);
-        let (ue_pdcp, enb_pdcp) = (sim.create::<LtePdcp>()?.id(), sim.create::<LtePdcp>()?.id());
-        super::rrc::request_bearer(sim, ue_rrc, BearerEntities { ue_rlc, enb_rlc, ue_pdcp, enb_pdcp });
-        Ok(RadioBearer { imsi, lcid, ue_rlc, enb_rlc, ue_pdcp, enb_pdcp })
+        let (radio, entities) = new_bearer(sim, ue, bearer)?;
+        let ue_rrc = sim.get::<LteUeNetDevice>(ue)?.rrc.ok_or(LteInstallError::NotWired(ue))?;
+        super::rrc::request_bearer(sim, ue_rrc, entities);
+        Ok(radio)
     }
+
+    /// A dedicated EPS bearer for UE device `ue` with `tft` (ns-3 `ActivateDedicatedEpsBearer`),
+    /// set up over the EPC with the default bearer at each connection.
+    pub fn activate_dedicated_eps_bearer(
+        &mut self,
+        sim: &mut Simulation,
+        ue: ObjectId,
+        bearer: &EpsBearer,
+        tft: super::tft::Tft,
+    ) -> Result<(), LteInstallError> {
+        if self.epc.is_none() {
+            return Err(LteInstallError::Epc("dedicated EPS bearers need an EPC".into()));
+        }
+        self.queue_eps_bearer(sim, ue, *bearer, tft)
+    }
+
+    fn queue_eps_bearer(
+        &mut self,
+        sim: &mut Simulation,
+        ue: ObjectId,
+        bearer: EpsBearer,
+        tft: super::tft::Tft,
+    ) -> Result<(), LteInstallError> {
+        let nas = sim.get::<LteUeNetDevice>(ue)?.nas.ok_or(LteInstallError::NotWired(ue))?;
+        sim.get_mut::<EpcUeNas>(nas)?.eps_bearers.push((bearer, tft));
+        Ok(())
+    }
+
+    /// With an EPC, the default EPS bearer (ns-3: `NGBR_VIDEO_TCP_DEFAULT`, every packet) that
+    /// an attach sets up.
+    fn default_eps_bearer(&mut self, sim: &mut Simulation, ue: ObjectId) -> Result<(), LteInstallError> {
+        if self.epc.is_none() {
+            return Ok(());
+        }
+        let default = EpsBearer::new(super::bearer::Qci::NGBR_VIDEO_TCP_DEFAULT)
+            .map_err(|e| LteInstallError::Epc(e.to_string()))?;
+        self.queue_eps_bearer(sim, ue, default, super::tft::Tft::match_all())
+    }
+}
+
+/// The RLC and PDCP entities of a new data radio bearer of UE device `ue` (the RLC type by the
+/// serving eNB's mapping; before a cell search found one, the first cell's: the mapping is the
+/// eNB RRCs' default attribute), its logical channel the next free one.
+pub(crate) fn new_bearer(
+    sim: &mut Simulation,
+    ue: ObjectId,
+    bearer: &EpsBearer,
+) -> Result<(RadioBearer, BearerEntities), LteInstallError> {
+    let u = sim.get::<LteUeNetDevice>(ue)?;
+    let (enb, ue_rrc, imsi) = (u.enb, u.rrc.ok_or(LteInstallError::NotWired(ue))?, u.imsi);
+    let enb_rrc = match enb {
+        Some(enb) => sim.get::<LteEnbNetDevice>(enb)?.rrc,
+        None => sim.extension_mut::<super::rrc::LteCells>().cells.values().next().map(|c| c.rrc),
+    }
+    .ok_or(LteInstallError::NotWired(ue))?;
+    let kind = sim.get::<LteEnbRrc>(enb_rrc)?.rlc_mode().type_name(bearer);
+    let lcid = 3 + sim.get::<LteUeRrc>(ue_rrc)?.bearers_asked() as u8;
+    let (ue_rlc, enb_rlc) = (sim.create_by_name(kind, &[])?, sim.create_by_name(kind, &[])?);
+    let (ue_pdcp, enb_pdcp) = (sim.create::<LtePdcp>()?.id(), sim.create::<LtePdcp>()?.id());
+    let radio = RadioBearer { imsi, lcid, ue_rlc, enb_rlc, ue_pdcp, enb_pdcp };
+    Ok((radio, BearerEntities { ue_rlc, enb_rlc, ue_pdcp, enb_pdcp }))
 }

@@ -33,6 +33,10 @@ attr_enum!(NasState {
 #[derive(Debug, Default)]
 pub struct EpcUeNas {
     state: NasState,
+    /// The EPS bearers to set up at each connection (with an EPC): the default one first.
+    pub(crate) eps_bearers: Vec<(super::bearer::EpsBearer, super::tft::Tft)>,
+    /// The UE's LTE device.
+    pub(crate) device: Option<iodsim_core::ObjectId>,
     state_transition: TracedCallback<(NasState, NasState)>,
 }
 

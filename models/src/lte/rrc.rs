@@ -458,6 +458,11 @@ impl LteEnbRrc {
         self.rlc_mode
     }
 
+    /// Sets the RLC mode of new bearers.
+    pub fn set_rlc_mode(&mut self, mode: RlcMode) {
+        self.rlc_mode = mode;
+    }
+
     /// UEs attached (synchronised) to the cell.
     pub fn attached_ues(&self) -> usize {
         self.listeners.len()
@@ -793,6 +798,36 @@ pub(crate) fn random_access_successful(sim: &mut Simulation, ue: ObjectId, rnti:
         e.connection_established.fire(now, &(imsi, cell, rnti));
     }
     setup_pending_bearers(sim, ue, enb, manager);
+    setup_eps_bearers(sim, ue, enb, manager);
+}
+
+/// With an EPC, the UE's EPS bearers (the default one first) at its connection, as ns-3's
+/// ideal S1-AP and S11 set them up: a data radio bearer each, its tunnels to the PGW, one
+/// connection reconfiguration. The UE's address is its LTE interface's.
+fn setup_eps_bearers(sim: &mut Simulation, ue: ObjectId, enb: ObjectId, manager: ObjectId) {
+    let Some(enb_app) = sim.get::<LteEnbRrc>(enb).ok().and_then(|e| {
+        let cell = e.cell;
+        sim.extension::<super::epc::EpcState>().and_then(|s| s.cells.get(&cell).copied())
+    }) else {
+        return;
+    };
+    let Some(nas) = sim.get::<LteUeRrc>(ue).ok().and_then(|u| u.nas) else { return };
+    let bearers = sim.get::<EpcUeNas>(nas).map(|n| n.eps_bearers.clone()).unwrap_or_default();
+    let device = sim.get::<EpcUeNas>(nas).ok().and_then(|n| n.device);
+    let (Some(device), false) = (device, bearers.is_empty()) else { return };
+    let Some(address) = super::epc::ue_address(sim, device) else {
+        tracing::warn!(target: "iodsim::lte", "a UE without an IPv4 address on its LTE device connected: no EPS bearer");
+        return;
+    };
+    for (bearer, tft) in bearers {
+        let Ok((radio, entities)) = super::helper::new_bearer(sim, device, &bearer) else { continue };
+        if setup_bearer(sim, ue, enb, manager, entities).is_some() {
+            if let Err(e) = super::epc::activate_bearer(sim, device, address, enb_app, &radio, tft) {
+                tracing::warn!(target: "iodsim::lte", "an EPS bearer was not set up: {e}");
+            }
+        }
+    }
+    reconfigure(sim, ue, enb);
 }
 
 fn ue_manager(sim: &Simulation, enb: ObjectId, rnti: u16) -> Option<ObjectId> {
