@@ -1157,6 +1157,11 @@ fn epc_tunnels_user_packets_both_ways() {
     let mut epc = EpcHelper::new(&mut sim).unwrap();
     let enb = Node::create(&mut sim).unwrap().id();
     let enb_app = epc.add_enb(&mut sim, enb).unwrap();
+    // A second eNB with its X2 link to the first (12.0.0.0/30) and its S1-U (10.0.0.4/30).
+    let other = Node::create(&mut sim).unwrap().id();
+    epc.add_enb(&mut sim, other).unwrap();
+    let x2 = epc.add_x2_interface(&mut sim, enb, other).unwrap();
+    assert_eq!(x2, (Ipv4Address::new(12, 0, 0, 1), Ipv4Address::new(12, 0, 0, 2)));
     let ue = epc.assign_ue_address();
     assert_eq!(ue, Ipv4Address::new(7, 0, 0, 2));
     let teid = epc.add_bearer(&mut sim, ue, enb_app, 1, 1, Tft::match_all()).unwrap();

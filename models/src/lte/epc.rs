@@ -1,6 +1,7 @@
 //! The EPC's user plane as ns-3's `PointToPointEpcHelper` builds it: PGW, SGW and MME nodes,
 //! the S5 link (SGW–PGW, 14.0.0.0/30) and S11 link (MME–SGW, 13.0.0.0/30), one S1-U link per
-//! eNB (10.0.0.0/30 onwards, MTU 2000), all 10 Gb/s without delay; the PGW's TUN device
+//! eNB (10.0.0.0/30 onwards, MTU 2000), X2 links between eNBs (12.0.0.0/30 onwards, MTU 3000),
+//! all 10 Gb/s without delay; the PGW's TUN device
 //! (`ns3::VirtualNetDevice`, 7.0.0.1/8, MTU 30000) and the UEs' addresses from 7.0.0.2 on.
 //!
 //! User packets travel in GTP-U over UDP port 2152: the PGW classifies a downlink packet by its
@@ -254,6 +255,7 @@ pub struct EpcHelper {
     /// The PGW's TUN device (7.0.0.1).
     pub tun: ObjectId,
     next_ue: u32,
+    x2_links: u32,
 }
 
 /// What the EPC of a simulation keeps at run time (an extension of the `Simulation`, so the
@@ -313,7 +315,7 @@ impl EpcHelper {
         (s.socket, s.pgw) = (Some(sgw_socket), s5[1]);
         *sim.extension_mut::<EpcState>() =
             EpcState { pgw_app: Some(pgw_app), sgw_app: Some(sgw_app), next_teid: 1, ..EpcState::default() };
-        Ok(EpcHelper { pgw, sgw, mme, tun, next_ue: 2 })
+        Ok(EpcHelper { pgw, sgw, mme, tun, next_ue: 2, x2_links: 0 })
     }
 
     /// An eNB joins: its S1-U link to the SGW (10.0.0.0/30 for the first, then the next /30)
@@ -332,6 +334,23 @@ impl EpcHelper {
         (a.socket, a.sgw) = (Some(socket), s1u[1]);
         sim.extension_mut::<EpcState>().enbs.push(app);
         Ok(app)
+    }
+
+    /// An X2 link between two eNB nodes (ns-3 `AddX2Interface`: point-to-point, 10 Gb/s, no
+    /// delay, MTU 3000, the next 12.0.0.0/30 subnet); returns their X2 addresses. The X2
+    /// application (handover signalling) comes with handover.
+    pub fn add_x2_interface(
+        &mut self,
+        sim: &mut Simulation,
+        enb1: ObjectId,
+        enb2: ObjectId,
+    ) -> Result<(Ipv4Address, Ipv4Address), EpcError> {
+        let (d1, d2) = epc_link(sim, enb1, enb2, 3000)?;
+        let subnet = Ipv4Address::new(12, 0, 0, 0).0 + 4 * self.x2_links;
+        self.x2_links += 1;
+        let mask = Ipv4Mask::from_prefix(30).expect("a prefix");
+        let a = assign_addresses(sim, &[d1, d2], Ipv4Address(subnet), mask).map_err(build)?;
+        Ok((a[0], a[1]))
     }
 
     /// The next UE address (7.0.0.2 onwards, in the order asked, as ns-3 gives them).
