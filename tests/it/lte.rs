@@ -1500,7 +1500,7 @@ fn tcp_bulk_transfers_through_the_epc() {
         metric: 0,
     };
     add_route(&mut sim, rip, to_ues).unwrap();
-    let mut bulk =
+    let bulk =
         |sim: &mut Simulation, from: iodsim_core::ObjectId, to: iodsim_core::ObjectId, at: Ipv4Address| {
             let sink = sim
                 .create_by_name(
