@@ -1552,3 +1552,93 @@ fn tcp_bulk_transfers_through_the_epc() {
     let last = *last.borrow();
     assert!(last.iter().all(|&t| t > Time::from_millis(600) && t < Time::from_secs(2)), "{last:?}");
 }
+
+/// A radio link failure with an EPC: a UE receiving a paced downlink flow (a datagram every
+/// 10 ms from a remote) is thrown out of range at 0.5 s and brought back at 2.75 s; its link
+/// fails at 2.7 s (ns-3.37's instant), the eNB releases its context and S1-U ends, the UE
+/// re-selects the cell, connects again with its EPS bearers re-created (new TEIDs) and the flow
+/// resumes.
+#[test]
+fn epc_bearers_survive_a_radio_link_failure() {
+    use iodsim_core::attribute::Vector;
+    use iodsim_core::{ObjectId, Time};
+    use iodsim_models::internet::{
+        add_route, assign_addresses, install_internet_stack, ipv4_of, Datagram, Route, UdpSocket,
+    };
+    use iodsim_models::link::install_point_to_point;
+    use iodsim_models::lte::epc::EpcHelper;
+    use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::mobility::MobilityModel;
+    use iodsim_models::network::{InetSocketAddress, Ipv4Address, Packet, PacketUids};
+    use iodsim_models::Node;
+    #[derive(Default)]
+    struct Got(Vec<Time>);
+    fn ue_got(sim: &mut Simulation, _: ObjectId, _: Datagram) {
+        let now = sim.now();
+        sim.extension_mut::<Got>().0.push(now);
+    }
+    fn tick(sim: &mut Simulation, sock: ObjectId, _: u64) {
+        let to = InetSocketAddress::new(Ipv4Address::new(7, 0, 0, 2), 9);
+        let _ = UdpSocket::send_to(sim, sock, Packet::zeros(&mut PacketUids::default(), 100), to);
+        if sim.now() < Time::from_secs(5) {
+            sim.schedule_call(Time::from_millis(10), tick, sock, 0).unwrap();
+        }
+    }
+    let mut sim = Simulation::with_seed(1, 1);
+    let (nodes, mobility) = nodes_on_x(&mut sim, &[0.0, 500.0]);
+    let mut lte = LteHelper::new(&mut sim).unwrap();
+    lte.epc = Some(EpcHelper::new(&mut sim).unwrap());
+    let enb = lte.install_enb(&mut sim, nodes.ids()[0]).unwrap();
+    let ue = lte.install_ue(&mut sim, nodes.ids()[1]).unwrap();
+    lte.epc.as_mut().unwrap().assign_ue_ipv4(&mut sim, ue).unwrap();
+    lte.attach(&mut sim, ue, enb).unwrap();
+    let pgw = lte.epc.as_ref().unwrap().pgw;
+    let remote = Node::create(&mut sim).unwrap().id();
+    install_internet_stack(&mut sim, remote).unwrap();
+    let fast = [("DataRate", "10Gb/s".into())];
+    let (at_pgw, at_remote, _) = install_point_to_point(&mut sim, pgw, remote, &fast, &[]).unwrap();
+    let mask = "/8".parse().unwrap();
+    let backbone =
+        assign_addresses(&mut sim, &[at_pgw, at_remote], Ipv4Address::new(1, 0, 0, 0), mask).unwrap();
+    let rip = ipv4_of(&sim, remote).unwrap();
+    let to_ues = Route {
+        destination: Ipv4Address::new(7, 0, 0, 0),
+        mask,
+        gateway: backbone[0],
+        interface: 1,
+        metric: 0,
+    };
+    add_route(&mut sim, rip, to_ues).unwrap();
+    let ue_sock = UdpSocket::create(&mut sim, nodes.ids()[1]).unwrap();
+    UdpSocket::bind(&mut sim, ue_sock, InetSocketAddress::new(Ipv4Address::ANY, 9)).unwrap();
+    UdpSocket::set_recv_callback(&mut sim, ue_sock, ue_sock, ue_got).unwrap();
+    let sender = UdpSocket::create(&mut sim, remote).unwrap();
+    sim.schedule_call(Time::from_millis(100), tick, sender, 0).unwrap();
+    let m = mobility[1];
+    for (at, x) in [(500, 200_000.0), (2750, 500.0)] {
+        sim.schedule(Time::from_millis(at), move |s| {
+            let now = s.now();
+            s.get_as_mut::<dyn MobilityModel>(m).unwrap().set_position(now, Vector::new(x, 0.0, 0.0));
+        })
+        .unwrap();
+    }
+    let failures = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+    let f = std::rc::Rc::clone(&failures);
+    sim.config()
+        .connect_without_context(
+            "/NodeList/1/DeviceList/*/$ns3::LteUeNetDevice/LteUeRrc/RadioLinkFailure",
+            move |t, _: &(u64, u16, u16)| f.borrow_mut().push(t),
+        )
+        .unwrap();
+    sim.stop_at(Time::from_millis(5100)).unwrap();
+    sim.run().unwrap();
+    assert_eq!(*failures.borrow(), vec![Time::from_nanos(2_700_214_285)]);
+    let got = std::mem::take(&mut sim.extension_mut::<Got>().0);
+    let between = |a: i64, b: i64| {
+        got.iter().filter(|&&t| t >= Time::from_millis(a) && t < Time::from_millis(b)).count()
+    };
+    assert!(between(100, 500) >= 39, "before: {}", between(100, 500));
+    assert_eq!(between(700, 2750), 0, "out of range");
+    let after = between(3200, 5000);
+    assert!(after >= 170, "after the new connection: {after} of 180");
+}

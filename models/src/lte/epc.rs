@@ -412,6 +412,22 @@ impl EpcHelper {
     }
 }
 
+/// Forgets the S1-U ends of the bearers whose eNB-side PDCPs are `pdcps` (their UE's context
+/// is released): downlink packets for them are dropped at the eNB from now on.
+pub(crate) fn release_bearers(sim: &mut Simulation, pdcps: &[ObjectId]) {
+    let mut released = Vec::new();
+    for pdcp in pdcps {
+        if let Some(found) = sim.extension_mut::<EpcRadioBearers>().0.remove(pdcp) {
+            released.push(found);
+        }
+    }
+    for (app, teid) in released {
+        if let Ok(a) = sim.get_mut::<EpcEnbApplication>(app) {
+            a.bearers.remove(&teid);
+        }
+    }
+}
+
 /// The S1-U application of the eNB of cell `cell`, once it joined an EPC.
 pub fn enb_application(sim: &Simulation, cell: u16) -> Option<ObjectId> {
     sim.extension::<EpcState>()?.cells.get(&cell).copied()

@@ -1064,6 +1064,14 @@ fn leave_connected_mode(sim: &mut Simulation, ue: ObjectId) {
 /// The eNB forgets UE `rnti`: its context, its scheduler state, its MAC's entities.
 fn remove_ue_context(sim: &mut Simulation, enb: ObjectId, rnti: u16) {
     let Some(manager) = ue_manager(sim, enb, rnti) else { return };
+    // The bearers' S1-U ends go with the context (ns-3's UE context release at the eNB).
+    let infos: Vec<ObjectId> =
+        sim.get::<UeManager>(manager).map(|m| m.drbs.iter().map(|d| d.1).collect()).unwrap_or_default();
+    let pdcps: Vec<ObjectId> = infos
+        .iter()
+        .filter_map(|&i| sim.get::<LteDataRadioBearerInfo>(i).ok().and_then(|d| d.pdcp))
+        .collect();
+    super::epc::release_bearers(sim, &pdcps);
     let Ok(r) = sim.get_mut::<LteEnbRrc>(enb) else { return };
     r.ue_map.retain(|&(_, m)| m != manager);
     let (scheduler, mac) = (r.scheduler, r.mac);
