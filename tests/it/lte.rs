@@ -1162,7 +1162,7 @@ fn epc_tunnels_user_packets_both_ways() {
     epc.add_enb(&mut sim, other).unwrap();
     let x2 = epc.add_x2_interface(&mut sim, enb, other).unwrap();
     assert_eq!(x2, (Ipv4Address::new(12, 0, 0, 1), Ipv4Address::new(12, 0, 0, 2)));
-    let ue = epc.assign_ue_address();
+    let ue = epc.assign_ue_address().unwrap();
     assert_eq!(ue, Ipv4Address::new(7, 0, 0, 2));
     let teid = epc.add_bearer(&mut sim, ue, enb_app, 1, 1, Tft::match_all()).unwrap();
     assert_eq!(teid, 1);
@@ -1299,7 +1299,7 @@ fn ip_over_lte_through_the_epc() {
     let enb_app = epc.add_enb(&mut sim, enb_node).unwrap();
     // The UE's address on its LTE interface and its default route through the PGW.
     install_internet_stack(&mut sim, ue_node).unwrap();
-    let ue_address = epc.assign_ue_address();
+    let ue_address = epc.assign_ue_address().unwrap();
     let ip = ipv4_of(&sim, ue_node).unwrap();
     let interface = add_interface(&mut sim, ip, ue).unwrap();
     add_address(&mut sim, ip, interface, ue_address, "/8".parse().unwrap()).unwrap();

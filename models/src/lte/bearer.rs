@@ -106,6 +106,15 @@ pub enum BearerError {
     },
     /// A release ns-3 has no table for.
     Release(u8),
+    /// A guaranteed rate above the maximum one.
+    GbrAboveMbr {
+        /// "downlink" or "uplink".
+        direction: &'static str,
+        /// Guaranteed (bit/s).
+        gbr: u64,
+        /// Maximum (bit/s).
+        mbr: u64,
+    },
 }
 
 impl fmt::Display for BearerError {
@@ -125,6 +134,10 @@ impl fmt::Display for BearerError {
                 )
             }
             BearerError::Release(r) => write!(f, "EpsBearer release {r} has no table (expected 11 or 15)"),
+            BearerError::GbrAboveMbr { direction, gbr, mbr } => write!(
+                f,
+                "the guaranteed {direction} bit rate {gbr} bit/s is above the maximum {mbr} bit/s (expected GBR <= MBR)"
+            ),
         }
     }
 }
@@ -229,9 +242,15 @@ impl EpsBearer {
         Ok(EpsBearer { qci, gbr: GbrQosInformation::default(), requirements })
     }
 
-    /// With guaranteed and maximum rates.
-    pub fn with_rates(self, gbr: GbrQosInformation) -> EpsBearer {
-        EpsBearer { gbr, ..self }
+    /// With guaranteed and maximum rates: a guaranteed rate above the maximum one is refused
+    /// (a maximum of 0 means none is set).
+    pub fn with_rates(self, gbr: GbrQosInformation) -> Result<EpsBearer, BearerError> {
+        for (direction, g, m) in [("downlink", gbr.gbr_dl, gbr.mbr_dl), ("uplink", gbr.gbr_ul, gbr.mbr_ul)] {
+            if m > 0 && g > m {
+                return Err(BearerError::GbrAboveMbr { direction, gbr: g, mbr: m });
+            }
+        }
+        Ok(EpsBearer { gbr, ..self })
     }
 
     /// Guaranteed bit rate class.
@@ -258,6 +277,16 @@ impl EpsBearer {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn gbr_above_mbr_is_refused() {
+        let b = EpsBearer::new(Qci::GBR_CONV_VIDEO).unwrap();
+        let rates = GbrQosInformation { gbr_dl: 2_000_000, mbr_dl: 1_000_000, ..Default::default() };
+        let e = b.with_rates(rates).unwrap_err().to_string();
+        assert!(e.contains("downlink") && e.contains("2000000") && e.contains("1000000"), "{e}");
+        let ok = GbrQosInformation { gbr_dl: 1_000_000, mbr_dl: 2_000_000, gbr_ul: 500_000, mbr_ul: 0 };
+        assert_eq!(b.with_rates(ok).unwrap().gbr, ok);
+    }
 
     #[test]
     fn names_round_trip_and_releases_differ() {

@@ -32,6 +32,8 @@ pub enum EpcError {
     Build(String),
     /// The eNB application is not one this helper made.
     UnknownEnb(ObjectId),
+    /// Every address of 7.0.0.0/8 is given.
+    AddressesExhausted,
 }
 
 impl fmt::Display for EpcError {
@@ -39,6 +41,9 @@ impl fmt::Display for EpcError {
         match self {
             EpcError::Build(e) => write!(f, "the EPC could not be built: {e}"),
             EpcError::UnknownEnb(a) => write!(f, "{a:?} is not an eNB application of this EPC"),
+            EpcError::AddressesExhausted => {
+                write!(f, "the UE address pool 7.0.0.0/8 is exhausted (7.0.0.2 to 7.255.255.254 are given)")
+            }
         }
     }
 }
@@ -353,10 +358,15 @@ impl EpcHelper {
         Ok((a[0], a[1]))
     }
 
-    /// The next UE address (7.0.0.2 onwards, in the order asked, as ns-3 gives them).
-    pub fn assign_ue_address(&mut self) -> Ipv4Address {
+    /// The next UE address (7.0.0.2 onwards, in the order asked, as ns-3 gives them); an error
+    /// once the /8 is used up.
+    pub fn assign_ue_address(&mut self) -> Result<Ipv4Address, EpcError> {
+        // Host numbers 2 to 2^24 - 2 (1 is the PGW's, the last the broadcast).
+        if self.next_ue >= (1 << 24) - 1 {
+            return Err(EpcError::AddressesExhausted);
+        }
         self.next_ue += 1;
-        Ipv4Address(Ipv4Address::new(7, 0, 0, 0).0 + self.next_ue - 1)
+        Ok(Ipv4Address(Ipv4Address::new(7, 0, 0, 0).0 + self.next_ue - 1))
     }
 
     /// Gives UE device `device` the next UE address on an interface of its node's IPv4 stack
@@ -373,7 +383,7 @@ impl EpcHelper {
         if ipv4_of(sim, node).is_err() {
             install_internet_stack(sim, node).map_err(build)?;
         }
-        let address = self.assign_ue_address();
+        let address = self.assign_ue_address()?;
         let ip = ipv4_of(sim, node).map_err(build)?;
         let interface = add_interface(sim, ip, device).map_err(build)?;
         add_address(sim, ip, interface, address, Ipv4Mask::from_prefix(8).expect("a prefix"))
@@ -495,4 +505,21 @@ fn tunnels(
     tfts.add(at_enb.bearer, tft);
     teids.insert(at_enb.bearer, teid);
     Ok(teid)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ue_addresses_run_from_7_0_0_2_to_the_end_of_the_pool() {
+        let mut sim = Simulation::with_seed(1, 1);
+        let mut epc = EpcHelper::new(&mut sim).unwrap();
+        assert_eq!(epc.assign_ue_address().unwrap(), Ipv4Address::new(7, 0, 0, 2));
+        assert_eq!(epc.assign_ue_address().unwrap(), Ipv4Address::new(7, 0, 0, 3));
+        epc.next_ue = (1 << 24) - 2;
+        assert_eq!(epc.assign_ue_address().unwrap(), Ipv4Address::new(7, 255, 255, 254));
+        let e = epc.assign_ue_address().unwrap_err();
+        assert!(e.to_string().contains("exhausted"), "{e}");
+    }
 }
