@@ -1642,3 +1642,37 @@ fn epc_bearers_survive_a_radio_link_failure() {
     let after = between(3200, 5000);
     assert!(after >= 170, "after the new connection: {after} of 180");
 }
+
+/// A radio environment map against ns-3.37's (`docs/ns3-comparison/lte_rem.cc`, its output in
+/// `tests/data/ns3/lte_rem_2cells.txt`): two eNBs at (0, 0) and (1000, 0), Friis, 11 × 11
+/// points over x 0..1000 and y −500..500 at 1.5 m: the same lines, to ns-3's six digits.
+#[test]
+fn rem_matches_ns3() {
+    use iodsim_models::lte::helper::LteHelper;
+    use iodsim_models::lte::rem::{rem_text, RadioEnvironmentMapHelper};
+    let mut sim = Simulation::with_seed(1, 1);
+    let (nodes, _) = nodes_on_x(&mut sim, &[0.0, 1000.0]);
+    let mut lte = LteHelper::new(&mut sim).unwrap();
+    for &n in nodes.ids() {
+        lte.install_enb(&mut sim, n).unwrap();
+    }
+    let settings: [(&str, iodsim_core::AttrInput<'_>); 7] = [
+        ("XMax", 1000.0.into()),
+        ("XRes", 11u32.into()),
+        ("YMin", (-500.0).into()),
+        ("YMax", 500.0.into()),
+        ("YRes", 11u32.into()),
+        ("Z", 1.5.into()),
+        ("XMin", 0.0.into()),
+    ];
+    let rem = sim.create_with::<RadioEnvironmentMapHelper>(&settings).unwrap().id();
+    let helper = sim.get::<RadioEnvironmentMapHelper>(rem).unwrap().clone();
+    let points = helper.compute(&mut sim, lte.dl_channel).unwrap();
+    let want =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/ns3/lte_rem_2cells.txt")).unwrap();
+    let got = rem_text(&points);
+    for (k, (g, w)) in got.lines().zip(want.lines()).enumerate() {
+        assert_eq!(g, w, "line {}", k + 1);
+    }
+    assert_eq!(got.lines().count(), 121);
+}

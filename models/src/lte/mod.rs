@@ -21,6 +21,7 @@ pub mod mi_error_model;
 mod mi_tables;
 pub mod nas;
 pub mod pdcp;
+pub mod rem;
 pub mod rlc;
 pub mod rrc;
 pub mod scheduler;

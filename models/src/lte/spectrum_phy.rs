@@ -206,7 +206,12 @@ impl LteSpectrumPhy {
         self.cell = cell;
     }
 
-    /// Its side.
+    /// The PHY it belongs to (the eNB's or UE's).
+    pub fn owner(&self) -> Option<ObjectId> {
+        self.owner
+    }
+
+    /// Which end of which link.
     pub fn side(&self) -> PhySide {
         self.side
     }

@@ -586,16 +586,12 @@ impl Links {
                 continue;
             }
             let propagation = |error| SpectrumChannelError::Propagation { receiver: r.phy, error };
-            let at = (from_at, position_of(sim, r.mobility).map_err(propagation)?);
-            let mut gain_db =
-                antenna_gain(sim, from.antenna, at.0, at.1)? + antenna_gain(sim, r.antenna, at.1, at.0)?;
-            if let Some(loss) = self.loss {
-                gain_db += calc_rx_power_between(sim, loss, 0.0, from.mobility, r.mobility, at)
-                    .map_err(propagation)?;
-            }
-            if -gain_db > self.max_loss_db {
+            let rx_at = position_of(sim, r.mobility).map_err(propagation)?;
+            let receiver = (r.phy, r.mobility, r.antenna, rx_at);
+            let Some(psd) = self.received(sim, from, from_at, receiver, &tx.psd, &r.rx_model)? else {
                 continue;
-            }
+            };
+            let at = (from_at, rx_at);
             let delay = match self.delay {
                 Some(d) => {
                     propagation_delay_between(sim, d, from.mobility, r.mobility, at).map_err(propagation)?
@@ -609,21 +605,49 @@ impl Links {
                     reason,
                 }));
             }
-            let mut psd = convert_scaled(&tx.psd, 10f64.powf(gain_db / 10.0), &r.rx_model);
-            if let Some(model) = self.spectrum_loss {
-                let m = sim.get_as_mut::<dyn SpectrumPropagationLossModel>(model).map_err(|error| {
-                    let reason = error.to_string();
-                    propagation(PropagationError::Invalid {
-                        model: "ns3::SpectrumPropagationLossModel",
-                        reason,
-                    })
-                })?;
-                m.apply(psd.values_mut(), &r.rx_model, at.0, at.1);
-            }
             let context = r.node.map_or(NO_CONTEXT, ObjectId::index);
             out.push(Arrival { phy: r.phy, deliver, context, delay, psd });
         }
         Ok(())
+    }
+
+    /// What a signal of `psd` from `from` (at `from_at`) becomes at a receiver (its PHY, mobility,
+    /// antenna and position) over its bands `rx_model`: the antenna gains, the loss chain, the
+    /// frequency-dependent loss; `None` beyond `MaxLossDb`.
+    fn received(
+        &self,
+        sim: &mut Simulation,
+        from: &SpectrumEndpoint,
+        from_at: iodsim_core::attribute::Vector,
+        (rx_phy, rx_mobility, rx_antenna, rx_at): (
+            ObjectId,
+            ObjectId,
+            Option<ObjectId>,
+            iodsim_core::attribute::Vector,
+        ),
+        psd: &SpectrumValue,
+        rx_model: &Rc<SpectrumModel>,
+    ) -> Result<Option<SpectrumValue>, SpectrumChannelError> {
+        let propagation = |error| SpectrumChannelError::Propagation { receiver: rx_phy, error };
+        let at = (from_at, rx_at);
+        let mut gain_db =
+            antenna_gain(sim, from.antenna, at.0, at.1)? + antenna_gain(sim, rx_antenna, at.1, at.0)?;
+        if let Some(loss) = self.loss {
+            gain_db +=
+                calc_rx_power_between(sim, loss, 0.0, from.mobility, rx_mobility, at).map_err(propagation)?;
+        }
+        if -gain_db > self.max_loss_db {
+            return Ok(None);
+        }
+        let mut out = convert_scaled(psd, 10f64.powf(gain_db / 10.0), rx_model);
+        if let Some(model) = self.spectrum_loss {
+            let m = sim.get_as_mut::<dyn SpectrumPropagationLossModel>(model).map_err(|error| {
+                let reason = error.to_string();
+                propagation(PropagationError::Invalid { model: "ns3::SpectrumPropagationLossModel", reason })
+            })?;
+            m.apply(out.values_mut(), rx_model, at.0, at.1);
+        }
+        Ok(Some(out))
     }
 }
 
@@ -750,5 +774,56 @@ mod tests {
         let err = attach(&mut sim, single, endpoint(d, &far_band, None)).unwrap_err();
         assert_eq!(err, SpectrumChannelError::OtherModel { channel: single });
         assert!(err.to_string().contains("MultiModelSpectrumChannel"));
+    }
+}
+
+/// A channel's links evaluated to any point, without sending anything (radio environment
+/// maps): the channel's endpoints, loss models and `MaxLossDb` as they are when made.
+pub struct LinkProbe {
+    links: Links,
+}
+
+impl LinkProbe {
+    /// A probe of `channel`.
+    pub fn new(sim: &mut Simulation, channel: ObjectId) -> Result<LinkProbe, SpectrumChannelError> {
+        let c = channel_core(sim, channel)?;
+        let links = Links {
+            channel,
+            endpoints: c.endpoints.clone(),
+            loss: c.loss,
+            spectrum_loss: c.spectrum_loss,
+            delay: c.delay,
+            max_loss_db: c.max_loss_db,
+            single: c.single,
+        };
+        Ok(LinkProbe { links })
+    }
+
+    /// The attached PHYs.
+    pub fn endpoints(&self) -> &[SpectrumEndpoint] {
+        &self.links.endpoints
+    }
+
+    /// What `psd` sent by endpoint `from` becomes at the position of mobility model `at`
+    /// (isotropic) over `rx_model`'s bands; `None` beyond `MaxLossDb`.
+    pub fn received(
+        &self,
+        sim: &mut Simulation,
+        from: &SpectrumEndpoint,
+        psd: &SpectrumValue,
+        at: ObjectId,
+        rx_model: &Rc<SpectrumModel>,
+    ) -> Result<Option<SpectrumValue>, SpectrumChannelError> {
+        let from_at = position_of(sim, from.mobility)
+            .map_err(|error| SpectrumChannelError::Propagation { receiver: from.phy, error })?;
+        let rx_at = position_of(sim, at)
+            .map_err(|error| SpectrumChannelError::Propagation { receiver: at, error })?;
+        self.links.received(sim, from, from_at, (at, at, None, rx_at), psd, rx_model)
+    }
+}
+
+impl fmt::Debug for LinkProbe {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("LinkProbe").field("channel", &self.links.channel).finish()
     }
 }
