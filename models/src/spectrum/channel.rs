@@ -666,6 +666,57 @@ fn deliver_pending(sim: &mut Simulation, channel: ObjectId, slot: u64) {
     (p.deliver)(sim, p.phy, p.arrival);
 }
 
+/// A channel's links evaluated to any point, without sending anything (radio environment
+/// maps): the channel's endpoints, loss models and `MaxLossDb` as they are when made.
+pub struct LinkProbe {
+    links: Links,
+}
+
+impl LinkProbe {
+    /// A probe of `channel`.
+    pub fn new(sim: &mut Simulation, channel: ObjectId) -> Result<LinkProbe, SpectrumChannelError> {
+        let c = channel_core(sim, channel)?;
+        let links = Links {
+            channel,
+            endpoints: c.endpoints.clone(),
+            loss: c.loss,
+            spectrum_loss: c.spectrum_loss,
+            delay: c.delay,
+            max_loss_db: c.max_loss_db,
+            single: c.single,
+        };
+        Ok(LinkProbe { links })
+    }
+
+    /// The attached PHYs.
+    pub fn endpoints(&self) -> &[SpectrumEndpoint] {
+        &self.links.endpoints
+    }
+
+    /// What `psd` sent by endpoint `from` becomes at the position of mobility model `at`
+    /// (isotropic) over `rx_model`'s bands; `None` beyond `MaxLossDb`.
+    pub fn received(
+        &self,
+        sim: &mut Simulation,
+        from: &SpectrumEndpoint,
+        psd: &SpectrumValue,
+        at: ObjectId,
+        rx_model: &Rc<SpectrumModel>,
+    ) -> Result<Option<SpectrumValue>, SpectrumChannelError> {
+        let from_at = position_of(sim, from.mobility)
+            .map_err(|error| SpectrumChannelError::Propagation { receiver: from.phy, error })?;
+        let rx_at = position_of(sim, at)
+            .map_err(|error| SpectrumChannelError::Propagation { receiver: at, error })?;
+        self.links.received(sim, from, from_at, (at, at, None, rx_at), psd, rx_model)
+    }
+}
+
+impl fmt::Debug for LinkProbe {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("LinkProbe").field("channel", &self.links.channel).finish()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -774,56 +825,5 @@ mod tests {
         let err = attach(&mut sim, single, endpoint(d, &far_band, None)).unwrap_err();
         assert_eq!(err, SpectrumChannelError::OtherModel { channel: single });
         assert!(err.to_string().contains("MultiModelSpectrumChannel"));
-    }
-}
-
-/// A channel's links evaluated to any point, without sending anything (radio environment
-/// maps): the channel's endpoints, loss models and `MaxLossDb` as they are when made.
-pub struct LinkProbe {
-    links: Links,
-}
-
-impl LinkProbe {
-    /// A probe of `channel`.
-    pub fn new(sim: &mut Simulation, channel: ObjectId) -> Result<LinkProbe, SpectrumChannelError> {
-        let c = channel_core(sim, channel)?;
-        let links = Links {
-            channel,
-            endpoints: c.endpoints.clone(),
-            loss: c.loss,
-            spectrum_loss: c.spectrum_loss,
-            delay: c.delay,
-            max_loss_db: c.max_loss_db,
-            single: c.single,
-        };
-        Ok(LinkProbe { links })
-    }
-
-    /// The attached PHYs.
-    pub fn endpoints(&self) -> &[SpectrumEndpoint] {
-        &self.links.endpoints
-    }
-
-    /// What `psd` sent by endpoint `from` becomes at the position of mobility model `at`
-    /// (isotropic) over `rx_model`'s bands; `None` beyond `MaxLossDb`.
-    pub fn received(
-        &self,
-        sim: &mut Simulation,
-        from: &SpectrumEndpoint,
-        psd: &SpectrumValue,
-        at: ObjectId,
-        rx_model: &Rc<SpectrumModel>,
-    ) -> Result<Option<SpectrumValue>, SpectrumChannelError> {
-        let from_at = position_of(sim, from.mobility)
-            .map_err(|error| SpectrumChannelError::Propagation { receiver: from.phy, error })?;
-        let rx_at = position_of(sim, at)
-            .map_err(|error| SpectrumChannelError::Propagation { receiver: at, error })?;
-        self.links.received(sim, from, from_at, (at, at, None, rx_at), psd, rx_model)
-    }
-}
-
-impl fmt::Debug for LinkProbe {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("LinkProbe").field("channel", &self.links.channel).finish()
     }
 }
